@@ -1,0 +1,499 @@
+"""Configuration: one frozen dataclass per component, loaded from TOML.
+
+The dataclass defaults are the one source of defaults. :func:`from_mapping` and
+:func:`load_toml` build any of these classes from a (nested) mapping, rejecting unknown keys
+and wrong types with a :class:`ConfigError` that names the key and the file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, TypeVar
+
+from interpnav.types import InterpnavError, TrainingGrid
+
+
+class ConfigError(InterpnavError):
+    """A configuration value or file is wrong; the message names the key and the file."""
+
+
+def _positive(owner: str, **values: float) -> None:
+    for key, value in values.items():
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"{owner}.{key} must be a positive number, got {value}")
+
+
+def _non_negative(owner: str, **values: float) -> None:
+    for key, value in values.items():
+        if not (math.isfinite(value) and value >= 0):
+            raise ConfigError(f"{owner}.{key} must be a non-negative number, got {value}")
+
+
+@dataclass(frozen=True)
+class HumanConfig:
+    """Social-force walkers (Helbing & Molnar 1995).
+
+    Attributes
+    ----------
+    tau_s : float
+        Relaxation time of the goal force ``(v_pref e_goal - v) / tau``, s.
+    radius_m : float
+        Body radius of a person, m.
+    v0_m2s2 : float
+        Strength of the human-human repulsive potential ``V0 exp(-b / sigma)``, m^2/s^2.
+    sigma_m : float
+        Range of the human-human repulsive potential, m.
+    robot_v0_m2s2 : float
+        Strength of the robot's repulsive potential on a person, m^2/s^2. It acts only while the
+        robot is closer than ``WorldConfig.delta_th_m``.
+    robot_sigma_m : float
+        Range of the robot's repulsive potential, m.
+    fov_deg : float
+        Field of view, deg: others outside it push with ``out_of_view_weight``.
+    out_of_view_weight : float
+        Weight of forces from behind, dimensionless in [0, 1].
+    max_speed_factor : float
+        Speed cap as a multiple of the preferred speed, dimensionless.
+    goal_tolerance_m : float
+        A person within this distance of their goal has arrived and leaves the scene, m.
+    """
+
+    tau_s: float = 0.5
+    radius_m: float = 0.35
+    v0_m2s2: float = 2.1
+    sigma_m: float = 0.3
+    robot_v0_m2s2: float = 2.1
+    robot_sigma_m: float = 0.6
+    fov_deg: float = 100.0
+    out_of_view_weight: float = 0.5
+    max_speed_factor: float = 1.3
+    goal_tolerance_m: float = 0.3
+
+    def __post_init__(self) -> None:
+        _positive(
+            "humans",
+            tau_s=self.tau_s,
+            radius_m=self.radius_m,
+            sigma_m=self.sigma_m,
+            robot_sigma_m=self.robot_sigma_m,
+            max_speed_factor=self.max_speed_factor,
+            goal_tolerance_m=self.goal_tolerance_m,
+        )
+        _non_negative("humans", v0_m2s2=self.v0_m2s2, robot_v0_m2s2=self.robot_v0_m2s2)
+        if not 0.0 < self.fov_deg <= 360.0:
+            raise ConfigError(f"humans.fov_deg must be in (0, 360], got {self.fov_deg}")
+        if not 0.0 <= self.out_of_view_weight <= 1.0:
+            raise ConfigError(
+                f"humans.out_of_view_weight must be in [0, 1], got {self.out_of_view_weight}"
+            )
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Robot kinematics and limits.
+
+    Attributes
+    ----------
+    model : {"unicycle", "omni"}
+        Non-holonomic unicycle, or omnidirectional (like a Clearpath Ridgeback).
+    radius_m : float
+        Body radius, m.
+    max_speed_mps : float
+        Speed limit, m/s.
+    max_omega_radps : float
+        Turn-rate limit (unicycle), rad/s.
+    max_accel_mps2 : float
+        Linear acceleration limit (magnitude of the velocity change per second), m/s^2.
+    max_angular_accel_radps2 : float
+        Angular acceleration limit (unicycle), rad/s^2.
+    allow_reverse : bool
+        Whether the unicycle may drive backwards.
+    """
+
+    model: Literal["unicycle", "omni"] = "unicycle"
+    radius_m: float = 0.3
+    max_speed_mps: float = 1.2
+    max_omega_radps: float = 1.5
+    max_accel_mps2: float = 1.0
+    max_angular_accel_radps2: float = 3.0
+    allow_reverse: bool = False
+
+    def __post_init__(self) -> None:
+        if self.model not in ("unicycle", "omni"):
+            raise ConfigError(f"robot.model must be 'unicycle' or 'omni', got {self.model!r}")
+        _positive(
+            "robot",
+            radius_m=self.radius_m,
+            max_speed_mps=self.max_speed_mps,
+            max_omega_radps=self.max_omega_radps,
+            max_accel_mps2=self.max_accel_mps2,
+            max_angular_accel_radps2=self.max_angular_accel_radps2,
+        )
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """World stepping, sensing and the interference trigger.
+
+    Attributes
+    ----------
+    dt_s : float
+        Fixed simulation step, s.
+    sensing_range_m : float
+        The robot observes only people this close, m.
+    delta_th_m : float
+        Interference threshold: a person reacts to the robot only once it is closer, m.
+    time_limit_s : float
+        Episode truncation time, s.
+    goal_tolerance_m : float
+        The robot has reached its goal within this distance, m.
+    history_length : int
+        Number of past positions kept per track (the tracker's memory), steps.
+    """
+
+    dt_s: float = 0.1
+    sensing_range_m: float = 5.0
+    delta_th_m: float = 1.5
+    time_limit_s: float = 60.0
+    goal_tolerance_m: float = 0.2
+    history_length: int = 5
+
+    def __post_init__(self) -> None:
+        _positive(
+            "world",
+            dt_s=self.dt_s,
+            sensing_range_m=self.sensing_range_m,
+            delta_th_m=self.delta_th_m,
+            time_limit_s=self.time_limit_s,
+            goal_tolerance_m=self.goal_tolerance_m,
+        )
+        if self.history_length < 2:
+            raise ConfigError(f"world.history_length must be >= 2, got {self.history_length}")
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """The trajectory-library generator (paper Sec. IV-A).
+
+    Attributes
+    ----------
+    velocities_mps : tuple of float
+        The velocity set: robot speeds of the training runs, m/s.
+    lanes_m : tuple of float
+        The lane set: lateral offsets of the training lanes, m.
+    runs_per_command : int
+        Encounters generated for every (velocity, lane) pair.
+    humans_per_run : tuple of int
+        Inclusive range of the number of people per encounter.
+    human_speed_mps : tuple of float
+        Range of preferred walking speeds, m/s.
+    label_horizon_s : float or None
+        A sample is interfering when interference happens within this time; ``None`` means
+        the rest of the encounter, s.
+    decision_dt_s : float
+        Time between two samples of one person, s.
+    encounter_length_m : float
+        Distance the robot drives in one encounter, m.
+    """
+
+    velocities_mps: tuple[float, ...] = (0.2, 0.4, 0.6, 0.8, 1.0)
+    lanes_m: tuple[float, ...] = (-2.0, -1.0, 0.0, 1.0, 2.0)
+    runs_per_command: int = 36
+    humans_per_run: tuple[int, int] = (1, 3)
+    human_speed_mps: tuple[float, float] = (0.5, 1.5)
+    label_horizon_s: float | None = None
+    decision_dt_s: float = 0.2
+    encounter_length_m: float = 14.0
+
+    def __post_init__(self) -> None:
+        try:
+            TrainingGrid(velocities=self.velocities_mps, lanes=self.lanes_m)
+        except InterpnavError as error:
+            raise ConfigError(f"dataset: {error}") from None
+        if self.runs_per_command < 1:
+            raise ConfigError(f"dataset.runs_per_command must be >= 1, got {self.runs_per_command}")
+        low, high = self.humans_per_run
+        if not 1 <= low <= high:
+            raise ConfigError(
+                f"dataset.humans_per_run must be a range 1 <= low <= high, got {low, high}"
+            )
+        slow, fast = self.human_speed_mps
+        if not 0 < slow <= fast:
+            raise ConfigError(
+                f"dataset.human_speed_mps must be a range 0 < low <= high, got {slow, fast}"
+            )
+        if self.label_horizon_s is not None:
+            _positive("dataset", label_horizon_s=self.label_horizon_s)
+        _positive(
+            "dataset",
+            decision_dt_s=self.decision_dt_s,
+            encounter_length_m=self.encounter_length_m,
+        )
+
+    @property
+    def grid(self) -> TrainingGrid:
+        """The training grid of velocities and lanes."""
+        return TrainingGrid(velocities=self.velocities_mps, lanes=self.lanes_m)
+
+
+@dataclass(frozen=True)
+class MonitorConfig:
+    """The interpretable monitor (paper Sec. IV-B to IV-F).
+
+    Attributes
+    ----------
+    delta : float or None
+        Neighbourhood radius in normalized attribute space, dimensionless; ``None`` picks a
+        data-driven default at fit time.
+    min_local_size : int
+        Fewer samples than this inside ``delta``: the nearest ones are taken instead.
+    max_depth : int or None
+        Depth limit of the local trees.
+    min_samples_leaf : int
+        Minimum samples per leaf of the local trees.
+    correction : {"tree", "whatif"}
+        The paper's correction tree, or the what-if correction.
+    criterion : {"node-risk", "laplace"}
+        How the correction tree ranks its non-interfering leaves.
+    exploration : bool
+        Try a command absent from the local data when no leaf is non-interfering.
+    failsafe_speed_mps : float
+        Speed of the fail-safe order, m/s.
+    """
+
+    delta: float | None = None
+    min_local_size: int = 50
+    max_depth: int | None = 6
+    min_samples_leaf: int = 1
+    correction: Literal["tree", "whatif"] = "tree"
+    criterion: Literal["node-risk", "laplace"] = "node-risk"
+    exploration: bool = True
+    failsafe_speed_mps: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.delta is not None:
+            _positive("monitor", delta=self.delta)
+        if self.min_local_size < 1:
+            raise ConfigError(f"monitor.min_local_size must be >= 1, got {self.min_local_size}")
+        if self.max_depth is not None and self.max_depth < 1:
+            raise ConfigError(f"monitor.max_depth must be >= 1, got {self.max_depth}")
+        if self.min_samples_leaf < 1:
+            raise ConfigError(f"monitor.min_samples_leaf must be >= 1, got {self.min_samples_leaf}")
+        if self.correction not in ("tree", "whatif"):
+            raise ConfigError(
+                f"monitor.correction must be 'tree' or 'whatif', got {self.correction!r}"
+            )
+        if self.criterion not in ("node-risk", "laplace"):
+            raise ConfigError(
+                f"monitor.criterion must be 'node-risk' or 'laplace', got {self.criterion!r}"
+            )
+        _non_negative("monitor", failsafe_speed_mps=self.failsafe_speed_mps)
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """The monitored planner: nominal go-to-goal, ghost and pure pursuit (Sec. IV-D).
+
+    Attributes
+    ----------
+    nominal_speed_mps : float
+        Speed to the goal when nothing interferes, m/s.
+    decision_every_steps : int
+        Ask the monitor every this many control steps.
+    lookahead_min_m, lookahead_max_m : float
+        Clamp of the pure-pursuit look-ahead distance, m.
+    lookahead_gain_s : float
+        Look-ahead grows as ``gain * speed``, s.
+    tracking_tolerance_m : float
+        The robot has caught its ghost within this distance, m.
+    """
+
+    nominal_speed_mps: float = 0.6
+    decision_every_steps: int = 1
+    lookahead_min_m: float = 0.5
+    lookahead_max_m: float = 2.0
+    lookahead_gain_s: float = 1.5
+    tracking_tolerance_m: float = 0.15
+
+    def __post_init__(self) -> None:
+        _positive(
+            "planner",
+            nominal_speed_mps=self.nominal_speed_mps,
+            lookahead_min_m=self.lookahead_min_m,
+            lookahead_max_m=self.lookahead_max_m,
+            lookahead_gain_s=self.lookahead_gain_s,
+            tracking_tolerance_m=self.tracking_tolerance_m,
+        )
+        if self.decision_every_steps < 1:
+            raise ConfigError(
+                f"planner.decision_every_steps must be >= 1, got {self.decision_every_steps}"
+            )
+        if self.lookahead_min_m > self.lookahead_max_m:
+            raise ConfigError(
+                "planner.lookahead_min_m must not exceed planner.lookahead_max_m, got "
+                f"{self.lookahead_min_m} > {self.lookahead_max_m}"
+            )
+
+
+ConfigT = TypeVar("ConfigT")
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def _convert(value: Any, tp: Any, key: str, where: str) -> Any:
+    """Check ``value`` against the annotation ``tp`` and convert lists to tuples."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        errors = []
+        for option in args:
+            if option is type(None):
+                continue
+            try:
+                return _convert(value, option, key, where)
+            except ConfigError as error:
+                errors.append(str(error))
+        raise ConfigError(
+            f"{where}: key {key!r}: expected {' or '.join(_type_name(a) for a in args)}, "
+            f"got {type(value).__name__} {value!r}"
+        )
+    if origin is Literal:
+        if value not in args:
+            raise ConfigError(f"{where}: key {key!r}: expected one of {list(args)}, got {value!r}")
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected a list, got {type(value).__name__} {value!r}"
+            )
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert(v, args[0], f"{key}[{i}]", where) for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected a list of {len(args)} values, got {len(value)}"
+            )
+        pairs = enumerate(zip(value, args, strict=True))
+        return tuple(_convert(v, a, f"{key}[{i}]", where) for i, (v, a) in pairs)
+    if dataclasses.is_dataclass(tp) and isinstance(tp, type):
+        if not isinstance(value, Mapping):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected a table, got {type(value).__name__} {value!r}"
+            )
+        return _build(tp, value, where, prefix=f"{key}.")
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected a number, got {type(value).__name__} {value!r}"
+            )
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected an integer, got {type(value).__name__} {value!r}"
+            )
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected true or false, got {type(value).__name__} "
+                f"{value!r}"
+            )
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(
+                f"{where}: key {key!r}: expected a string, got {type(value).__name__} {value!r}"
+            )
+        return value
+    if tp is Any:
+        return value
+    raise TypeError(f"unsupported annotation {tp!r} for key {key!r}")  # a bug, not bad input
+
+
+def _build(cls: type[ConfigT], mapping: Mapping[str, Any], where: str, prefix: str = "") -> ConfigT:
+    if not dataclasses.is_dataclass(cls):
+        raise TypeError(f"{cls!r} is not a dataclass")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = [k for k in mapping if k not in fields]
+    if unknown:
+        known = ", ".join(sorted(fields))
+        raise ConfigError(f"{where}: unknown key {prefix}{unknown[0]!r} (known keys: {known})")
+    kwargs = {
+        name: _convert(value, hints[name], f"{prefix}{name}", where)
+        for name, value in mapping.items()
+    }
+    try:
+        return cls(**kwargs)
+    except ConfigError as error:
+        raise ConfigError(f"{where}: {error}") from None
+    except InterpnavError as error:
+        raise ConfigError(f"{where}: {error}") from None
+
+
+def from_mapping(
+    cls: type[ConfigT], mapping: Mapping[str, Any], *, source: str = "<config>"
+) -> ConfigT:
+    """Build the dataclass ``cls`` from a nested mapping.
+
+    Parameters
+    ----------
+    cls : dataclass type
+        The configuration class to build.
+    mapping : mapping
+        Keys are field names; nested dataclass fields take nested tables.
+    source : str
+        Where the mapping came from (a file name), for error messages.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown key, a value of the wrong type or out of range.
+    """
+    return _build(cls, mapping, source)
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file, with a :class:`ConfigError` naming the file and line when malformed."""
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigError(f"{path}: not valid TOML: {error}") from None
+
+
+def load_toml(cls: type[ConfigT], path: str | Path) -> ConfigT:
+    """Load the dataclass ``cls`` from a TOML file; see :func:`from_mapping`."""
+    return from_mapping(cls, read_toml(path), source=str(path))
+
+
+def replace(config: ConfigT, **changes: Any) -> ConfigT:
+    """A copy of a frozen configuration with some fields changed (validated again)."""
+    return dataclasses.replace(config, **changes)  # type: ignore[type-var]
+
+
+__all__ = [
+    "ConfigError",
+    "DatasetConfig",
+    "HumanConfig",
+    "MonitorConfig",
+    "PlannerConfig",
+    "RobotConfig",
+    "WorldConfig",
+    "from_mapping",
+    "load_toml",
+    "read_toml",
+    "replace",
+]
