@@ -427,7 +427,7 @@ def _build(cls: type[ConfigT], mapping: Mapping[str, Any], where: str, prefix: s
     unknown = [k for k in mapping if k not in fields]
     if unknown:
         known = ", ".join(sorted(fields))
-        raise ConfigError(f"{where}: unknown key {prefix}{unknown[0]!r} (known keys: {known})")
+        raise ConfigError(f"{where}: unknown key '{prefix}{unknown[0]}' (known keys: {known})")
     kwargs = {
         name: _convert(value, hints[name], f"{prefix}{name}", where)
         for name, value in mapping.items()
