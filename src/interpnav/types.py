@@ -419,3 +419,114 @@ class TrainingGrid:
     def commands(self) -> list[tuple[float, float]]:
         """Every (velocity, lane) pair, velocity-major."""
         return [(v, lane) for v in self.velocities for lane in self.lanes]
+
+
+@dataclass(frozen=True)
+class InterferenceEvent:
+    """The robot came closer than ``delta_th`` to a person (one entry into the threshold).
+
+    Parameters
+    ----------
+    human_id : int
+        The person.
+    step : int
+        Index of the recorded row (step) at which the robot is first inside the threshold.
+    time_s : float
+        Time of that step, s.
+    distance_m : float
+        Centre-to-centre robot-human distance at that step, m.
+    """
+
+    human_id: int
+    step: int
+    time_s: float
+    distance_m: float
+
+
+@dataclass(frozen=True, eq=False)
+class EpisodeRecord:
+    """Everything that happened in one simulated episode, one row per step.
+
+    Row 0 is the state at reset; row ``k`` the state after ``k`` steps.
+
+    Parameters
+    ----------
+    dt_s : float
+        Step of the simulation, s.
+    delta_th_m : float
+        Interference threshold of the episode, m.
+    times : array of shape (T,)
+        Time of every row, s.
+    robot_position : array of shape (T, 2)
+        Robot positions, world frame, m.
+    robot_heading : array of shape (T,)
+        Robot body headings, rad.
+    robot_velocity : array of shape (T, 2)
+        Robot velocities, world frame, m/s.
+    human_ids : array of shape (H,), int64
+        Identifier of every person of the scene, in the column order of the human arrays.
+    human_position : array of shape (T, H, 2)
+        True positions of the people, m; NaN while a person is not in the scene.
+    human_velocity : array of shape (T, H, 2)
+        True velocities of the people, m/s; NaN while a person is not in the scene.
+    intended_position : array of shape (T, H, 2)
+        Positions of the people in the robot-free shadow world, the intended paths ``q*_h``, m;
+        NaN while the shadow person is not in the scene or no shadow was simulated.
+    events : tuple of InterferenceEvent
+        Every interference event, in time order.
+    robot_goal : array of shape (2,)
+        The robot's goal, m.
+    reached_goal : bool
+        The robot ended within its goal tolerance.
+    terminated, truncated : bool
+        The episode ended at the goal, or at the time limit.
+    """
+
+    dt_s: float
+    delta_th_m: float
+    times: FloatArray
+    robot_position: FloatArray
+    robot_heading: FloatArray
+    robot_velocity: FloatArray
+    human_ids: IntArray
+    human_position: FloatArray
+    human_velocity: FloatArray
+    intended_position: FloatArray
+    events: tuple[InterferenceEvent, ...]
+    robot_goal: FloatArray
+    reached_goal: bool
+    terminated: bool
+    truncated: bool
+
+    def __post_init__(self) -> None:
+        _check_finite("episode dt_s", self.dt_s)
+        _check_finite("episode delta_th_m", self.delta_th_m)
+        times = np.asarray(self.times, dtype=np.float64).reshape(-1)
+        n_rows = times.shape[0]
+        human_ids = np.asarray(self.human_ids, dtype=np.int64).reshape(-1)
+        n_humans = human_ids.shape[0]
+        expected = {
+            "robot_position": (n_rows, 2),
+            "robot_heading": (n_rows,),
+            "robot_velocity": (n_rows, 2),
+            "human_position": (n_rows, n_humans, 2),
+            "human_velocity": (n_rows, n_humans, 2),
+            "intended_position": (n_rows, n_humans, 2),
+        }
+        for name, shape in expected.items():
+            array = np.asarray(getattr(self, name), dtype=np.float64)
+            if array.shape != shape:
+                raise InterpnavError(
+                    f"episode {name} must have shape {shape} (T={n_rows}, H={n_humans}), "
+                    f"got {array.shape}"
+                )
+            object.__setattr__(self, name, array)
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "human_ids", human_ids)
+        object.__setattr__(self, "robot_goal", _as_point(self.robot_goal, "episode robot_goal"))
+        object.__setattr__(self, "events", tuple(self.events))
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps taken (rows minus the reset row)."""
+        return int(self.times.shape[0]) - 1
