@@ -1,0 +1,64 @@
+"""The interpretable interference monitor (paper Sec. IV-B to IV-F).
+
+Pure: numpy, scipy and scikit-learn only, plus :mod:`interpnav.types` and
+:mod:`interpnav.config`. :class:`InterferenceMonitor` predicts, explains and corrects
+interference with local decision trees; the value types it returns serialize to JSON and
+render as the paper prints them.
+"""
+
+from interpnav.monitor.attributes import (
+    attributes_batch,
+    compute_attributes,
+    finite_difference_velocity,
+    heading_of,
+    nearest_lane,
+    wrap_degrees,
+)
+from interpnav.monitor.correction import (
+    CandidateLeaf,
+    LeafStats,
+    command_change,
+    grid_target,
+    rank_candidates,
+    score_leaf,
+)
+from interpnav.monitor.monitor import (
+    TARGET_LOCAL_SIZE,
+    Correction,
+    Decision,
+    InterferenceMonitor,
+    MonitorError,
+    Prediction,
+    WhatIfOption,
+)
+from interpnav.monitor.neighbourhood import AttributeScaler, BufferedIndex
+from interpnav.monitor.rules import Condition, Rule
+from interpnav.monitor.validation import in_convex_hull, outside_bounds
+
+__all__ = [
+    "TARGET_LOCAL_SIZE",
+    "AttributeScaler",
+    "BufferedIndex",
+    "CandidateLeaf",
+    "Condition",
+    "Correction",
+    "Decision",
+    "InterferenceMonitor",
+    "LeafStats",
+    "MonitorError",
+    "Prediction",
+    "Rule",
+    "WhatIfOption",
+    "attributes_batch",
+    "command_change",
+    "compute_attributes",
+    "finite_difference_velocity",
+    "grid_target",
+    "heading_of",
+    "in_convex_hull",
+    "nearest_lane",
+    "outside_bounds",
+    "rank_candidates",
+    "score_leaf",
+    "wrap_degrees",
+]

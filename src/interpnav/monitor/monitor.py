@@ -1,0 +1,1024 @@
+"""The interference monitor: local trees, explanation, correction (paper Sec. IV-B to IV-F).
+
+One decision (DESIGN.md section 2): attributes of every human within sensing range -> the local
+set of each (samples within ``delta`` in normalized space, or the nearest ``min_local_size``)
+-> a local CART tree on the raw attributes -> prediction, explanation, counterfactuals; when any
+prediction is interfering, the correction tree on ``(v_r, lane)`` over the weighted union of the
+humans' correction sets picks the best non-interfering leaf and its grid command; with no such
+leaf, a command absent from the correction data (exploration), and with none left, a fail-safe.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal, Self
+
+import numpy as np
+from sklearn.tree import DecisionTreeClassifier
+
+from interpnav.config import MonitorConfig
+from interpnav.monitor.attributes import attributes_batch, compute_attributes, nearest_lane
+from interpnav.monitor.correction import (
+    CandidateLeaf,
+    LeafStats,
+    make_candidate,
+    rank_candidates,
+    weights_per_owner,
+)
+from interpnav.monitor.neighbourhood import AttributeScaler, BufferedIndex, data_driven_delta
+from interpnav.monitor.rules import (
+    Rule,
+    TreeArrays,
+    class_label,
+    leaf_path,
+    leaf_rule,
+    leaves_of,
+    render_disjunction,
+)
+from interpnav.monitor.validation import outside_bounds
+from interpnav.types import (
+    ATTRIBUTE_INDEX,
+    ATTRIBUTE_NAMES,
+    N_ATTRIBUTES,
+    ROBOT_ATTRIBUTES,
+    BoolArray,
+    FloatArray,
+    IntArray,
+    InterpnavError,
+    LaneFrame,
+    RobotState,
+    SampleBatch,
+    TrackedHuman,
+    TrainingGrid,
+)
+
+__all__ = [
+    "Correction",
+    "Decision",
+    "InterferenceMonitor",
+    "MonitorError",
+    "Prediction",
+    "WhatIfOption",
+]
+
+Action = Literal["nominal", "correct", "explore", "failsafe"]
+
+#: The data-driven ``delta`` makes a typical sample's ball hold about this many samples.
+TARGET_LOCAL_SIZE = 300
+#: Samples probed to measure the data-driven ``delta``.
+_DELTA_PROBES = 200
+#: More distinct values than this in 'generated' samples means there is no grid to infer.
+_MAX_GRID_VALUES = 50
+_V_R = ATTRIBUTE_INDEX["v_r"]
+_LANE = ATTRIBUTE_INDEX["lane"]
+_ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
+
+
+class MonitorError(InterpnavError):
+    """Bad input to the monitor, or a monitor used before ``fit``."""
+
+
+def _check_attributes(values: object, what: str) -> FloatArray:
+    """Attributes as an (n, 8) float array; a clear error for a wrong shape or a non-finite."""
+    try:
+        array = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise MonitorError(f"{what}: attributes must be numbers ({exc})") from None
+    if array.ndim == 1:
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != N_ATTRIBUTES:
+        raise MonitorError(
+            f"{what}: attributes must have {N_ATTRIBUTES} values "
+            f"({', '.join(ATTRIBUTE_NAMES)}) per row, got shape {array.shape}"
+        )
+    finite = np.isfinite(array)
+    if not np.all(finite):
+        row, column = (int(i) for i in np.argwhere(~finite)[0])
+        raise MonitorError(
+            f"{what}: attribute {ATTRIBUTE_NAMES[column]!r} of row {row} is {array[row, column]}"
+        )
+    return array
+
+
+def _fit_tree(
+    x: FloatArray,
+    y: BoolArray,
+    *,
+    max_depth: int | None,
+    min_samples_leaf: int,
+    seed: int,
+    sample_weight: FloatArray | None = None,
+) -> DecisionTreeClassifier:
+    """A Gini CART tree; callers guarantee both classes are present."""
+    tree = DecisionTreeClassifier(
+        criterion="gini", max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
+    )
+    tree.fit(x, y, sample_weight=sample_weight)
+    return tree
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    """The local tree's verdict on one (human, robot) pair, and why.
+
+    Parameters
+    ----------
+    human_id : int or None
+        The track this is about (None for :meth:`InterferenceMonitor.predict` rows).
+    attributes : tuple of 8 floats
+        The observation, units of :data:`~interpnav.types.ATTRIBUTE_UNITS`.
+    interfering : bool
+        The prediction.
+    probability : float
+        Interfering fraction of the local samples in the observation's leaf.
+    explanation : Rule
+        The observation's leaf box (root-to-leaf conditions, one interval per attribute).
+    counterfactuals : tuple of Rule
+        The boxes of every leaf of the opposite class.
+    local_set_size : int
+        Samples the local tree was fitted on.
+    local_set_expanded : bool
+        Fewer than ``min_local_size`` samples lay within ``delta``; the nearest were taken.
+    one_class : bool
+        The local set held one class only, so no tree was fitted.
+    leaf_id : int
+        Node id of the observation's leaf (0 without a tree).
+    decision_path : tuple of int
+        Node ids from the root to the leaf (drawn bold in figures).
+    tree : DecisionTreeClassifier or None
+        The fitted local tree (not serialized).
+    local_set : array of shape (local_set_size, 8)
+        The local samples' attributes (not serialized; for Case 2 checks and figures).
+    local_labels : bool array of shape (local_set_size,)
+        Their labels (not serialized).
+    """
+
+    human_id: int | None
+    attributes: tuple[float, ...]
+    interfering: bool
+    probability: float
+    explanation: Rule
+    counterfactuals: tuple[Rule, ...]
+    local_set_size: int
+    local_set_expanded: bool
+    one_class: bool
+    leaf_id: int
+    decision_path: tuple[int, ...]
+    tree: DecisionTreeClassifier | None = field(default=None, repr=False)
+    local_set: FloatArray = field(default_factory=lambda: np.zeros((0, N_ATTRIBUTES)), repr=False)
+    local_labels: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool), repr=False)
+
+    def render(self) -> str:
+        """``Interfering because: {...}`` and ``Not interfering when: {...} or {...}``."""
+        return (
+            f"{class_label(self.interfering)} because: {self.explanation.render()}\n"
+            f"{class_label(not self.interfering)} when: {render_disjunction(self.counterfactuals)}"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the tree and the local set are left out)."""
+        return {
+            "human_id": self.human_id,
+            "attributes": dict(zip(ATTRIBUTE_NAMES, self.attributes, strict=True)),
+            "interfering": self.interfering,
+            "probability": self.probability,
+            "explanation": self.explanation.to_dict(),
+            "counterfactuals": [r.to_dict() for r in self.counterfactuals],
+            "local_set_size": self.local_set_size,
+            "local_set_expanded": self.local_set_expanded,
+            "one_class": self.one_class,
+            "leaf_id": self.leaf_id,
+            "decision_path": list(self.decision_path),
+            "text": self.render(),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Correction:
+    """The correction tree and what it offers.
+
+    Parameters
+    ----------
+    criterion : {"node-risk", "laplace"}
+        How leaves were scored.
+    human_ids : tuple of int
+        The humans whose correction sets were pooled.
+    correction_set_sizes : tuple of int
+        ``|S_c,i|`` of each, aligned with ``human_ids``.
+    human_weights : tuple of float
+        Total sample weight of each human in the tree (all equal to 1 by construction).
+    candidates : tuple of CandidateLeaf
+        Every non-interfering leaf, best first; leaves without a grid command last.
+    chosen : CandidateLeaf or None
+        The best candidate with a grid command, if any.
+    decision_path : tuple of int
+        Root-to-leaf node ids of the chosen leaf (empty when none).
+    tree : DecisionTreeClassifier or None
+        The fitted correction tree (None when the pooled data held one class; not serialized).
+    """
+
+    criterion: str
+    human_ids: tuple[int, ...]
+    correction_set_sizes: tuple[int, ...]
+    human_weights: tuple[float, ...]
+    candidates: tuple[CandidateLeaf, ...]
+    chosen: CandidateLeaf | None
+    decision_path: tuple[int, ...]
+    tree: DecisionTreeClassifier | None = field(default=None, repr=False)
+
+    def render(self) -> str:
+        """``Not interfering when: {v_r <= 0.25, lane <= 0.5} or {...}``."""
+        return f"Not interfering when: {render_disjunction([c.rule for c in self.candidates])}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (the tree is left out)."""
+        return {
+            "criterion": self.criterion,
+            "human_ids": list(self.human_ids),
+            "correction_set_sizes": list(self.correction_set_sizes),
+            "human_weights": list(self.human_weights),
+            "candidates": [c.to_dict() for c in self.candidates],
+            "chosen": self.chosen.to_dict() if self.chosen is not None else None,
+            "decision_path": list(self.decision_path),
+            "text": self.render(),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class WhatIfOption:
+    """One candidate command of the what-if correction, judged against every human.
+
+    Parameters
+    ----------
+    command : tuple of (float, float)
+        (velocity m/s, lane m).
+    admissible : bool
+        Every human is predicted non-interfering.
+    cost : float
+        Velocity deficit + lane offset + change from the current command (see the monitor).
+    predictions : tuple of Prediction
+        Each human's prediction had the robot been in that lane at that speed.
+    """
+
+    command: tuple[float, float]
+    admissible: bool
+    cost: float
+    predictions: tuple[Prediction, ...]
+
+    def render(self) -> str:
+        """Why the option is (not) admissible, one rule per human."""
+        v, lane = self.command
+        head = f"v_r = {v:g} m/s, lane = {lane:g} m: "
+        if self.admissible:
+            reasons = [
+                f"human {p.human_id} not interfering because {p.explanation.render()}"
+                for p in self.predictions
+            ]
+            return head + "admissible (" + "; ".join(reasons) + ")"
+        reasons = [
+            f"human {p.human_id} interfering because {p.explanation.render()}"
+            for p in self.predictions
+            if p.interfering
+        ]
+        return head + "rejected (" + "; ".join(reasons) + ")"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "command": list(self.command),
+            "admissible": self.admissible,
+            "cost": self.cost,
+            "predictions": [p.to_dict() for p in self.predictions],
+            "text": self.render(),
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class Decision:
+    """What the monitor says about one instant.
+
+    Parameters
+    ----------
+    action : {"nominal", "correct", "explore", "failsafe"}
+        Keep the current command; apply a correction; try an unexplored command; fail safe.
+    command : tuple of (float, float) or None
+        Target (velocity m/s, lane m); None for ``nominal``.
+    current_command : tuple of (float, float)
+        The command the decision was made against, (m/s, m).
+    predictions : tuple of Prediction
+        One per human within sensing range, in the order given.
+    correction : Correction or None
+        The correction tree's result (``correction="tree"``, any prediction interfering).
+    whatif : tuple of WhatIfOption
+        Every what-if option, best first (``correction="whatif"``, any prediction interfering).
+    reactive_avoidance : bool
+        The fail-safe asks for reactive obstacle avoidance.
+    reason : str
+        One sentence saying why this action.
+    timings_ms : dict of str to float
+        Wall time of each stage (neighbourhood, local_trees, correction, total), ms.
+    """
+
+    action: Action
+    command: tuple[float, float] | None
+    current_command: tuple[float, float]
+    predictions: tuple[Prediction, ...]
+    correction: Correction | None
+    whatif: tuple[WhatIfOption, ...]
+    reactive_avoidance: bool
+    reason: str
+    timings_ms: dict[str, float]
+
+    @property
+    def any_interfering(self) -> bool:
+        """Whether any prediction is interfering."""
+        return any(p.interfering for p in self.predictions)
+
+    def render(self) -> str:
+        """The decision as text: each human's explanation, then the action and its rule."""
+        lines: list[str] = []
+        for p in self.predictions:
+            lines.append(f"human {p.human_id}:")
+            lines.extend("  " + line for line in p.render().splitlines())
+        if self.correction is not None:
+            lines.append("correction: " + self.correction.render())
+        for option in self.whatif:
+            lines.append("what-if: " + option.render())
+        lines.append(f"action: {self.action} — {self.reason}")
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "action": self.action,
+            "command": list(self.command) if self.command is not None else None,
+            "current_command": list(self.current_command),
+            "predictions": [p.to_dict() for p in self.predictions],
+            "correction": self.correction.to_dict() if self.correction is not None else None,
+            "whatif": [o.to_dict() for o in self.whatif],
+            "reactive_avoidance": self.reactive_avoidance,
+            "reason": self.reason,
+            "timings_ms": dict(self.timings_ms),
+        }
+
+
+def _infer_grid(samples: SampleBatch) -> TrainingGrid:
+    generated = samples.source == "generated"
+    base = samples.attributes[generated] if np.any(generated) else samples.attributes
+    velocities = np.unique(base[:, _V_R])
+    lanes = np.unique(base[:, _LANE])
+    for name, values in (("v_r", velocities), ("lane", lanes)):
+        if values.size > _MAX_GRID_VALUES:
+            raise MonitorError(
+                f"cannot infer the training grid: the samples have {values.size} distinct "
+                f"{name} values; pass grid=TrainingGrid(...) to fit"
+            )
+    try:
+        return TrainingGrid(
+            velocities=tuple(float(v) for v in velocities), lanes=tuple(float(x) for x in lanes)
+        )
+    except InterpnavError as exc:
+        raise MonitorError(f"cannot infer the training grid from the samples: {exc}") from None
+
+
+class InterferenceMonitor:
+    """Predicts, explains and corrects interference with local decision trees.
+
+    Parameters
+    ----------
+    delta : float or None
+        Neighbourhood radius in normalized attribute space (dimensionless). None: at fit, the
+        median over 200 probe samples of the distance to their 300th nearest sample, so a
+        typical observation's ball holds about 300 samples.
+    min_local_size : int
+        When fewer samples lie within ``delta``, the nearest ``min_local_size`` are taken.
+    max_depth : int or None
+        Depth limit of the local and correction trees.
+    min_samples_leaf : int
+        Minimum samples per leaf of the local and correction trees.
+    criterion : {"node-risk", "laplace"}
+        How the correction tree ranks its non-interfering leaves (see
+        :mod:`interpnav.monitor.correction`).
+    correction : {"tree", "whatif"}
+        The paper's correction tree, or the what-if search over the grid.
+    exploration : bool
+        With no non-interfering leaf, try a grid command absent from the correction data.
+    failsafe_speed_mps : float
+        Speed of the fail-safe order, m/s.
+    sensing_range_m : float
+        Humans farther than this from the robot are ignored, m.
+    random_state : int, Generator or None
+        Seeds the tree seeds, the ``delta`` probes and the exploration draws.
+    """
+
+    def __init__(
+        self,
+        *,
+        delta: float | None = None,
+        min_local_size: int = 50,
+        max_depth: int | None = 6,
+        min_samples_leaf: int = 1,
+        criterion: Literal["node-risk", "laplace"] = "node-risk",
+        correction: Literal["tree", "whatif"] = "tree",
+        exploration: bool = True,
+        failsafe_speed_mps: float = 0.1,
+        sensing_range_m: float = 5.0,
+        random_state: int | np.random.Generator | None = None,
+    ) -> None:
+        self.delta = delta
+        self.min_local_size = min_local_size
+        self.max_depth = max_depth
+        self.min_samples_leaf = min_samples_leaf
+        self.criterion = criterion
+        self.correction = correction
+        self.exploration = exploration
+        self.failsafe_speed_mps = failsafe_speed_mps
+        self.sensing_range_m = sensing_range_m
+        self.random_state = random_state
+
+    @classmethod
+    def from_config(
+        cls,
+        config: MonitorConfig,
+        *,
+        sensing_range_m: float = 5.0,
+        random_state: int | np.random.Generator | None = None,
+    ) -> InterferenceMonitor:
+        """A monitor with the parameters of a :class:`~interpnav.config.MonitorConfig`."""
+        return cls(
+            delta=config.delta,
+            min_local_size=config.min_local_size,
+            max_depth=config.max_depth,
+            min_samples_leaf=config.min_samples_leaf,
+            criterion=config.criterion,
+            correction=config.correction,
+            exploration=config.exploration,
+            failsafe_speed_mps=config.failsafe_speed_mps,
+            sensing_range_m=sensing_range_m,
+            random_state=random_state,
+        )
+
+    # ------------------------------------------------------------------ fitting and data
+
+    def _validate_parameters(self) -> None:
+        if self.delta is not None and not (math.isfinite(self.delta) and self.delta > 0):
+            raise MonitorError(f"delta must be a positive number or None, got {self.delta}")
+        if self.min_local_size < 1:
+            raise MonitorError(f"min_local_size must be >= 1, got {self.min_local_size}")
+        if self.max_depth is not None and self.max_depth < 1:
+            raise MonitorError(f"max_depth must be >= 1 or None, got {self.max_depth}")
+        if self.min_samples_leaf < 1:
+            raise MonitorError(f"min_samples_leaf must be >= 1, got {self.min_samples_leaf}")
+        if self.criterion not in ("node-risk", "laplace"):
+            raise MonitorError(f"criterion must be 'node-risk' or 'laplace', got {self.criterion}")
+        if self.correction not in ("tree", "whatif"):
+            raise MonitorError(f"correction must be 'tree' or 'whatif', got {self.correction}")
+        if not (math.isfinite(self.failsafe_speed_mps) and self.failsafe_speed_mps >= 0):
+            raise MonitorError(f"failsafe_speed_mps must be >= 0, got {self.failsafe_speed_mps}")
+        if not (math.isfinite(self.sensing_range_m) and self.sensing_range_m > 0):
+            raise MonitorError(f"sensing_range_m must be > 0, got {self.sensing_range_m}")
+
+    def fit(self, samples: SampleBatch, grid: TrainingGrid | None = None) -> Self:
+        """Learn the scales, index the samples and fix ``delta``.
+
+        Parameters
+        ----------
+        samples : SampleBatch
+            The global dataset, n >= 1 samples.
+        grid : TrainingGrid, optional
+            The training commands; by default the distinct ``v_r`` and ``lane`` values of the
+            'generated' samples (of all samples when none is 'generated').
+
+        Returns
+        -------
+        self
+        """
+        self._validate_parameters()
+        if not isinstance(samples, SampleBatch):
+            raise MonitorError(f"fit expects a SampleBatch, got {type(samples).__name__}")
+        if len(samples) == 0:
+            raise MonitorError("cannot fit the monitor on an empty dataset")
+        self.grid_ = grid if grid is not None else _infer_grid(samples)
+        self._rng_ = np.random.default_rng(self.random_state)
+        self.tree_seed_ = int(self._rng_.integers(0, 2**31 - 1))
+        self._attributes = np.array(samples.attributes, dtype=np.float64)
+        self._labels = np.array(samples.interfering, dtype=np.bool_)
+        self.n_samples_ = len(samples)
+        self.scaler_ = AttributeScaler.fit(samples.attributes)
+        full = self.scaler_.embed(samples.attributes)
+        self.index_ = BufferedIndex(full)
+        self.human_index_ = BufferedIndex(self.scaler_.embed(samples.attributes, human_only=True))
+        self.delta_ = (
+            float(self.delta)
+            if self.delta is not None
+            else data_driven_delta(
+                self.index_,
+                full,
+                target_size=TARGET_LOCAL_SIZE,
+                n_probes=_DELTA_PROBES,
+                rng=self._rng_,
+            )
+        )
+        return self
+
+    @property
+    def attributes_(self) -> FloatArray:
+        """Every sample's attributes, shape (n_samples_, 8)."""
+        return self._attributes[: self.n_samples_]
+
+    @property
+    def interfering_(self) -> BoolArray:
+        """Every sample's label, shape (n_samples_,)."""
+        return self._labels[: self.n_samples_]
+
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "index_"):
+            raise MonitorError("the InterferenceMonitor is not fitted; call fit(samples) first")
+
+    def add_samples(self, samples: SampleBatch) -> None:
+        """Grow the in-memory dataset and both indices (no full rebuild per addition).
+
+        Parameters
+        ----------
+        samples : SampleBatch
+            Labelled samples; the scales learned at fit are kept.
+        """
+        self._check_fitted()
+        if not isinstance(samples, SampleBatch):
+            raise MonitorError(f"add_samples expects a SampleBatch, got {type(samples).__name__}")
+        m = len(samples)
+        if m == 0:
+            return
+        needed = self.n_samples_ + m
+        if needed > self._attributes.shape[0]:
+            # Doubling keeps a run of single additions linear in total copying.
+            capacity = max(needed, 2 * self._attributes.shape[0])
+            grown = np.empty((capacity, N_ATTRIBUTES))
+            grown[: self.n_samples_] = self.attributes_
+            labels = np.zeros(capacity, dtype=np.bool_)
+            labels[: self.n_samples_] = self.interfering_
+            self._attributes, self._labels = grown, labels
+        self._attributes[self.n_samples_ : needed] = samples.attributes
+        self._labels[self.n_samples_ : needed] = samples.interfering
+        self.n_samples_ = needed
+        self.index_.add(self.scaler_.embed(samples.attributes))
+        self.human_index_.add(self.scaler_.embed(samples.attributes, human_only=True))
+
+    def record_violation(
+        self, attributes: FloatArray, *, human_id: int, time: float
+    ) -> SampleBatch:
+        """Case 1: the threshold was violated; add the recorded attributes as interfering.
+
+        Parameters
+        ----------
+        attributes : array of shape (n, 8) or (8,)
+            The attributes recorded before the violation.
+        human_id : int
+            The person it happened with.
+        time : float
+            Time of the violation, s.
+
+        Returns
+        -------
+        SampleBatch
+            The samples added (source 'threshold_violation'); the caller persists them.
+        """
+        rows = _check_attributes(attributes, "record_violation")
+        batch = SampleBatch.from_attributes(
+            rows,
+            np.ones(rows.shape[0], dtype=bool),
+            source="threshold_violation",
+            human_id=human_id,
+            time=time,
+        )
+        self.add_samples(batch)
+        return batch
+
+    def out_of_bounds(self, attributes: FloatArray, local_set: FloatArray) -> bool:
+        """Case 2: whether an observation lies outside the per-attribute min/max of a local set.
+
+        This equals the min/max over the local set's convex-hull vertices (paper Eq. 9).
+
+        Parameters
+        ----------
+        attributes : array of shape (8,)
+        local_set : array of shape (m, 8), m >= 1
+
+        Returns
+        -------
+        bool
+        """
+        point = _check_attributes(attributes, "out_of_bounds observation")
+        if point.shape[0] != 1:
+            raise MonitorError(f"out_of_bounds takes one observation, got {point.shape[0]}")
+        local = _check_attributes(local_set, "out_of_bounds local set")
+        return outside_bounds(point[0], local)
+
+    # ------------------------------------------------------------------ prediction
+
+    def _local_indices(self, row: FloatArray) -> tuple[IntArray, bool]:
+        point = self.scaler_.embed(row[None, :])[0]
+        inside = self.index_.ball(point, self.delta_)
+        if inside.size >= self.min_local_size:
+            return inside, False
+        return self.index_.nearest(point, self.min_local_size), True
+
+    def _predict_row(
+        self, row: FloatArray, human_id: int | None, timings: dict[str, float] | None = None
+    ) -> Prediction:
+        started = _time.perf_counter()
+        indices, expanded = self._local_indices(row)
+        if timings is not None:
+            timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
+        x = self.attributes_[indices]
+        y = self.interfering_[indices]
+        attributes = tuple(float(v) for v in row)
+        n_interfering = int(np.count_nonzero(y))
+        if n_interfering in (0, y.size):
+            interfering = n_interfering > 0
+            return Prediction(
+                human_id=human_id,
+                attributes=attributes,
+                interfering=interfering,
+                probability=1.0 if interfering else 0.0,
+                explanation=Rule(
+                    conditions=(),
+                    interfering=interfering,
+                    leaf_id=0,
+                    n_samples=int(y.size),
+                    note=f"all {y.size} local samples are {class_label(interfering).lower()}",
+                ),
+                counterfactuals=(),
+                local_set_size=int(y.size),
+                local_set_expanded=expanded,
+                one_class=True,
+                leaf_id=0,
+                decision_path=(0,),
+                local_set=x,
+                local_labels=y,
+            )
+        tree = _fit_tree(
+            x,
+            y,
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            seed=self.tree_seed_,
+        )
+        arrays = TreeArrays.from_estimator(tree)
+        path = leaf_path(arrays, row)
+        leaf = path[-1]
+        explanation = leaf_rule(arrays, path, ATTRIBUTE_NAMES)
+        interfering = explanation.interfering
+        true_column = int(np.flatnonzero(tree.classes_)[0])
+        value = tree.tree_.value[leaf, 0, :]
+        counterfactuals = tuple(
+            leaf_rule(arrays, p, ATTRIBUTE_NAMES)
+            for node, p in leaves_of(arrays).items()
+            if bool(arrays.interfering[node]) != interfering
+        )
+        return Prediction(
+            human_id=human_id,
+            attributes=attributes,
+            interfering=interfering,
+            probability=float(value[true_column] / value.sum()),
+            explanation=explanation,
+            counterfactuals=counterfactuals,
+            local_set_size=int(y.size),
+            local_set_expanded=expanded,
+            one_class=False,
+            leaf_id=int(leaf),
+            decision_path=tuple(path),
+            tree=tree,
+            local_set=x,
+            local_labels=y,
+        )
+
+    def predict(self, attributes: FloatArray) -> list[Prediction]:
+        """Local-tree predictions for attribute rows.
+
+        Parameters
+        ----------
+        attributes : array of shape (n, 8) or (8,)
+            Observations, units of :data:`~interpnav.types.ATTRIBUTE_UNITS`.
+
+        Returns
+        -------
+        list of Prediction
+            One per row, ``human_id`` None.
+        """
+        self._check_fitted()
+        rows = _check_attributes(attributes, "predict")
+        return [self._predict_row(row, None) for row in rows]
+
+    # ------------------------------------------------------------------ correction
+
+    def correction_set(self, attributes: FloatArray) -> tuple[IntArray, bool]:
+        """Dataset indices of the correction set of one observation (human-side locality).
+
+        Parameters
+        ----------
+        attributes : array of shape (8,)
+
+        Returns
+        -------
+        indices : int array of shape (k,)
+            Samples within ``delta`` in the six human-side attributes (any ``v_r``, ``lane``),
+            or the nearest ``min_local_size`` of them when fewer.
+        expanded : bool
+            Whether the nearest were taken.
+        """
+        self._check_fitted()
+        row = _check_attributes(attributes, "correction_set")[0]
+        point = self.scaler_.embed(row[None, :], human_only=True)[0]
+        inside = self.human_index_.ball(point, self.delta_)
+        if inside.size >= self.min_local_size:
+            return inside, False
+        return self.human_index_.nearest(point, self.min_local_size), True
+
+    def correction_training_set(
+        self, observations: FloatArray
+    ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
+        """The weighted union of the correction sets of several humans.
+
+        Parameters
+        ----------
+        observations : array of shape (h, 8)
+            One row per human in range.
+
+        Returns
+        -------
+        x : array of shape (k, 2)
+            ``(v_r, lane)`` of every pooled sample (a sample in two sets appears twice).
+        y : bool array of shape (k,)
+            Labels.
+        weight : array of shape (k,)
+            ``1 / |S_c,i|`` for the samples of human i, so each human's total is 1.
+        owner : int array of shape (k,)
+            Row of ``observations`` each sample was pooled for.
+        """
+        rows = _check_attributes(observations, "correction_training_set")
+        sets = [self.correction_set(row)[0] for row in rows]
+        indices = np.concatenate(sets)
+        owner = np.concatenate([np.full(s.size, i, dtype=np.int64) for i, s in enumerate(sets)])
+        weight = np.concatenate([np.full(s.size, 1.0 / s.size) for s in sets])
+        x = self.attributes_[indices][:, _ROBOT_COLUMNS]
+        return np.ascontiguousarray(x), self.interfering_[indices], weight, owner
+
+    def _correction_tree(
+        self,
+        predictions: Sequence[Prediction],
+        current: tuple[float, float],
+    ) -> tuple[Correction, FloatArray]:
+        observations = np.array([p.attributes for p in predictions])
+        x, y, weight, owner = self.correction_training_set(observations)
+        total = float(weight.sum())
+        robot_names = tuple(ROBOT_ATTRIBUTES)
+        tree: DecisionTreeClassifier | None = None
+        n_interfering = int(np.count_nonzero(y))
+        if n_interfering in (0, y.size):
+            interfering = n_interfering > 0
+            rule = Rule(
+                conditions=(),
+                interfering=interfering,
+                leaf_id=0,
+                n_samples=int(y.size),
+                note=f"all {y.size} correction samples are {class_label(interfering).lower()}",
+            )
+            stats = LeafStats(total, total if interfering else 0.0, total, int(y.size))
+            leaves = [] if interfering else [(rule, stats, [0])]
+        else:
+            tree = _fit_tree(
+                x,
+                y,
+                max_depth=self.max_depth,
+                min_samples_leaf=self.min_samples_leaf,
+                seed=self.tree_seed_,
+                sample_weight=weight,
+            )
+            arrays = TreeArrays.from_estimator(tree)
+            leaf_of_sample = tree.apply(x)
+            n_nodes = arrays.children_left.size
+            leaf_weight = np.bincount(leaf_of_sample, weights=weight, minlength=n_nodes)
+            leaf_int = np.bincount(
+                leaf_of_sample, weights=np.where(y, weight, 0.0), minlength=n_nodes
+            )
+            leaves = []
+            for node, path in leaves_of(arrays).items():
+                if arrays.interfering[node]:
+                    continue
+                stats = LeafStats(
+                    float(leaf_weight[node]), float(leaf_int[node]), total, int(y.size)
+                )
+                leaves.append((leaf_rule(arrays, path, robot_names), stats, path))
+        scored = [
+            (make_candidate(rule, stats, self.criterion, self.grid_, current), path)
+            for rule, stats, path in leaves
+        ]
+        ranked = rank_candidates([c for c, _ in scored])
+        without_target = [c for c, _ in scored if c.target is None]
+        chosen = ranked[0] if ranked else None
+        chosen_path: tuple[int, ...] = ()
+        if chosen is not None:
+            chosen_path = tuple(next(p for c, p in scored if c is chosen))
+        per_human = weights_per_owner(owner, weight, len(predictions))
+        correction = Correction(
+            criterion=self.criterion,
+            human_ids=tuple(p.human_id if p.human_id is not None else -1 for p in predictions),
+            correction_set_sizes=tuple(
+                int(n) for n in np.bincount(owner, minlength=len(predictions))
+            ),
+            human_weights=tuple(float(w) for w in per_human),
+            candidates=tuple(ranked + without_target),
+            chosen=chosen,
+            decision_path=chosen_path,
+            tree=tree,
+        )
+        return correction, x
+
+    def _unexplored_commands(self, x: FloatArray) -> list[tuple[float, float]]:
+        """Grid commands no pooled sample is nearest to, velocity-major order."""
+        velocities = np.asarray(self.grid_.velocities)
+        seen_v = velocities[np.argmin(np.abs(x[:, 0:1] - velocities), axis=1)]
+        seen_lane = nearest_lane(x[:, 1], self.grid_.lanes)
+        seen = set(zip(seen_v.tolist(), seen_lane.tolist(), strict=True))
+        return [c for c in self.grid_.commands() if c not in seen]
+
+    # ------------------------------------------------------------------ what-if
+
+    def _whatif(
+        self,
+        robot: RobotState,
+        humans: Sequence[TrackedHuman],
+        frame: LaneFrame,
+        current: tuple[float, float],
+    ) -> list[WhatIfOption]:
+        """Every grid command (and a stop at the lowest speed), judged for every human."""
+        robot_frame = frame.to_frame(robot.position)
+        heading = frame.angle  # the training runs drive along the start-goal line
+        direction = np.array([math.cos(heading), math.sin(heading)])
+        commands = self.grid_.commands()
+        v_span = (self.grid_.velocities[-1] - self.grid_.velocities[0]) or 1.0
+        lane_span = (self.grid_.lanes[-1] - self.grid_.lanes[0]) or 1.0
+        v_max = self.grid_.velocities[-1]
+        options: list[WhatIfOption] = []
+        for v, lane in commands:
+            position = frame.to_world(np.array([robot_frame[0], lane]))
+            n = len(humans)
+            rows = attributes_batch(
+                np.repeat(position[None, :], n, axis=0),
+                np.repeat((v * direction)[None, :], n, axis=0),
+                np.full(n, heading),
+                np.array([h.position for h in humans]),
+                np.array([h.velocity for h in humans]),
+                self.grid_.lanes,
+                frame,
+            )
+            predictions = tuple(
+                self._predict_row(row, h.human_id) for row, h in zip(rows, humans, strict=True)
+            )
+            cost = (
+                (v_max - v) / v_span
+                + abs(lane) / lane_span
+                + abs(v - current[0]) / v_span
+                + abs(lane - current[1]) / lane_span
+            )
+            options.append(
+                WhatIfOption(
+                    command=(v, lane),
+                    admissible=not any(p.interfering for p in predictions),
+                    cost=cost,
+                    predictions=predictions,
+                )
+            )
+        return sorted(options, key=lambda o: (not o.admissible, round(o.cost, 12), -o.command[0]))
+
+    # ------------------------------------------------------------------ decision
+
+    def current_command_of(
+        self, robot: RobotState, frame: LaneFrame | None = None
+    ) -> tuple[float, float]:
+        """The robot's (speed m/s, lane m): its speed and its offset rounded to a grid lane."""
+        self._check_fitted()
+        frame = frame if frame is not None else LaneFrame()
+        lateral = float(frame.to_frame(robot.position)[1])
+        return robot.speed, float(nearest_lane(lateral, self.grid_.lanes))
+
+    def decide(
+        self,
+        robot: RobotState,
+        humans: Sequence[TrackedHuman],
+        *,
+        frame: LaneFrame | None = None,
+        current_command: tuple[float, float] | None = None,
+    ) -> Decision:
+        """Predict, explain and, if needed, correct at one instant.
+
+        Parameters
+        ----------
+        robot : RobotState
+            The robot (or its ghost).
+        humans : sequence of TrackedHuman
+            Tracked people; those beyond ``sensing_range_m`` are ignored.
+        frame : LaneFrame, optional
+            The start-goal frame; the world frame by default.
+        current_command : tuple of (float, float), optional
+            The command now followed, (m/s, m); by default the robot's speed and lane.
+
+        Returns
+        -------
+        Decision
+        """
+        start = _time.perf_counter()
+        self._check_fitted()
+        if not isinstance(robot, RobotState):
+            raise MonitorError(f"decide expects a RobotState, got {type(robot).__name__}")
+        frame = frame if frame is not None else LaneFrame()
+        if current_command is None:
+            current = self.current_command_of(robot, frame)
+        else:
+            current = (float(current_command[0]), float(current_command[1]))
+            if not all(math.isfinite(c) for c in current):
+                raise MonitorError(f"current_command must be finite, got {current_command}")
+        in_range = [
+            h
+            for h in humans
+            if float(np.hypot(*(h.position - robot.position))) <= self.sensing_range_m
+        ]
+        timings = {"neighbourhood": 0.0, "local_trees": 0.0, "correction": 0.0}
+        predictions: list[Prediction] = []
+        for human in in_range:
+            row = compute_attributes(robot, human, self.grid_.lanes, frame)
+            predictions.append(self._predict_row(row, human.human_id, timings))
+        # The local-tree stage is everything per human but the neighbourhood queries.
+        local_stage_ms = (_time.perf_counter() - start) * 1e3
+        timings["local_trees"] = local_stage_ms - timings["neighbourhood"]
+
+        def finish(
+            action: Action,
+            command: tuple[float, float] | None,
+            reason: str,
+            correction: Correction | None = None,
+            whatif: tuple[WhatIfOption, ...] = (),
+        ) -> Decision:
+            total = (_time.perf_counter() - start) * 1e3
+            timings["correction"] = total - local_stage_ms
+            timings["total"] = total
+            return Decision(
+                action=action,
+                command=command,
+                current_command=current,
+                predictions=tuple(predictions),
+                correction=correction,
+                whatif=whatif,
+                reactive_avoidance=action == "failsafe",
+                reason=reason,
+                timings_ms=timings,
+            )
+
+        if not predictions:
+            return finish("nominal", None, "no human within sensing range")
+        if not any(p.interfering for p in predictions):
+            return finish("nominal", None, "no human is predicted interfering")
+        failsafe = (self.failsafe_speed_mps, current[1])
+        if self.correction == "whatif":
+            options = tuple(self._whatif(robot, in_range, frame, current))
+            if options and options[0].admissible:
+                best = options[0]
+                return finish(
+                    "correct",
+                    best.command,
+                    "the cheapest command every human's local tree predicts non-interfering",
+                    whatif=options,
+                )
+            return finish(
+                "failsafe",
+                failsafe,
+                "no grid command is predicted non-interfering for every human",
+                whatif=options,
+            )
+        correction, pooled = self._correction_tree(predictions, current)
+        if correction.chosen is not None and correction.chosen.target is not None:
+            return finish(
+                "correct",
+                correction.chosen.target,
+                f"best non-interfering leaf of the correction tree ({self.criterion} score "
+                f"{correction.chosen.score:.3g})",
+                correction,
+            )
+        unexplored = self._unexplored_commands(pooled)
+        if self.exploration and unexplored:
+            pick = unexplored[int(self._rng_.integers(len(unexplored)))]
+            return finish(
+                "explore",
+                pick,
+                f"no non-interfering leaf; trying one of {len(unexplored)} grid commands absent "
+                "from the correction data",
+                correction,
+            )
+        why = "no non-interfering leaf and " + (
+            "exploration is off" if not self.exploration else "every grid command was tried"
+        )
+        return finish("failsafe", failsafe, why + "; slow down and avoid reactively", correction)

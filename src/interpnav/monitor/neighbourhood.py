@@ -1,0 +1,187 @@
+"""Normalized attribute space and the neighbourhood index (paper Eq. 3).
+
+Every attribute is divided by a robust scale learned from the dataset: the interquartile range
+divided by 1.349 (the standard deviation of a normal distribution with that IQR), falling back to
+the standard deviation and then to 1 when the data do not vary. ``theta`` is an angle, so it is
+embedded as ``(R cos theta, R sin theta)`` with ``R = (180 / pi) / scale_theta``: the chord
+between two embedded angles is ``2 R sin(|d theta| / 2)``, which equals the angular difference
+divided by the scale for small differences and wraps correctly at +-180 degrees. The full space
+(9 coordinates) indexes all 8 attributes; the human space (7 coordinates) only the six
+human-side ones, for the correction sets (any ``v_r``, any ``lane``). The human coordinates
+are a subset of the full ones, so a ball in the full space projects inside the ball of the same
+radius in the human space: ``S_h`` is contained in ``S_c`` (paper Sec. IV-C).
+
+Samples added at run time go to a small buffer searched by brute force; the KD tree is rebuilt
+only when the buffer outgrows ``max(1024, 1 %`` of the indexed samples), so one addition never
+costs a rebuild.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from interpnav.types import ATTRIBUTE_INDEX, HUMAN_ATTRIBUTES, N_ATTRIBUTES, FloatArray, IntArray
+
+__all__ = [
+    "AttributeScaler",
+    "BufferedIndex",
+    "data_driven_delta",
+]
+
+_THETA = ATTRIBUTE_INDEX["theta"]
+#: Below this the data are taken as not varying in an attribute (unit of the attribute).
+_MIN_SCALE = 1e-9
+
+
+def _robust_scale(values: FloatArray) -> float:
+    q25, q75 = np.percentile(values, [25.0, 75.0])
+    scale = float(q75 - q25) / 1.349
+    if scale <= _MIN_SCALE:
+        scale = float(np.std(values))
+    if scale <= _MIN_SCALE:
+        scale = 1.0
+    return scale
+
+
+@dataclass(frozen=True)
+class AttributeScaler:
+    """Per-attribute scales and the embedding of attributes into normalized space.
+
+    Parameters
+    ----------
+    scale : tuple of 8 floats
+        Scale of each attribute in its own unit (``theta`` in degrees).
+    """
+
+    scale: tuple[float, ...]
+
+    @classmethod
+    def fit(cls, attributes: FloatArray) -> AttributeScaler:
+        """Robust scales of an attribute array of shape (n, 8), n >= 1."""
+        return cls(tuple(_robust_scale(attributes[:, j]) for j in range(N_ATTRIBUTES)))
+
+    def embed(self, attributes: FloatArray, *, human_only: bool = False) -> FloatArray:
+        """Normalized coordinates.
+
+        Parameters
+        ----------
+        attributes : array of shape (n, 8)
+            Raw attributes.
+        human_only : bool
+            Embed only the six human-side attributes.
+
+        Returns
+        -------
+        array of shape (n, 9), or (n, 7) when ``human_only``
+            Dimensionless coordinates; ``theta`` becomes two of them.
+        """
+        names = HUMAN_ATTRIBUTES if human_only else tuple(ATTRIBUTE_INDEX)
+        columns: list[FloatArray] = []
+        for name in names:
+            j = ATTRIBUTE_INDEX[name]
+            if j == _THETA:
+                radius = (180.0 / math.pi) / self.scale[j]
+                angle = np.radians(attributes[:, j])
+                columns.append(radius * np.cos(angle))
+                columns.append(radius * np.sin(angle))
+            else:
+                columns.append(attributes[:, j] / self.scale[j])
+        return np.ascontiguousarray(np.stack(columns, axis=1))
+
+
+class BufferedIndex:
+    """A KD tree over the first samples plus a brute-force buffer of the newest ones.
+
+    Indices returned are positions in insertion order (the tree holds ``0 .. n_tree - 1``, the
+    buffer the rest), so they address the dataset directly. Results are sorted ascending, which
+    keeps the local trees independent of the order scipy happens to return neighbours in.
+
+    Parameters
+    ----------
+    points : array of shape (n, k)
+        Normalized coordinates of the initial samples.
+    """
+
+    def __init__(self, points: FloatArray) -> None:
+        self._tree_points = np.ascontiguousarray(points, dtype=np.float64)
+        self._tree = cKDTree(self._tree_points)
+        self._buffer_points = np.zeros((0, points.shape[1]))
+        self.rebuilds = 0
+
+    def __len__(self) -> int:
+        return int(self._tree_points.shape[0] + self._buffer_points.shape[0])
+
+    @property
+    def n_buffered(self) -> int:
+        """Samples currently outside the KD tree."""
+        return int(self._buffer_points.shape[0])
+
+    def add(self, points: FloatArray) -> None:
+        """Append normalized points of shape (m, k)."""
+        self._buffer_points = np.concatenate([self._buffer_points, points])
+        if self.n_buffered > max(1024, self._tree_points.shape[0] // 100):
+            self._tree_points = np.concatenate([self._tree_points, self._buffer_points])
+            self._buffer_points = np.zeros((0, self._tree_points.shape[1]))
+            self._tree = cKDTree(self._tree_points)
+            self.rebuilds += 1
+
+    def _buffer_distances(self, point: FloatArray) -> FloatArray:
+        diff = self._buffer_points - point
+        return np.asarray(np.sqrt(np.einsum("ij,ij->i", diff, diff)), dtype=np.float64)
+
+    def ball(self, point: FloatArray, radius: float) -> IntArray:
+        """Indices of every sample within ``radius`` of ``point`` (shape (k,))."""
+        inside = np.asarray(self._tree.query_ball_point(point, radius), dtype=np.int64)
+        if self.n_buffered:
+            extra = np.flatnonzero(self._buffer_distances(point) <= radius)
+            inside = np.concatenate([inside, extra + self._tree_points.shape[0]])
+        return np.sort(inside)
+
+    def nearest(self, point: FloatArray, k: int) -> IntArray:
+        """Indices of the ``k`` samples nearest ``point`` (fewer if the index is smaller)."""
+        k = min(k, len(self))
+        n_tree = self._tree_points.shape[0]
+        distance, index = self._tree.query(point, k=min(k, n_tree))
+        distance = np.atleast_1d(np.asarray(distance, dtype=np.float64))
+        index = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        if self.n_buffered:
+            distance = np.concatenate([distance, self._buffer_distances(point)])
+            index = np.concatenate([index, np.arange(self.n_buffered, dtype=np.int64) + n_tree])
+            # Stable sort on (distance, index) keeps the choice among equidistant samples fixed.
+            order = np.lexsort((index, distance))[:k]
+            index = index[order]
+        return np.sort(index[:k])
+
+    def kth_distance(self, points: FloatArray, k: int) -> FloatArray:
+        """Distance from each of ``points`` (shape (m, k_dim)) to its ``k``-th nearest sample."""
+        k = min(k, self._tree_points.shape[0])
+        distance, _ = self._tree.query(points, k=[k])
+        return np.asarray(distance[:, 0], dtype=np.float64)
+
+
+def data_driven_delta(
+    index: BufferedIndex,
+    points: FloatArray,
+    *,
+    target_size: int,
+    n_probes: int,
+    rng: np.random.Generator,
+) -> float:
+    """A radius whose ball around a typical sample holds about ``target_size`` samples.
+
+    The median, over ``n_probes`` samples drawn from ``points`` (shape (n, k)), of the distance
+    to the ``target_size``-th nearest sample (the sample itself included).
+
+    Returns
+    -------
+    float
+        The radius, dimensionless (normalized space); at least 1e-6.
+    """
+    n = points.shape[0]
+    probes = points[rng.choice(n, size=min(n_probes, n), replace=False)]
+    radius = float(np.median(index.kth_distance(probes, target_size)))
+    return max(radius, 1e-6)

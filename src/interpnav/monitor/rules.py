@@ -1,0 +1,259 @@
+"""Rules read off a fitted decision tree: explanations and counterfactuals (paper Sec. IV-B).
+
+A root-to-leaf path of a CART tree is a conjunction of split tests ``x[f] <= t`` (left child)
+and ``x[f] > t`` (right child), scikit-learn's convention. Merging the tests on one attribute
+gives one interval per attribute, so every leaf is an axis-aligned box: a :class:`Rule` made of
+:class:`Condition` values, rendered the way the paper prints them.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from interpnav.types import FloatArray, InterpnavError
+
+__all__ = [
+    "Condition",
+    "Rule",
+    "TreeArrays",
+    "format_number",
+    "leaf_path",
+    "leaf_rule",
+    "leaves_of",
+    "render_disjunction",
+]
+
+
+def format_number(value: float) -> str:
+    """A threshold as the paper prints it: two decimals, trailing zeros dropped."""
+    text = f"{value:.2f}".rstrip("0").rstrip(".")
+    return "0" if text in ("-0", "") else text
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One attribute confined to an interval.
+
+    Parameters
+    ----------
+    attribute : str
+        Attribute name (one of :data:`~interpnav.types.ATTRIBUTE_NAMES`).
+    lower, upper : float
+        Interval bounds in the attribute's unit; ``-inf`` / ``inf`` when open.
+    lower_inclusive, upper_inclusive : bool
+        Whether the bound itself belongs to the interval. A tree's left branch ``x <= t`` gives
+        an inclusive upper bound, its right branch ``x > t`` an exclusive lower bound.
+    """
+
+    attribute: str
+    lower: float = -math.inf
+    upper: float = math.inf
+    lower_inclusive: bool = False
+    upper_inclusive: bool = False
+
+    def contains(self, value: float) -> bool:
+        """Whether ``value`` lies in the interval."""
+        above = value >= self.lower if self.lower_inclusive else value > self.lower
+        below = value <= self.upper if self.upper_inclusive else value < self.upper
+        return bool(above and below)
+
+    def render(self) -> str:
+        """``d_dot <= 0.24``, ``dx > 1.15`` or ``-0.45 < d_dot <= 0.24``."""
+        lower_op = "<=" if self.lower_inclusive else "<"
+        upper_op = "<=" if self.upper_inclusive else "<"
+        has_lower = math.isfinite(self.lower)
+        has_upper = math.isfinite(self.upper)
+        if has_lower and has_upper:
+            return (
+                f"{format_number(self.lower)} {lower_op} {self.attribute} "
+                f"{upper_op} {format_number(self.upper)}"
+            )
+        if has_upper:
+            return f"{self.attribute} {upper_op} {format_number(self.upper)}"
+        if has_lower:
+            return f"{self.attribute} {'>=' if self.lower_inclusive else '>'} " + format_number(
+                self.lower
+            )
+        return f"{self.attribute} any"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form; an open bound is ``None``."""
+        return {
+            "attribute": self.attribute,
+            "lower": self.lower if math.isfinite(self.lower) else None,
+            "upper": self.upper if math.isfinite(self.upper) else None,
+            "lower_inclusive": self.lower_inclusive,
+            "upper_inclusive": self.upper_inclusive,
+        }
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A conjunction of conditions: the box of one tree leaf, with the class it predicts.
+
+    Parameters
+    ----------
+    conditions : tuple of Condition
+        One per constrained attribute, in the order they are first tested on the path.
+    interfering : bool
+        The class of the leaf.
+    leaf_id : int
+        Node id of the leaf in its tree (-1 when no tree was fitted).
+    n_samples : int
+        Training samples reaching the leaf.
+    note : str
+        Said instead of conditions when there are none (for instance a one-class local set).
+    """
+
+    conditions: tuple[Condition, ...]
+    interfering: bool
+    leaf_id: int = -1
+    n_samples: int = 0
+    note: str = ""
+
+    def contains(self, values: dict[str, float]) -> bool:
+        """Whether an attribute assignment (name -> value) satisfies every condition."""
+        return all(c.contains(values[c.attribute]) for c in self.conditions)
+
+    def render(self) -> str:
+        """``{d_dot <= 0.24, dx <= 1.76}``."""
+        if not self.conditions:
+            return "{" + (self.note or "always") + "}"
+        return "{" + ", ".join(c.render() for c in self.conditions) + "}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form."""
+        return {
+            "conditions": [c.to_dict() for c in self.conditions],
+            "interfering": self.interfering,
+            "leaf_id": self.leaf_id,
+            "n_samples": self.n_samples,
+            "note": self.note,
+            "text": self.render(),
+        }
+
+
+def class_label(interfering: bool) -> str:
+    """``Interfering`` or ``Not interfering``."""
+    return "Interfering" if interfering else "Not interfering"
+
+
+def render_disjunction(rules: tuple[Rule, ...] | list[Rule]) -> str:
+    """``{...} or {...}``; ``{}`` style placeholder when the list is empty."""
+    if not rules:
+        return "{no leaf of that class}"
+    return " or ".join(r.render() for r in rules)
+
+
+@dataclass(frozen=True, eq=False)
+class TreeArrays:
+    """The arrays of a fitted scikit-learn tree that rules are read from.
+
+    Parameters
+    ----------
+    children_left, children_right : int arrays of shape (n_nodes,)
+        Child node ids, -1 at leaves.
+    feature : int array of shape (n_nodes,)
+        Column tested at each internal node.
+    threshold : array of shape (n_nodes,)
+        Split thresholds, in the unit of the tested column.
+    interfering : bool array of shape (n_nodes,)
+        Class each node predicts.
+    n_samples : int array of shape (n_nodes,)
+        Training samples reaching each node.
+    """
+
+    children_left: np.ndarray
+    children_right: np.ndarray
+    feature: np.ndarray
+    threshold: FloatArray
+    interfering: np.ndarray
+    n_samples: np.ndarray
+
+    @classmethod
+    def from_estimator(cls, estimator: Any) -> TreeArrays:
+        """Read a fitted ``DecisionTreeClassifier`` trained on boolean labels."""
+        tree = estimator.tree_
+        classes = np.asarray(estimator.classes_)
+        # value[:, 0, :] holds per-class counts or fractions; argmax is the same for both.
+        predicted = classes[np.argmax(tree.value[:, 0, :], axis=1)]
+        return cls(
+            children_left=np.asarray(tree.children_left),
+            children_right=np.asarray(tree.children_right),
+            feature=np.asarray(tree.feature),
+            threshold=np.asarray(tree.threshold, dtype=np.float64),
+            interfering=np.asarray(predicted, dtype=np.bool_),
+            n_samples=np.asarray(tree.n_node_samples),
+        )
+
+    def is_leaf(self, node: int) -> bool:
+        """Whether ``node`` is a leaf."""
+        return bool(self.children_left[node] == -1)
+
+
+def leaf_path(tree: TreeArrays, point: FloatArray) -> list[int]:
+    """Node ids from the root to the leaf that ``point`` (shape (n_features,)) falls in."""
+    node = 0
+    path = [0]
+    while not tree.is_leaf(node):
+        if point[tree.feature[node]] <= tree.threshold[node]:
+            node = int(tree.children_left[node])
+        else:
+            node = int(tree.children_right[node])
+        path.append(node)
+    return path
+
+
+def leaves_of(tree: TreeArrays) -> dict[int, list[int]]:
+    """Every leaf id mapped to its root-to-leaf path, leaves in depth-first left-first order."""
+    paths: dict[int, list[int]] = {}
+    stack: list[list[int]] = [[0]]
+    while stack:
+        path = stack.pop()
+        node = path[-1]
+        if tree.is_leaf(node):
+            paths[node] = path
+            continue
+        stack.append([*path, int(tree.children_right[node])])
+        stack.append([*path, int(tree.children_left[node])])
+    return paths
+
+
+def leaf_rule(tree: TreeArrays, path: list[int], feature_names: tuple[str, ...]) -> Rule:
+    """The box of the leaf at the end of ``path``, one merged interval per attribute."""
+    if not path or path[0] != 0:
+        raise InterpnavError(f"a tree path must start at the root, got {path}")
+    bounds: dict[int, list[float]] = {}
+    order: list[int] = []
+    for parent, child in itertools.pairwise(path):
+        column = int(tree.feature[parent])
+        threshold = float(tree.threshold[parent])
+        if column not in bounds:
+            bounds[column] = [-math.inf, math.inf]
+            order.append(column)
+        if child == tree.children_left[parent]:
+            bounds[column][1] = min(bounds[column][1], threshold)
+        else:
+            bounds[column][0] = max(bounds[column][0], threshold)
+    conditions = tuple(
+        Condition(
+            attribute=feature_names[column],
+            lower=bounds[column][0],
+            upper=bounds[column][1],
+            lower_inclusive=False,
+            upper_inclusive=math.isfinite(bounds[column][1]),
+        )
+        for column in order
+    )
+    leaf = path[-1]
+    return Rule(
+        conditions=conditions,
+        interfering=bool(tree.interfering[leaf]),
+        leaf_id=int(leaf),
+        n_samples=int(tree.n_samples[leaf]),
+    )
