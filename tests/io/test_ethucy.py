@@ -246,20 +246,26 @@ def test_occupied_area_and_density(tmp_path: Path) -> None:
 
 
 def test_crossing_line_is_perpendicular_to_flow_through_people_and_seeded() -> None:
-    recording = _straight_walkers(0.0)
-    lines = [crossing_line(recording, 0.0, 2.0, np.random.default_rng(s), 8.0) for s in range(20)]
-    window_points = np.concatenate([t.positions[t.times_s <= 2.0] for t in recording.tracks])
+    recording = _straight_walkers(0.0)  # flow along x; people between y = 17 and y = 22
+    window_x = np.concatenate([t.positions[t.times_s <= 2.0, 0] for t in recording.tracks])
+    lines = [crossing_line(recording, 0.0, 2.0, np.random.default_rng(s), 3.0) for s in range(30)]
     directions = set()
     for start, goal in lines:
-        assert np.linalg.norm(goal - start) == pytest.approx(8.0)
-        assert abs(goal[0] - start[0]) == pytest.approx(0.0, abs=1e-9)  # across the x flow
-        midpoint = (start + goal) / 2
-        assert np.min(np.linalg.norm(window_points - midpoint, axis=1)) < 1e-9
+        assert np.linalg.norm(goal - start) == pytest.approx(3.0)
+        assert goal[0] == pytest.approx(start[0], abs=1e-9)  # across the x flow
+        assert np.min(np.abs(window_x - start[0])) < 1e-9  # at a place someone was in the window
+        assert 17.0 - 1e-9 <= min(start[1], goal[1]) and max(start[1], goal[1]) <= 22.0 + 1e-9
         directions.add(bool(goal[1] > start[1]))
     assert directions == {True, False}
-    again = crossing_line(recording, 0.0, 2.0, np.random.default_rng(3), 8.0)
+    assert len({round(float(start[0]), 6) for start, _ in lines}) > 5
+    again = crossing_line(recording, 0.0, 2.0, np.random.default_rng(3), 3.0)
     np.testing.assert_array_equal(again[0], lines[3][0])
     np.testing.assert_array_equal(again[1], lines[3][1])
+
+
+def test_crossing_line_longer_than_the_walked_span_is_centred_on_it() -> None:
+    start, goal = crossing_line(_straight_walkers(0.0), 0.0, 2.0, np.random.default_rng(1), 9.0)
+    assert sorted([start[1], goal[1]]) == pytest.approx([15.0, 24.0])
 
 
 def test_crossing_line_refuses_an_empty_window() -> None:

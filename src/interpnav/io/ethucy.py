@@ -537,7 +537,11 @@ def crossing_line(
     The line's midpoint is a position drawn uniformly from the rows recorded in the window
     ``[t_start, t_start + duration_s]``, so busy places are chosen in proportion to how busy they
     are. The line runs perpendicular to :func:`main_flow_direction` of the whole recording
-    (one window's flow is noisy), in a direction whose sign is drawn at random.
+    (one window's flow is noisy), in a direction whose sign is drawn at random. The midpoint is
+    then slid along the line (never along the flow) so that both ends lie within the span of the
+    whole recording's positions across the flow, or the line is centred on that span when it is
+    shorter than ``length_m``: a robot should start and end where people can walk, not inside
+    the buildings at the edge of the picture.
 
     Parameters
     ----------
@@ -579,5 +583,14 @@ def crossing_line(
     midpoint = points[int(rng.integers(points.shape[0]))]
     flow = main_flow_direction(recording)
     across = flow + math.pi / 2.0 + (math.pi if rng.random() < 0.5 else 0.0)
-    half = 0.5 * length_m * np.array([math.cos(across), math.sin(across)])
-    return midpoint - half, midpoint + half
+    unit = np.array([math.cos(across), math.sin(across)])
+    walked = recording.all_positions() @ unit
+    lowest_m, highest_m = float(walked.min()), float(walked.max())
+    along_m = float(midpoint @ unit)
+    if highest_m - lowest_m >= length_m:
+        target_m = min(max(along_m, lowest_m + 0.5 * length_m), highest_m - 0.5 * length_m)
+    else:
+        target_m = 0.5 * (lowest_m + highest_m)
+    centre = midpoint + (target_m - along_m) * unit
+    half = 0.5 * length_m * unit
+    return centre - half, centre + half
