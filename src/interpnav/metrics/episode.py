@@ -1,0 +1,159 @@
+"""Metrics of one recorded episode: pure functions of an :class:`~interpnav.types.EpisodeRecord`.
+
+Distances are centre to centre, m. A person is compared only at rows where they are in the
+scene (their position is not NaN); path deviation ``max_t ||q_h(t) - q*_h(t)||`` only at rows
+where both the real person and their shadow are in the scene.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from interpnav.types import EpisodeRecord, FloatArray, InterferenceEvent
+
+__all__ = [
+    "EpisodeMetrics",
+    "episode_metrics",
+    "first_interference_times",
+    "interference_count",
+    "interference_counts",
+    "interference_events",
+    "interference_free",
+    "max_path_deviation",
+    "min_distance_per_human",
+    "min_robot_human_distance",
+    "path_deviation_per_human",
+    "reached_goal",
+    "robot_path_length",
+    "time_to_goal",
+]
+
+
+def interference_events(record: EpisodeRecord) -> tuple[InterferenceEvent, ...]:
+    """Every interference event of the episode, in time order."""
+    return tuple(sorted(record.events, key=lambda e: (e.step, e.human_id)))
+
+
+def interference_count(record: EpisodeRecord) -> int:
+    """Number of interference events (entries into ``delta_th``) of the episode."""
+    return len(record.events)
+
+
+def interference_counts(record: EpisodeRecord) -> dict[int, int]:
+    """Number of interference events of every person of the scene (0 included)."""
+    counts = {int(h): 0 for h in record.human_ids}
+    for event in record.events:
+        counts[event.human_id] = counts.get(event.human_id, 0) + 1
+    return counts
+
+
+def first_interference_times(record: EpisodeRecord) -> dict[int, float | None]:
+    """Time of each person's first interference event, s; ``None`` for never."""
+    first: dict[int, float | None] = {int(h): None for h in record.human_ids}
+    for event in interference_events(record):
+        if first.get(event.human_id) is None:
+            first[event.human_id] = event.time_s
+    return first
+
+
+def interference_free(record: EpisodeRecord) -> bool:
+    """No interference event at all."""
+    return not record.events
+
+
+def _distances(record: EpisodeRecord) -> FloatArray:
+    """Robot-human distances, shape (T, H), m; NaN where a person is absent."""
+    offset = record.human_position - record.robot_position[:, None, :]
+    return np.asarray(np.hypot(offset[..., 0], offset[..., 1]), dtype=np.float64)
+
+
+def min_distance_per_human(record: EpisodeRecord) -> dict[int, float]:
+    """Each person's minimum distance to the robot while in the scene, m (inf: never there)."""
+    distance = _distances(record)
+    result: dict[int, float] = {}
+    for column, human in enumerate(record.human_ids):
+        present = distance[:, column][~np.isnan(distance[:, column])]
+        result[int(human)] = float(present.min()) if present.size else math.inf
+    return result
+
+
+def min_robot_human_distance(record: EpisodeRecord) -> float:
+    """Minimum robot-human distance over all people and rows they are present, m.
+
+    ``inf`` when nobody was ever in the scene.
+    """
+    return min(min_distance_per_human(record).values(), default=math.inf)
+
+
+def path_deviation_per_human(record: EpisodeRecord) -> dict[int, float]:
+    """``max_t ||q_h(t) - q*_h(t)||`` of each person, m.
+
+    NaN for a person who is never in both the real and the shadow scene at one row (e.g. an
+    episode recorded without a shadow world).
+    """
+    offset = record.human_position - record.intended_position
+    deviation = np.hypot(offset[..., 0], offset[..., 1])
+    result: dict[int, float] = {}
+    for column, human in enumerate(record.human_ids):
+        comparable = deviation[:, column][~np.isnan(deviation[:, column])]
+        result[int(human)] = float(comparable.max()) if comparable.size else math.nan
+    return result
+
+
+def max_path_deviation(record: EpisodeRecord) -> float:
+    """The largest path deviation of any person, m (0 when no person is comparable)."""
+    values = [v for v in path_deviation_per_human(record).values() if not math.isnan(v)]
+    return max(values, default=0.0)
+
+
+def reached_goal(record: EpisodeRecord) -> bool:
+    """The robot ended within its goal tolerance."""
+    return bool(record.reached_goal)
+
+
+def time_to_goal(record: EpisodeRecord) -> float | None:
+    """Time at which the robot reached its goal (the episode's last row), s; ``None`` if not."""
+    if not record.reached_goal:
+        return None
+    return float(record.times[-1])
+
+
+def robot_path_length(record: EpisodeRecord) -> float:
+    """Length of the robot's polyline path, m."""
+    steps = np.diff(record.robot_position, axis=0)
+    return float(np.sum(np.hypot(steps[:, 0], steps[:, 1])))
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    """All metrics of one episode (see the functions of the same names for definitions)."""
+
+    interference_count: int
+    interference_counts: dict[int, int]
+    first_interference_times: dict[int, float | None]
+    interference_free: bool
+    min_robot_human_distance_m: float
+    path_deviation_m: dict[int, float]
+    max_path_deviation_m: float
+    reached_goal: bool
+    time_to_goal_s: float | None
+    robot_path_length_m: float
+
+
+def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:
+    """Every metric of ``record``."""
+    return EpisodeMetrics(
+        interference_count=interference_count(record),
+        interference_counts=interference_counts(record),
+        first_interference_times=first_interference_times(record),
+        interference_free=interference_free(record),
+        min_robot_human_distance_m=min_robot_human_distance(record),
+        path_deviation_m=path_deviation_per_human(record),
+        max_path_deviation_m=max_path_deviation(record),
+        reached_goal=reached_goal(record),
+        time_to_goal_s=time_to_goal(record),
+        robot_path_length_m=robot_path_length(record),
+    )
