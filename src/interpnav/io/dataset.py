@@ -36,7 +36,7 @@ points, in order, are :data:`APPEND_FAULT_POINTS`:
 ``after_part_write``
     the part file is written, not yet fsynced;
 ``after_part_fsync``
-    the part file is durable;
+    the part file and its directory entry are durable;
 ``mid_manifest_tmp``
     half of the temporary manifest is written;
 ``after_manifest_tmp``
@@ -595,17 +595,20 @@ def _check_fault_request() -> None:
         )
 
 
-def _write_durable(path: Path, data: bytes, *, mid_fault: str | None = None) -> None:
-    """Write ``data`` to ``path`` and fsync it."""
+def _write_durable(
+    path: Path, data: bytes, *, mid_fault: str | None = None, unsynced_fault: str | None = None
+) -> None:
+    """Write ``data`` to ``path`` and fsync it; the faults name test kill points on the way."""
     with open(path, "wb") as handle:
+        half = len(data) // 2 if mid_fault is not None else len(data)
+        handle.write(data[:half])
         if mid_fault is not None:
-            handle.write(data[: len(data) // 2])
             handle.flush()
             _fault_point(mid_fault)
-            handle.write(data[len(data) // 2 :])
-        else:
-            handle.write(data)
+        handle.write(data[half:])
         handle.flush()
+        if unsynced_fault is not None:
+            _fault_point(unsynced_fault)
         os.fsync(handle.fileno())
 
 
@@ -857,7 +860,7 @@ def create(
         ``path`` exists (without ``overwrite``) or holds other files; the samples are invalid.
     """
     target = Path(path)
-    check_samples(samples, metadata.grid, "samples to write")
+    check_samples(samples, metadata.grid, f"samples to write to {target}")
     if target.exists() or target.is_symlink():
         if not overwrite:
             raise DatasetError(f"{target}: already exists (pass overwrite to replace it)")
@@ -949,14 +952,11 @@ def append(path: str | os.PathLike[str], samples: SampleBatch) -> Dataset:
         data = _encode_part(samples)
         entry = _part_entry(len(parts), data, len(samples))
         part_path = target / entry["file"]
-        with open(part_path, "wb") as handle:
-            handle.write(data[: len(data) // 2])
-            handle.flush()
-            _fault_point("mid_part_write")
-            handle.write(data[len(data) // 2 :])
-            handle.flush()
-            _fault_point("after_part_write")
-            os.fsync(handle.fileno())
+        _write_durable(
+            part_path, data, mid_fault="mid_part_write", unsynced_fault="after_part_write"
+        )
+        # The part's directory entry must be durable before a manifest can name it.
+        _fsync_dir(target)
         _fault_point("after_part_fsync")
         new_parts = [*parts, entry]
         tmp_path = target / _MANIFEST_TMP_NAME
