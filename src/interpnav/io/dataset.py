@@ -501,7 +501,7 @@ def _encode_part(samples: SampleBatch) -> bytes:
     pq.write_table(
         _to_table(samples),
         sink,
-        compression="zstd",
+        compression="lz4",
         use_dictionary=["source"],
         write_statistics=False,
     )
