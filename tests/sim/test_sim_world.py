@@ -296,3 +296,31 @@ def test_human_config_changes_the_crowd() -> None:
         offset = record.human_position - record.intended_position
         deviations.append(np.nanmax(np.hypot(offset[..., 0], offset[..., 1])))
     assert deviations[1] > deviations[0] > 0.0
+
+
+def test_each_entry_into_the_threshold_is_one_event() -> None:
+    # The person walks past the standing robot, turns at a waypoint and walks past again.
+    human = HumanSpec(
+        1, start=(4.0, 0.8), goal=(4.0, 0.9), preferred_speed_mps=1.0, waypoints=[[-4.0, 0.8]]
+    )
+    world = World(
+        [human], robot_start=(0, 0), robot_goal=(0, -30), world=WorldConfig(time_limit_s=25.0)
+    )
+    record, _ = run(world, seed=0, speed_mps=0.0)
+    offset = record.human_position[:, 0] - record.robot_position
+    distance = np.hypot(offset[:, 0], offset[:, 1])
+    inside = distance < 1.5  # NaN (absent) compares False
+    rising = np.flatnonzero(inside[1:] & ~inside[:-1]) + 1
+    assert len(rising) == 2
+    assert [e.step for e in record.events] == rising.tolist()
+    assert all(e.human_id == 1 for e in record.events)
+    np.testing.assert_allclose([e.distance_m for e in record.events], distance[rising])
+
+
+def test_person_inside_the_threshold_at_reset_is_an_event_at_step_zero() -> None:
+    human = HumanSpec(3, start=(1.0, 0.0), goal=(1.0, 5.0), preferred_speed_mps=1.0)
+    world = World([human], robot_start=(0, 0), robot_goal=(-5, 0))
+    world.reset(seed=0)
+    events = world.episode().events
+    assert len(events) == 1
+    assert (events[0].human_id, events[0].step, events[0].distance_m) == (3, 0, 1.0)

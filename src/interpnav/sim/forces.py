@@ -161,7 +161,7 @@ class HumanRepulsion:
         offset = position[:, None, :] - position[None, :, :]
         distance = np.hypot(offset[..., 0], offset[..., 1])
         # Nobody pushes themselves: an infinite self-distance gives exp(-inf) = 0.
-        distance[np.diag_indices(n)] = np.inf
+        distance.flat[:: n + 1] = np.inf
         away_from_other = _unit(offset, distance)
         magnitude = (self.v0_m2s2 / self.sigma_m) * np.exp(distance / -self.sigma_m)
 
@@ -170,9 +170,10 @@ class HumanRepulsion:
         standing = speed <= _STANDING_SPEED_MPS
         if standing.any():
             walking[standing] = _goal_direction(crowd)[standing]
-        # cos of the angle between a's walking direction and the direction from a to b.
-        cos_to_other = -np.einsum("ak,abk->ab", walking, away_from_other)
-        in_view = cos_to_other >= math.cos(math.radians(self.fov_deg) / 2.0)
+        # cos of the angle between a's walking direction and the direction from a to b;
+        # away_from_other points from b to a, so -(walking . away) is that cosine.
+        minus_cos_to_other = np.einsum("ak,abk->ab", walking, away_from_other)
+        in_view = minus_cos_to_other <= -math.cos(math.radians(self.fov_deg) / 2.0)
         weighted = np.where(in_view, magnitude, self.out_of_view_weight * magnitude)
         return np.asarray(np.einsum("ab,abk->ak", weighted, away_from_other), dtype=np.float64)
 

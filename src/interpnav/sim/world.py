@@ -137,6 +137,9 @@ class World:
             raise SimulationError(f"duplicate human ids {duplicates}")
         self.robot_start = _finite_point(robot_start, "robot_start")
         self.robot_goal = _finite_point(robot_goal, "robot_goal")
+        # Every observation shares these two arrays: nobody may change them.
+        self.robot_start.setflags(write=False)
+        self.robot_goal.setflags(write=False)
         to_goal = self.robot_goal - self.robot_start
         if float(np.hypot(to_goal[0], to_goal[1])) == 0.0:
             raise SimulationError(f"robot_start equals robot_goal {self.robot_start.tolist()}")
