@@ -142,3 +142,27 @@ def test_concurrent_appenders_lose_no_samples(tmp_path: Path) -> None:
             [make_samples(3, seed + i, "threshold_violation", offset) for i in range(6)]
         )
         assert_same_samples(mine, expected)
+
+
+@pytest.mark.parametrize("delay_s", [0.0, 0.013, 0.037])
+def test_kill_at_an_arbitrary_moment_leaves_whole_appends_only(
+    tmp_path: Path, delay_s: float
+) -> None:
+    path = tmp_path / "data"
+    old = make_samples(100, seed=1)
+    create(path, old, make_metadata())
+    batches = [make_samples(20, 300 + i, "threshold_violation") for i in range(400)]
+    process = _run_append(path, 20, 300, repeats=len(batches))
+    # Kill once the appender is in its stride, at a moment no code chose.
+    deadline = time.monotonic() + 60.0
+    while len(read_manifest(path)["parts"]) < 3 and time.monotonic() < deadline:
+        time.sleep(0.002)
+    time.sleep(delay_s)
+    process.send_signal(signal.SIGKILL)
+    process.communicate(timeout=60)
+    assert process.returncode == -signal.SIGKILL, "the appender finished before the kill"
+    loaded = load(path).samples
+    whole_appends, torn = divmod(len(loaded) - 100, 20)
+    assert torn == 0
+    assert whole_appends >= 2
+    assert_same_samples(loaded, SampleBatch.concatenate([old, *batches[:whole_appends]]))
