@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,8 @@ from _dataset_samples import (
     snapshot,
     write_manifest,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from interpnav import __version__
 from interpnav.io import (
@@ -498,3 +501,24 @@ def test_loading_a_bad_dataset_modifies_nothing(dataset_path: Path) -> None:
     before = snapshot(dataset_path)
     _error(dataset_path)
     assert snapshot(dataset_path) == before
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    sizes=st.lists(st.integers(min_value=0, max_value=40), min_size=1, max_size=4),
+    seed=st.integers(min_value=0, max_value=2**31),
+)
+def test_any_sequence_of_appends_loads_as_their_concatenation(sizes: list[int], seed: int) -> None:
+    reasons = ("threshold_violation", "out_of_bounds")
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "data"
+        batches = [make_samples(sizes[0], seed)]
+        create(path, batches[0], make_metadata())
+        for i, n in enumerate(sizes[1:]):
+            batches.append(make_samples(n, seed + i + 1, reasons[i % 2]))
+            append(path, batches[-1])
+        loaded = load(path, expect_delta_th_m=DELTA_TH_M, expect_grid=GRID)
+        assert_same_samples(loaded.samples, SampleBatch.concatenate(batches))
+        summary = summarize(loaded)
+        assert summary.n_runtime_additions == sum(sizes[1:])
+        assert sum(c.n_samples for c in summary.per_command) == sizes[0] + sum(sizes[1:])
