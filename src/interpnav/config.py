@@ -199,18 +199,29 @@ class DatasetConfig:
         the rest of the encounter, s.
     decision_dt_s : float
         Time between two samples of one person, s.
-    encounter_length_m : float
-        Distance the robot drives in one encounter, m.
+    encounter_duration_s : float
+        Length of one encounter, s.
+    corridor_half_width_m : float
+        People cross the robot's line of travel within this lateral distance of it, m (in
+        world coordinates, independently of the robot's lane, as fixed start and goal
+        positions would).
+    approach_distance_m : tuple of float
+        Range of the distance a person walks before and after the crossing point, m.
+    tracking_noise_m : float
+        Standard deviation of the tracker's position noise, m.
     """
 
     velocities_mps: tuple[float, ...] = (0.2, 0.4, 0.6, 0.8, 1.0)
     lanes_m: tuple[float, ...] = (-2.0, -1.0, 0.0, 1.0, 2.0)
-    runs_per_command: int = 36
-    humans_per_run: tuple[int, int] = (1, 3)
+    runs_per_command: int = 44
+    humans_per_run: tuple[int, int] = (1, 4)
     human_speed_mps: tuple[float, float] = (0.5, 1.5)
     label_horizon_s: float | None = None
-    decision_dt_s: float = 0.2
-    encounter_length_m: float = 14.0
+    decision_dt_s: float = 0.1
+    encounter_duration_s: float = 20.0
+    corridor_half_width_m: float = 4.0
+    approach_distance_m: tuple[float, float] = (4.0, 9.0)
+    tracking_noise_m: float = 0.0
 
     def __post_init__(self) -> None:
         try:
@@ -234,8 +245,15 @@ class DatasetConfig:
         _positive(
             "dataset",
             decision_dt_s=self.decision_dt_s,
-            encounter_length_m=self.encounter_length_m,
+            encounter_duration_s=self.encounter_duration_s,
+            corridor_half_width_m=self.corridor_half_width_m,
         )
+        near, far = self.approach_distance_m
+        if not 0 < near <= far:
+            raise ConfigError(
+                f"dataset.approach_distance_m must be a range 0 < low <= high, got {near, far}"
+            )
+        _non_negative("dataset", tracking_noise_m=self.tracking_noise_m)
 
     @property
     def grid(self) -> TrainingGrid:
@@ -340,6 +358,25 @@ class PlannerConfig:
                 "planner.lookahead_min_m must not exceed planner.lookahead_max_m, got "
                 f"{self.lookahead_min_m} > {self.lookahead_max_m}"
             )
+
+
+@dataclass(frozen=True)
+class LibraryConfig:
+    """Everything the trajectory-library generator needs (the tables of its TOML file).
+
+    Attributes
+    ----------
+    dataset : DatasetConfig
+        The generator proper.
+    world : WorldConfig
+        ``dt``, sensing range and ``delta_th`` of the encounters.
+    humans : HumanConfig
+        The social-force walkers.
+    """
+
+    dataset: DatasetConfig = DatasetConfig()
+    world: WorldConfig = WorldConfig()
+    humans: HumanConfig = HumanConfig()
 
 
 ConfigT = TypeVar("ConfigT")
@@ -488,6 +525,7 @@ __all__ = [
     "ConfigError",
     "DatasetConfig",
     "HumanConfig",
+    "LibraryConfig",
     "MonitorConfig",
     "PlannerConfig",
     "RobotConfig",

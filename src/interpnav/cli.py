@@ -1,0 +1,164 @@
+"""The ``interpnav`` command.
+
+Every error that is the user's to fix (a bad file, a bad argument) is one line on standard
+error and exit status 2; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from interpnav import __version__
+from interpnav.config import LibraryConfig, load_toml
+from interpnav.types import InterpnavError
+
+EXIT_USAGE = 2
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _default_jobs() -> int:
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+# ------------------------------------------------------------------------------ dataset
+
+
+def _cmd_dataset_generate(args: argparse.Namespace) -> int:
+    from interpnav.experiments.library import build_dataset
+    from interpnav.io import create, summarize
+
+    config = LibraryConfig() if args.config is None else load_toml(LibraryConfig, args.config)
+    out = Path(args.out)
+    if out.exists() and not args.force:
+        raise InterpnavError(f"{out} exists; pass --force to replace it")
+    samples, metadata = build_dataset(config, seed=args.seed, jobs=args.jobs)
+    dataset = create(out, samples, metadata, overwrite=args.force)
+    print(summarize(dataset).render())
+    print(f"\nwrote {len(dataset)} samples to {out}")
+    return 0
+
+
+def _cmd_dataset_info(args: argparse.Namespace) -> int:
+    from interpnav.io import load, summarize
+
+    print(summarize(load(args.path)).render())
+    return 0
+
+
+# ------------------------------------------------------------------------------ demo
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    from interpnav.experiments.defaults import default_dataset
+    from interpnav.io import summarize
+    from interpnav.metrics import episode_metrics
+    from interpnav.sim import HumanSpec, World
+    from interpnav.types import Command
+
+    dataset = default_dataset(on_rebuild=_say)
+    print(f"default dataset: {dataset.path}")
+    print(summarize(dataset).render())
+    # Until the monitored planner lands, the demo shows the world the data come from: a robot
+    # that does not react, driving through a person's path, and what that does to them.
+    world = World(
+        [
+            HumanSpec(
+                human_id=0,
+                start=np.array([3.0, 4.0]),
+                goal=np.array([3.0, -4.0]),
+                preferred_speed_mps=1.0,
+            )
+        ],
+        robot_start=np.array([0.0, 0.0]),
+        robot_goal=np.array([6.0, 0.0]),
+        robot_initial_speed_mps=0.6,
+    )
+    world.reset(seed=args.seed)
+    while not (world.terminated or world.truncated):
+        world.step(Command(speed=0.6))
+    episode = world.episode()
+    metrics = episode_metrics(episode)
+    print("\nstraight robot through one crossing person:")
+    for event in episode.events:
+        print(
+            f"  t = {event.time_s:.1f} s: interference with human {event.human_id} "
+            f"at {event.distance_m:.2f} m (< delta_th {episode.delta_th_m} m)"
+        )
+    print(
+        f"  interference-free: {metrics.interference_free}, "
+        f"minimum distance {metrics.min_robot_human_distance_m:.2f} m, "
+        f"the person's largest deviation from their intended path "
+        f"{metrics.max_path_deviation_m:.2f} m"
+    )
+    return 0
+
+
+# ------------------------------------------------------------------------------ parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``interpnav`` command."""
+    parser = argparse.ArgumentParser(
+        prog="interpnav",
+        description="A robot among people that predicts, explains and corrects interference.",
+    )
+    parser.add_argument("--version", action="version", version=f"interpnav {__version__}")
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    demo = commands.add_parser("demo", help="run the demo on the built-in default data")
+    demo.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    demo.set_defaults(handler=_cmd_demo)
+
+    dataset = commands.add_parser("dataset", help="generate and inspect training datasets")
+    dataset_commands = dataset.add_subparsers(dest="dataset_command", required=True)
+    generate = dataset_commands.add_parser("generate", help="generate the trajectory library")
+    generate.add_argument("--out", required=True, help="dataset directory to write")
+    generate.add_argument("--config", help="TOML file with [dataset], [world], [humans] tables")
+    generate.add_argument("--seed", type=int, default=0, help="generator seed (default 0)")
+    generate.add_argument(
+        "--jobs", type=_positive_int, default=_default_jobs(), help="worker processes"
+    )
+    generate.add_argument("--force", action="store_true", help="replace an existing dataset")
+    generate.set_defaults(handler=_cmd_dataset_generate)
+    info = dataset_commands.add_parser("info", help="summarise a dataset")
+    info.add_argument("path", help="dataset directory")
+    info.set_defaults(handler=_cmd_dataset_info)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``interpnav`` command; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status: int = args.handler(args)
+    except InterpnavError as error:
+        print(f"interpnav: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("interpnav: interrupted", file=sys.stderr)
+        return 130
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
