@@ -167,7 +167,10 @@ def test_observation_holds_only_people_in_range_with_a_track() -> None:
     first = observation.humans[0]
     assert first.history.shape == (1, 2)
     np.testing.assert_array_equal(first.velocity, [0.0, 0.0])  # one position: no velocity
-    for _ in range(10):
+    second = world.step(Command(0.0)).observation.humans[0]
+    np.testing.assert_allclose(second.velocity, (second.history[1] - second.history[0]) / DT_S)
+    np.testing.assert_allclose(second.velocity, [0.0, 1.0], atol=1e-9)
+    for _ in range(9):
         observation = world.step(Command(0.0)).observation
     tracked = observation.humans[0]
     assert tracked.history.shape == (5, 2)  # WorldConfig.history_length

@@ -205,7 +205,7 @@ class Crowd:
         target = self.waypoints[index, current]
         speed = self.preferred_speed[index].copy()
         on_schedule = timed & (current < self.waypoint_count[index])
-        if np.any(on_schedule):
+        if on_schedule.any():
             remaining_s = self.waypoint_times[index, current][on_schedule] - time_s
             offset = target[on_schedule] - self.position[index[on_schedule]]
             distance = np.hypot(offset[:, 0], offset[:, 1])

@@ -93,10 +93,12 @@ class UnicycleModel:
 
         mid_heading = state.heading + 0.5 * omega * dt
         heading = wrap_angle(state.heading + omega * dt)
-        position = state.position + v * dt * np.array(
-            [math.cos(mid_heading), math.sin(mid_heading)]
+        x, y = float(state.position[0]), float(state.position[1])
+        step_m = v * dt
+        position = np.array(
+            [x + step_m * math.cos(mid_heading), y + step_m * math.sin(mid_heading)]
         )
-        velocity = v * np.array([math.cos(heading), math.sin(heading)])
+        velocity = np.array([v * math.cos(heading), v * math.sin(heading)])
         return RobotState(position=position, heading=heading, velocity=velocity, omega=omega)
 
 

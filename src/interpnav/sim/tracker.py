@@ -44,6 +44,7 @@ class Tracker:
         self._history: FloatArray = np.zeros((history_length, n_humans, 2))
         self._times: FloatArray = np.zeros(history_length)
         self._head = 0
+        self._order = list(range(history_length))
         self.count: IntArray = np.zeros(n_humans, dtype=np.int64)
 
     def reset(self) -> None:
@@ -51,6 +52,7 @@ class Tracker:
         self._history[:] = 0.0
         self._times[:] = 0.0
         self._head = 0
+        self._order = list(range(self.length))
         self.count[:] = 0
 
     def update(
@@ -68,34 +70,33 @@ class Tracker:
         self._times[self._head] = time_s
         self._head = (self._head + 1) % self.length
         self.count = np.where(present, np.minimum(self.count + 1, self.length), 0)
-
-    def _slot(self, steps_back: int) -> int:
-        """Ring slot of the measurement ``steps_back`` steps before the latest."""
-        return (self._head - 1 - steps_back) % self.length
+        # Ring slots oldest first, so that a track of k positions is the last k of them.
+        self._order = [(self._head + i) % self.length for i in range(self.length)]
 
     def track(self, human: int) -> tuple[FloatArray, FloatArray]:
         """History (k, 2), m, and times (k,), s, of one person's track, oldest first."""
-        k = int(self.count[human])
-        slots = [self._slot(back) for back in range(k - 1, -1, -1)]
+        slots = self._order[self.length - int(self.count[human]) :]
         return self._history[slots, human], self._times[slots]
 
     def latest(self) -> FloatArray:
         """Latest measured position of everyone, shape (n, 2), m."""
-        return np.asarray(self._history[self._slot(0)], dtype=np.float64)
+        return np.asarray(self._history[self._order[-1]], dtype=np.float64)
 
     def velocity(self) -> FloatArray:
         """Velocity estimate of every track, shape (n, 2), m/s (zero without a track)."""
         latest = self.latest()
+        newest = self._order[-1]
+        window = VELOCITY_WINDOW
+        shortest = int(self.count.min()) if self.count.size else 0
+        if shortest >= window:  # the usual case: every track is long enough
+            oldest = self._order[-window]
+            span_s = self._times[newest] - self._times[oldest]
+            return np.asarray((latest - self._history[oldest]) / span_s, dtype=np.float64)
         velocity: FloatArray = np.zeros_like(latest)
-        two = self.count == 2
-        if np.any(two):
-            previous = self._history[self._slot(1)]
-            span_s = self._times[self._slot(0)] - self._times[self._slot(1)]
-            velocity[two] = (latest[two] - previous[two]) / span_s
-        many = self.count >= VELOCITY_WINDOW
-        if np.any(many):
-            back = VELOCITY_WINDOW - 1
-            oldest = self._history[self._slot(back)]
-            span_s = self._times[self._slot(0)] - self._times[self._slot(back)]
-            velocity[many] = (latest[many] - oldest[many]) / span_s
+        for k in range(2, window + 1):
+            with_k = self.count == k if k < window else self.count >= window
+            if with_k.any():
+                oldest = self._order[-k]
+                span_s = self._times[newest] - self._times[oldest]
+                velocity[with_k] = (latest[with_k] - self._history[oldest, with_k]) / span_s
         return velocity

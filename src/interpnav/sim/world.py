@@ -336,7 +336,7 @@ class World:
             np.hypot(offset[:, 0], offset[:, 1]) <= self.config.sensing_range_m
         )
         humans: tuple[TrackedHuman, ...] = ()
-        if np.any(visible):
+        if visible.any():
             tracker = self._tracker
             velocity = tracker.velocity()
             latest = tracker.latest()
