@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from interpnav.config import ConfigError, HumanConfig, RobotConfig, WorldConfig
 from interpnav.sim import HumanSpec, SimulationError, World
@@ -327,3 +329,37 @@ def test_person_inside_the_threshold_at_reset_is_an_event_at_step_zero() -> None
     events = world.episode().events
     assert len(events) == 1
     assert (events[0].human_id, events[0].step, events[0].distance_m) == (3, 0, 1.0)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    speeds=st.lists(st.floats(-5.0, 5.0), min_size=5, max_size=30),
+    turn_rate=st.floats(-5.0, 5.0),
+)
+def test_world_keeps_robot_limits_and_far_robot_leaves_shadow_intact(
+    seed: int, speeds: list[float], turn_rate: float
+) -> None:
+    # A random crowd near the origin; the robot 40 m away, driven by arbitrary commands.
+    rng = np.random.default_rng(seed)
+    humans = []
+    for i in range(int(rng.integers(0, 4))):
+        start = rng.uniform(-4.0, 4.0, size=2)
+        heading = rng.uniform(-np.pi, np.pi)
+        goal = start + rng.uniform(1.0, 6.0) * np.array([np.cos(heading), np.sin(heading)])
+        humans.append(
+            HumanSpec(i, start=start, goal=goal, preferred_speed_mps=rng.uniform(0.5, 1.5))
+        )
+    config = RobotConfig()
+    world = World(humans, robot_start=(0, 40), robot_goal=(30, 40), robot_config=config)
+    world.reset(seed=seed)
+    for speed in speeds:
+        if world.terminated or world.truncated:
+            break
+        world.step(Command(speed=speed, turn_rate=turn_rate))
+    record = world.episode()
+    robot_speed = np.hypot(record.robot_velocity[:, 0], record.robot_velocity[:, 1])
+    assert np.all(robot_speed <= config.max_speed_mps + 1e-9)
+    assert np.all(np.abs(np.diff(robot_speed)) <= config.max_accel_mps2 * DT_S + 1e-9)
+    assert record.events == ()
+    np.testing.assert_array_equal(record.human_position, record.intended_position)

@@ -99,8 +99,8 @@ class World:
     world, human_config, robot_config : configs
         Stepping and sensing, the social forces, the robot's kinematic limits.
     shadow : bool
-        Simulate the robot-free shadow world (``intended_position``); off saves about half
-        the cost of a step.
+        Simulate the robot-free shadow world (``intended_position``); off saves the second
+        crowd simulation (a quarter to a third of a step's cost with three people).
     record : bool
         Keep every step for :meth:`episode`.
     tracking_noise_m : float
@@ -110,6 +110,20 @@ class World:
     ------
     SimulationError
         For a non-finite or coinciding start and goal, a bad speed or duplicate human ids.
+
+    Examples
+    --------
+    >>> world = World(
+    ...     [HumanSpec(1, start=(6.0, -4.0), goal=(6.0, 4.0), preferred_speed_mps=1.0)],
+    ...     robot_start=(0.0, 0.0),
+    ...     robot_goal=(12.0, 0.0),
+    ... )
+    >>> observation = world.reset(seed=0)
+    >>> while not (world.terminated or world.truncated):
+    ...     result = world.step(Command(speed=0.6))
+    >>> record = world.episode()
+    >>> bool(record.reached_goal), record.human_position.shape[1]
+    (True, 1)
     """
 
     def __init__(
