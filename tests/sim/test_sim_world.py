@@ -363,3 +363,8 @@ def test_world_keeps_robot_limits_and_far_robot_leaves_shadow_intact(
     assert np.all(np.abs(np.diff(robot_speed)) <= config.max_accel_mps2 * DT_S + 1e-9)
     assert record.events == ()
     np.testing.assert_array_equal(record.human_position, record.intended_position)
+    # Nobody walks faster than the cap, max_speed_factor * v_pref.
+    cap = HumanConfig().max_speed_factor * np.array([h.preferred_speed_mps for h in humans])
+    human_speed = np.hypot(record.human_velocity[..., 0], record.human_velocity[..., 1])
+    with np.errstate(invalid="ignore"):
+        assert not np.any(human_speed > cap * (1 + 1e-12))
