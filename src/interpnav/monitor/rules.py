@@ -197,7 +197,12 @@ class TreeArrays:
 
 
 def leaf_path(tree: TreeArrays, point: FloatArray) -> list[int]:
-    """Node ids from the root to the leaf that ``point`` (shape (n_features,)) falls in."""
+    """Node ids from the root to the leaf that ``point`` (shape (n_features,)) falls in.
+
+    The point is rounded to float32 first, as scikit-learn's trees do with their input, so the
+    leaf is always the one ``estimator.apply`` gives.
+    """
+    point = np.asarray(point, dtype=np.float32).astype(np.float64)
     node = 0
     path = [0]
     while not tree.is_leaf(node):

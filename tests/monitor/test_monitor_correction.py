@@ -1,0 +1,131 @@
+"""Scoring and ranking of correction-tree leaves on hand-built statistics (paper Sec. IV-C)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from interpnav.monitor import (
+    CandidateLeaf,
+    Condition,
+    LeafStats,
+    Rule,
+    command_change,
+    grid_target,
+    rank_candidates,
+    score_leaf,
+)
+from interpnav.monitor.correction import make_candidate
+from interpnav.types import TrainingGrid
+
+GRID = TrainingGrid()
+
+
+def _rule(*conditions: Condition) -> Rule:
+    return Rule(conditions=conditions, interfering=False)
+
+
+def _candidate(
+    score: float, weight: float, target: tuple[float, float] | None, change: float
+) -> CandidateLeaf:
+    return CandidateLeaf(
+        rule=_rule(),
+        stats=LeafStats(weight, 0.0, 10.0, 100),
+        score=score,
+        target=target,
+        change=change,
+    )
+
+
+def test_node_error_and_node_risk_follow_their_definitions() -> None:
+    stats = LeafStats(weight=2.0, interfering_weight=0.5, total_weight=8.0, n_fitted=80)
+    assert stats.node_error == pytest.approx(0.25)
+    gini = 1 - 0.25**2 - 0.75**2
+    assert stats.node_risk == pytest.approx(gini * 2.0 / 8.0)
+    assert score_leaf(stats, "node-risk") == pytest.approx(0.25 * gini * 0.25)
+    # Effective counts: 2/8 of 80 samples = 20, of which 5 interfering -> (5+1)/(20+2).
+    assert stats.laplace_error == pytest.approx(6 / 22)
+    assert score_leaf(stats, "laplace") == pytest.approx(6 / 22)
+
+
+def test_node_risk_prefers_a_one_sample_pure_leaf_laplace_the_large_nearly_pure_one() -> None:
+    tiny_pure = LeafStats(weight=1.0, interfering_weight=0.0, total_weight=200.0, n_fitted=200)
+    big_nearly_pure = LeafStats(
+        weight=100.0, interfering_weight=1.0, total_weight=200.0, n_fitted=200
+    )
+    assert score_leaf(tiny_pure, "node-risk") < score_leaf(big_nearly_pure, "node-risk")
+    assert score_leaf(big_nearly_pure, "laplace") < score_leaf(tiny_pure, "laplace")
+    assert score_leaf(tiny_pure, "laplace") == pytest.approx(1 / 3)
+    assert score_leaf(big_nearly_pure, "laplace") == pytest.approx(2 / 102)
+
+
+def test_ties_go_to_support_then_smaller_change_then_higher_velocity() -> None:
+    best_score = _candidate(0.1, 1.0, (0.2, 0.0), 5.0)
+    more_support = _candidate(0.2, 9.0, (0.2, 0.0), 5.0)
+    less_support = _candidate(0.2, 3.0, (0.4, 0.0), 0.0)
+    smaller_change = _candidate(0.2, 3.0, (0.2, 1.0), 0.5)
+    higher_velocity = _candidate(0.2, 3.0, (1.0, -1.0), 1.0)
+    lower_velocity = _candidate(0.2, 3.0, (0.6, 2.0), 1.0)
+    no_target = _candidate(0.0, 50.0, None, math.inf)
+    ranked = rank_candidates(
+        [
+            lower_velocity,
+            higher_velocity,
+            smaller_change,
+            less_support,
+            more_support,
+            no_target,
+            best_score,
+        ]
+    )
+    assert ranked == [
+        best_score,
+        more_support,
+        less_support,
+        smaller_change,
+        higher_velocity,
+        lower_velocity,
+    ]
+
+
+def test_scores_equal_to_twelve_decimals_are_ties() -> None:
+    a = _candidate(0.1 + 0.2, 1.0, (0.2, 0.0), 0.0)
+    b = _candidate(0.3, 2.0, (0.2, 0.0), 0.0)
+    assert rank_candidates([a, b]) == [b, a]
+
+
+def test_command_change_is_normalised_by_the_grid_spans() -> None:
+    # Velocity span 0.8 m/s, lane span 4 m.
+    assert command_change((0.6, 0.0), (0.2, 2.0), GRID) == pytest.approx(0.4 / 0.8 + 2.0 / 4.0)
+    single = TrainingGrid(velocities=(0.5,), lanes=(0.0,))
+    assert command_change((0.5, 0.0), (0.7, 1.0), single) == pytest.approx(0.2 + 1.0)
+
+
+def test_grid_target_is_the_closest_grid_command_inside_the_box() -> None:
+    rule = _rule(
+        Condition("v_r", upper=0.5, upper_inclusive=True),
+        Condition("lane", lower=0.5),
+    )
+    assert grid_target(rule, GRID, (0.6, 0.0)) == (0.4, 1.0)
+    assert grid_target(rule, GRID, (0.2, 2.0)) == (0.2, 2.0)
+    empty = _rule(Condition("v_r", lower=0.45, upper=0.5, upper_inclusive=True))
+    assert grid_target(empty, GRID, (0.6, 0.0)) is None
+    # Equal distance: the higher velocity wins.
+    band = _rule(Condition("lane", upper=-0.5, upper_inclusive=True))
+    assert grid_target(band, GRID, (0.6, 0.0)) == (0.6, -1.0)
+    wide = _rule(Condition("lane", upper=0.5, upper_inclusive=True))
+    assert grid_target(wide, TrainingGrid(velocities=(0.2, 0.6), lanes=(0.0,)), (0.4, 0.0)) == (
+        0.6,
+        0.0,
+    )
+
+
+def test_make_candidate_scores_and_measures_the_change() -> None:
+    rule = _rule(Condition("lane", lower=1.5))
+    stats = LeafStats(weight=1.0, interfering_weight=0.0, total_weight=2.0, n_fitted=20)
+    candidate = make_candidate(rule, stats, "node-risk", GRID, (0.6, 0.0))
+    assert candidate.target == (0.6, 2.0)
+    assert candidate.change == pytest.approx(0.5)
+    assert candidate.score == 0.0
+    assert candidate.to_dict()["target"] == [0.6, 2.0]
