@@ -139,3 +139,17 @@ def test_cap_speed_scales_only_the_fast() -> None:
     velocity = np.array([[3.0, 4.0], [0.3, 0.4]])
     capped = cap_speed(velocity, np.array([1.0, 1.0]))
     np.testing.assert_allclose(capped, [[0.6, 0.8], [0.3, 0.4]])
+
+
+@pytest.mark.parametrize(("target_x", "weight"), [(100.0, 1.0), (-100.0, 0.5)])
+def test_standing_person_looks_toward_their_target(target_x: float, weight: float) -> None:
+    # a stands still at the origin; b is 1 m along +x. a faces its target: +x sees b, -x not.
+    crowd = snapshot(
+        [[0.0, 0.0], [1.0, 0.0]],
+        [[0.0, 0.0], [-1.0, 0.0]],
+        target=[[target_x, 0.0], [-100.0, 0.0]],
+    )
+    magnitude = V0_M2S2 / SIGMA_M * math.exp(-1.0 / SIGMA_M)
+    np.testing.assert_allclose(
+        repulsion().acceleration(crowd)[0], [-weight * magnitude, 0.0], rtol=1e-12
+    )

@@ -158,7 +158,7 @@ class HumanRepulsion:
         if n < 2:
             return np.zeros((n, 2))
         # offset[a, b] = r_a - r_b: the direction in which b pushes a.
-        offset = position[:, None, :] - position[None, :, :]
+        offset = position[:, None, :] - position
         distance = np.hypot(offset[..., 0], offset[..., 1])
         # Nobody pushes themselves: an infinite self-distance gives exp(-inf) = 0.
         distance.flat[:: n + 1] = np.inf
@@ -167,15 +167,16 @@ class HumanRepulsion:
 
         speed = np.hypot(crowd.velocity[:, 0], crowd.velocity[:, 1])
         walking = _unit(crowd.velocity, speed)
-        standing = speed <= _STANDING_SPEED_MPS
-        if standing.any():
+        if speed.min() <= _STANDING_SPEED_MPS:
+            standing = speed <= _STANDING_SPEED_MPS
             walking[standing] = _goal_direction(crowd)[standing]
         # cos of the angle between a's walking direction and the direction from a to b;
-        # away_from_other points from b to a, so -(walking . away) is that cosine.
-        minus_cos_to_other = np.einsum("ak,abk->ab", walking, away_from_other)
+        # away_from_other points from b to a, so it is -(away_from_other[a, b] . walking[a]).
+        minus_cos_to_other = np.matmul(away_from_other, walking[:, :, None])[..., 0]
         in_view = minus_cos_to_other <= -math.cos(math.radians(self.fov_deg) / 2.0)
         weighted = np.where(in_view, magnitude, self.out_of_view_weight * magnitude)
-        return np.asarray(np.einsum("ab,abk->ak", weighted, away_from_other), dtype=np.float64)
+        # Sum over b of weight * magnitude * direction: a (1, n) by (n, 2) product per a.
+        return np.asarray(np.matmul(weighted[:, None, :], away_from_other)[:, 0], dtype=np.float64)
 
 
 @dataclass(frozen=True)
