@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from interpnav.monitor import (
     CandidateLeaf,
@@ -17,6 +20,7 @@ from interpnav.monitor import (
     score_leaf,
 )
 from interpnav.monitor.correction import make_candidate
+from interpnav.monitor.monitor import _aggregate, _fit_tree
 from interpnav.types import TrainingGrid
 
 GRID = TrainingGrid()
@@ -129,3 +133,27 @@ def test_make_candidate_scores_and_measures_the_change() -> None:
     assert candidate.change == pytest.approx(0.5)
     assert candidate.score == 0.0
     assert candidate.to_dict()["target"] == [0.6, 2.0]
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 100_000), n=st.integers(20, 3000), max_depth=st.integers(1, 8))
+def test_merged_rows_grow_the_same_correction_tree(seed: int, n: int, max_depth: int) -> None:
+    rng = np.random.default_rng(seed)
+    x = np.column_stack([rng.choice(GRID.velocities, n), rng.choice(GRID.lanes, n)])
+    y = rng.random(n) < 0.2 + 0.6 * (x[:, 0] > 0.5) * (np.abs(x[:, 1]) < 1.5)
+    if y.all() or not y.any():
+        return
+    weight = rng.choice([1 / 7, 1 / 13, 1 / 40], n)
+    raw = _fit_tree(x, y, max_depth=max_depth, min_samples_leaf=1, seed=3, sample_weight=weight)
+    mx, my, mw, count = _aggregate(x, y, weight)
+    assert count.sum() == n and mw.sum() == pytest.approx(weight.sum())
+    merged = _fit_tree(mx, my, max_depth=max_depth, min_samples_leaf=1, seed=3, sample_weight=mw)
+    # Raw sums can leave a pure node with impurity 3e-16 > eps, which scikit-learn then splits
+    # into same-class leaves; apart from such splits the trees agree.
+    grid = np.array(GRID.commands())
+    np.testing.assert_array_equal(raw.predict(grid), merged.predict(grid))
+    raw_splits = set(zip(raw.tree_.feature.tolist(), raw.tree_.threshold.tolist(), strict=True))
+    merged_splits = set(
+        zip(merged.tree_.feature.tolist(), merged.tree_.threshold.tolist(), strict=True)
+    )
+    assert merged_splits <= raw_splits

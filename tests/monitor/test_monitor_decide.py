@@ -23,6 +23,7 @@ from interpnav.types import (
 SETTINGS = settings(
     max_examples=15,
     deadline=None,
+    derandomize=True,
     phases=[Phase.explicit, Phase.reuse, Phase.generate],
     suppress_health_check=[HealthCheck.too_slow],
 )

@@ -17,6 +17,7 @@ from interpnav.types import ATTRIBUTE_NAMES
 SETTINGS = settings(
     max_examples=20,
     deadline=None,
+    derandomize=True,
     phases=[Phase.explicit, Phase.reuse, Phase.generate],
     suppress_health_check=[HealthCheck.too_slow],
 )

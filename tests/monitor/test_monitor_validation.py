@@ -12,7 +12,7 @@ from interpnav.monitor import in_convex_hull, outside_bounds
 from interpnav.types import InterpnavError
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=30, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 100_000), dim=st.integers(2, 5), m=st.integers(10, 60))
 def test_bounds_check_equals_min_max_over_hull_vertices(seed: int, dim: int, m: int) -> None:
     rng = np.random.default_rng(seed)
@@ -24,7 +24,7 @@ def test_bounds_check_equals_min_max_over_hull_vertices(seed: int, dim: int, m: 
         assert outside_bounds(q, points) == by_hull
 
 
-@settings(max_examples=20, deadline=None)
+@settings(max_examples=20, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 100_000), dim=st.integers(2, 3), m=st.integers(6, 30))
 def test_linear_program_hull_test_agrees_with_delaunay(seed: int, dim: int, m: int) -> None:
     rng = np.random.default_rng(seed)

@@ -13,10 +13,11 @@ from __future__ import annotations
 import math
 import time as _time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Self
 
 import numpy as np
+import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.config import MonitorConfig
@@ -112,12 +113,40 @@ def _fit_tree(
     seed: int,
     sample_weight: FloatArray | None = None,
 ) -> DecisionTreeClassifier:
-    """A Gini CART tree; callers guarantee both classes are present."""
+    """A Gini CART tree; callers guarantee both classes are present and finite input."""
     tree = DecisionTreeClassifier(
         criterion="gini", max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
     )
-    tree.fit(x, y, sample_weight=sample_weight)
+    # The input is validated on entry to the monitor; scikit-learn's own checks cost about a
+    # tenth of a small fit.
+    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+        tree.fit(x, y, sample_weight=sample_weight)
     return tree
+
+
+def _aggregate(
+    x: FloatArray, y: BoolArray, weight: FloatArray
+) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
+    """Identical (features, label) rows merged: their weights summed, their count kept.
+
+    With ``min_samples_leaf == 1`` a weighted Gini tree depends on the data only through the
+    weighted class counts at each distinct feature value, so it grows the same splits on the
+    merged rows while sorting far fewer of them. One difference is rounding: summing many
+    small weights can leave a pure node with an impurity of ~1e-16, above scikit-learn's
+    threshold, and scikit-learn then splits it into leaves of the same class; merged sums
+    rarely do. The classes given to every command are the same.
+    """
+    keys = np.column_stack([x, y.astype(np.float64)])
+    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    merged_weight = np.bincount(inverse, weights=weight, minlength=unique.shape[0])
+    counts = np.bincount(inverse, minlength=unique.shape[0]).astype(np.int64)
+    return (
+        np.ascontiguousarray(unique[:, :-1]),
+        unique[:, -1] > 0.5,
+        np.asarray(merged_weight, dtype=np.float64),
+        counts,
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -790,21 +819,27 @@ class InterferenceMonitor:
             stats = LeafStats(total, total if interfering else 0.0, total, int(y.size))
             leaves = [] if interfering else [(rule, stats, [0])]
         else:
+            if self.min_samples_leaf == 1:
+                fit_x, fit_y, fit_weight, fit_count = _aggregate(x, y, weight)
+            else:  # a leaf-size limit counts samples, so merged rows would change the tree
+                fit_x, fit_y, fit_weight = x, y, weight
+                fit_count = np.ones(y.size, dtype=np.int64)
             tree = _fit_tree(
-                x,
-                y,
+                fit_x,
+                fit_y,
                 max_depth=self.max_depth,
                 min_samples_leaf=self.min_samples_leaf,
                 seed=self.tree_seed_,
-                sample_weight=weight,
+                sample_weight=fit_weight,
             )
             arrays = TreeArrays.from_estimator(tree)
-            leaf_of_sample = tree.apply(x)
+            leaf_of_row = tree.apply(fit_x)
             n_nodes = arrays.children_left.size
-            leaf_weight = np.bincount(leaf_of_sample, weights=weight, minlength=n_nodes)
+            leaf_weight = np.bincount(leaf_of_row, weights=fit_weight, minlength=n_nodes)
             leaf_int = np.bincount(
-                leaf_of_sample, weights=np.where(y, weight, 0.0), minlength=n_nodes
+                leaf_of_row, weights=np.where(fit_y, fit_weight, 0.0), minlength=n_nodes
             )
+            leaf_count = np.bincount(leaf_of_row, weights=fit_count, minlength=n_nodes)
             leaves = []
             for node, path in leaves_of(arrays).items():
                 if arrays.interfering[node]:
@@ -812,7 +847,10 @@ class InterferenceMonitor:
                 stats = LeafStats(
                     float(leaf_weight[node]), float(leaf_int[node]), total, int(y.size)
                 )
-                leaves.append((leaf_rule(arrays, path, robot_names), stats, path))
+                rule = replace(
+                    leaf_rule(arrays, path, robot_names), n_samples=int(leaf_count[node])
+                )
+                leaves.append((rule, stats, path))
         scored = [
             (make_candidate(rule, stats, self.criterion, self.grid_, current), path)
             for rule, stats, path in leaves
