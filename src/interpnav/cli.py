@@ -50,7 +50,9 @@ def _cmd_dataset_generate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not args.force:
         raise InterpnavError(f"{out} exists; pass --force to replace it")
-    samples, metadata = build_dataset(config, seed=args.seed, jobs=args.jobs)
+    samples, metadata = build_dataset(
+        config, seed=args.seed, jobs=args.jobs, humans_from=args.humans_from or ()
+    )
     dataset = create(out, samples, metadata, overwrite=args.force)
     print(summarize(dataset).render())
     print(f"\nwrote {len(dataset)} samples to {out}")
@@ -138,6 +140,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--jobs", type=_positive_int, default=_default_jobs(), help="worker processes"
     )
     generate.add_argument("--force", action="store_true", help="replace an existing dataset")
+    generate.add_argument(
+        "--humans-from",
+        nargs="+",
+        metavar="FILE",
+        help="ETH/UCY recordings whose people replace the simulated walkers",
+    )
     generate.set_defaults(handler=_cmd_dataset_generate)
     info = dataset_commands.add_parser("info", help="summarise a dataset")
     info.add_argument("path", help="dataset directory")

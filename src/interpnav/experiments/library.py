@@ -24,8 +24,9 @@ import math
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from datetime import UTC, datetime
+from pathlib import Path
 
 import numpy as np
 
@@ -37,10 +38,12 @@ from interpnav.config import (
     WorldConfig,
     replace,
 )
+from interpnav.experiments.recorded import load_scene, recorded_humans
 from interpnav.io import DatasetMetadata
+from interpnav.io.ethucy import Recording, crossing_line
 from interpnav.monitor.attributes import attributes_batch
 from interpnav.sim import HumanSpec, World
-from interpnav.types import Command, FloatArray, InterpnavError, SampleBatch
+from interpnav.types import Command, FloatArray, InterpnavError, LaneFrame, SampleBatch
 
 __all__ = [
     "EncounterPlan",
@@ -48,11 +51,14 @@ __all__ = [
     "generate_library",
     "label_interfering",
     "plan_encounters",
+    "plan_recorded_encounters",
     "run_encounter",
 ]
 
 #: Encounters simulated per parallel task: large enough to amortise task overhead.
 _ENCOUNTERS_PER_TASK = 25
+#: Random windows tried before giving up on finding people in a recording.
+_WINDOW_ATTEMPTS = 100
 #: The robot's goal lies this far beyond where it can get in an encounter, so it never
 #: arrives (an arrival would end the encounter early), m.
 _GOAL_MARGIN_M = 50.0
@@ -74,6 +80,10 @@ class EncounterPlan:
         The people of the encounter.
     world_seed : int
         Seed of the encounter's world (tracker noise).
+    frame : LaneFrame
+        The robot's line of travel: it drives along the frame's x axis at lateral offset
+        ``lane_m``, and the attributes are measured in this frame. The world frame for
+        simulated walkers; a line across the scene for recorded people.
     """
 
     run_id: int
@@ -81,6 +91,7 @@ class EncounterPlan:
     lane_m: float
     humans: tuple[HumanSpec, ...]
     world_seed: int
+    frame: LaneFrame = field(default_factory=LaneFrame)
 
 
 def _plan_human(
@@ -152,6 +163,60 @@ def plan_encounters(config: DatasetConfig, rng: np.random.Generator) -> list[Enc
     return plans
 
 
+def plan_recorded_encounters(
+    config: DatasetConfig,
+    recordings: Sequence[Recording],
+    rng: np.random.Generator,
+) -> list[EncounterPlan]:
+    """Plan encounters with recorded people instead of simulated walkers.
+
+    Every (velocity, lane) pair gets ``runs_per_command`` encounters; each draws a recording,
+    a time window of ``encounter_duration_s`` with people in it, and a line across the
+    scene's main flow through where they walk (:func:`interpnav.io.ethucy.crossing_line`);
+    the robot drives along that line at the lane's offset.
+
+    Parameters
+    ----------
+    config : DatasetConfig
+        Velocity and lane sets, encounters per command, encounter duration.
+    recordings : sequence of Recording
+        The scenes to draw from.
+    rng : numpy.random.Generator
+        The one generator every draw comes from.
+    """
+    if not recordings:
+        raise InterpnavError("no recordings to build the library from")
+    duration = config.encounter_duration_s
+    plans: list[EncounterPlan] = []
+    for velocity in config.grid.velocities:
+        for lane in config.grid.lanes:
+            for _ in range(config.runs_per_command):
+                for _attempt in range(_WINDOW_ATTEMPTS):
+                    recording = recordings[int(rng.integers(len(recordings)))]
+                    t_first, t_last = recording.time_range()
+                    t0 = float(rng.uniform(t_first, max(t_first, t_last - duration)))
+                    humans = recorded_humans(recording, t0, duration)
+                    if humans:
+                        break
+                else:
+                    raise InterpnavError(
+                        f"found nobody in {_WINDOW_ATTEMPTS} random windows of "
+                        f"{duration} s of the recordings"
+                    )
+                start, goal = crossing_line(recording, t0, duration, rng, velocity * duration)
+                plans.append(
+                    EncounterPlan(
+                        run_id=len(plans),
+                        robot_speed_mps=velocity,
+                        lane_m=lane,
+                        humans=tuple(humans),
+                        world_seed=int(rng.integers(0, 2**31 - 1)),
+                        frame=LaneFrame.from_start_goal(start, goal),
+                    )
+                )
+    return plans
+
+
 def label_interfering(inside: np.ndarray, horizon_steps: int | None) -> np.ndarray:
     """Labels from the steps at which the robot is within ``delta_th`` of one person.
 
@@ -201,12 +266,12 @@ def run_encounter(
     """
     dt = world_config.dt_s
     world_config = replace(world_config, time_limit_s=config.encounter_duration_s)
-    start = np.array([0.0, plan.lane_m])
+    frame = plan.frame
     travel_m = plan.robot_speed_mps * config.encounter_duration_s + _GOAL_MARGIN_M
     world = World(
         plan.humans,
-        robot_start=start,
-        robot_goal=start + np.array([travel_m, 0.0]),
+        robot_start=frame.to_world(np.array([0.0, plan.lane_m])),
+        robot_goal=frame.to_world(np.array([travel_m, plan.lane_m])),
         robot_initial_speed_mps=plan.robot_speed_mps,
         world=world_config,
         human_config=human_config,
@@ -248,6 +313,7 @@ def run_encounter(
         np.array([h[0] for h in human_rows]),
         np.array([h[1] for h in human_rows]),
         config.lanes_m,
+        frame,
     )
 
     episode = world.episode()
@@ -301,6 +367,7 @@ def generate_library(
     human_config: HumanConfig = HumanConfig(),  # noqa: B008
     progress: bool | None = None,
     plan_filter: Callable[[EncounterPlan], bool] | None = None,
+    recordings: Sequence[Recording] = (),
 ) -> SampleBatch:
     """Generate the labelled trajectory library.
 
@@ -320,6 +387,9 @@ def generate_library(
     plan_filter : callable, optional
         Keep only the planned encounters for which it returns True (to build partial
         libraries, e.g. with some situations removed).
+    recordings : sequence of Recording
+        When given, the people are these recorded pedestrians instead of simulated walkers
+        (:func:`plan_recorded_encounters`).
 
     Returns
     -------
@@ -327,7 +397,11 @@ def generate_library(
         Samples in encounter order, ``source == "generated"``.
     """
     rng = np.random.default_rng(seed)
-    plans = plan_encounters(config, rng)
+    plans = (
+        plan_recorded_encounters(config, recordings, rng)
+        if recordings
+        else plan_encounters(config, rng)
+    )
     if plan_filter is not None:
         plans = [p for p in plans if plan_filter(p)]
     chunks = list(_chunks(plans, _ENCOUNTERS_PER_TASK))
@@ -379,6 +453,7 @@ def build_dataset(
     seed: int = 0,
     jobs: int = 1,
     progress: bool | None = None,
+    humans_from: Sequence[str | os.PathLike[str]] = (),
 ) -> tuple[SampleBatch, DatasetMetadata]:
     """Generate the library and the metadata that goes with it in the dataset store.
 
@@ -392,6 +467,8 @@ def build_dataset(
         Parallel worker processes.
     progress : bool or None
         Progress bar; ``None``: only on a terminal.
+    humans_from : sequence of path
+        ETH/UCY recordings whose people replace the simulated walkers.
 
     Returns
     -------
@@ -399,6 +476,7 @@ def build_dataset(
         Ready for :func:`interpnav.io.create`. With ``SOURCE_DATE_EPOCH`` set, the metadata's
         creation time is that instant, so the same seed gives byte-identical files.
     """
+    recordings = [load_scene(Path(path)) for path in humans_from]
     samples = generate_library(
         config.dataset,
         seed=seed,
@@ -406,12 +484,16 @@ def build_dataset(
         world_config=config.world,
         human_config=config.humans,
         progress=progress,
+        recordings=recordings,
     )
+    generator_config: dict[str, object] = asdict(config)
+    if recordings:
+        generator_config["humans_from"] = [Path(p).name for p in humans_from]
     metadata = DatasetMetadata(
         delta_th_m=config.world.delta_th_m,
         velocities_mps=config.dataset.velocities_mps,
         lanes_m=config.dataset.lanes_m,
-        generator_config=asdict(config),
+        generator_config=generator_config,
         generator_seed=seed,
     )
     created = _created_utc()
