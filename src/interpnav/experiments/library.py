@@ -359,12 +359,12 @@ def _chunks(plans: list[EncounterPlan], size: int) -> Iterator[list[EncounterPla
 
 
 def generate_library(
-    config: DatasetConfig = DatasetConfig(),  # noqa: B008 (frozen)
+    config: DatasetConfig = DatasetConfig(),
     *,
     seed: int = 0,
     jobs: int = 1,
-    world_config: WorldConfig = WorldConfig(),  # noqa: B008
-    human_config: HumanConfig = HumanConfig(),  # noqa: B008
+    world_config: WorldConfig = WorldConfig(),
+    human_config: HumanConfig = HumanConfig(),
     progress: bool | None = None,
     plan_filter: Callable[[EncounterPlan], bool] | None = None,
     recordings: Sequence[Recording] = (),
@@ -448,7 +448,7 @@ def _created_utc() -> str | None:
 
 
 def build_dataset(
-    config: LibraryConfig = LibraryConfig(),  # noqa: B008 (frozen)
+    config: LibraryConfig = LibraryConfig(),
     *,
     seed: int = 0,
     jobs: int = 1,

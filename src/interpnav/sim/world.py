@@ -134,9 +134,9 @@ class World:
         robot_goal: object,
         robot_heading: float | None = None,
         robot_initial_speed_mps: float = 0.0,
-        world: WorldConfig = WorldConfig(),  # noqa: B008 (frozen, so a shared default is safe)
-        human_config: HumanConfig = HumanConfig(),  # noqa: B008
-        robot_config: RobotConfig = RobotConfig(),  # noqa: B008
+        world: WorldConfig = WorldConfig(),
+        human_config: HumanConfig = HumanConfig(),
+        robot_config: RobotConfig = RobotConfig(),
         shadow: bool = True,
         record: bool = True,
         tracking_noise_m: float = 0.0,
