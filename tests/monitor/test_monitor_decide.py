@@ -328,3 +328,25 @@ def test_correction_lies_in_a_non_interfering_leaf_with_equal_human_weights(
         assert not bool(tree.predict(target)[0])
         assert int(tree.apply(target)[0]) == chosen.rule.leaf_id
         assert decision.correction.decision_path[-1] == chosen.rule.leaf_id
+
+
+def test_inseparable_local_set_says_so() -> None:
+    samples = worked_samples()
+    labels = np.arange(len(samples)) % 3 == 0  # mixed labels on identical attributes
+    same = SampleBatch.from_attributes(np.repeat(samples.attributes[:1], 30, axis=0), labels)
+    monitor = InterferenceMonitor(delta=50.0, min_local_size=10).fit(same)
+    (p,) = monitor.predict(samples.attributes[0])
+    assert not p.one_class and not p.interfering
+    assert p.probability == pytest.approx(1 / 3)
+    assert p.render().splitlines()[0] == (
+        "Not interfering because: {no split separates the 30 local samples (10 interfering)}"
+    )
+
+
+def test_decide_checks_its_arguments_and_serializes_numpy_ids() -> None:
+    monitor = InterferenceMonitor(delta=50.0, min_local_size=10).fit(worked_samples())
+    with pytest.raises(MonitorError, match="TrackedHuman"):
+        monitor.decide(ROBOT, [(2.0, 0.0)])  # type: ignore[list-item]
+    human = TrackedHuman(human_id=np.int64(3), position=[2.0, 0.0], velocity=[-1.0, 0.0])
+    decision = monitor.decide(ROBOT, [human])
+    assert json.loads(json.dumps(decision.to_dict()))["predictions"][0]["human_id"] == 3

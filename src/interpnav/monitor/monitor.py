@@ -136,14 +136,20 @@ def _aggregate(
     threshold, and scikit-learn then splits it into leaves of the same class; merged sums
     rarely do. The classes given to every command are the same.
     """
-    keys = np.column_stack([x, y.astype(np.float64)])
-    unique, inverse = np.unique(keys, axis=0, return_inverse=True)
+    # One integer code per row from per-column codes: far faster than a row-wise np.unique.
+    code = y.astype(np.int64)
+    stride = 2
+    for column in range(x.shape[1]):
+        _, inverse = np.unique(x[:, column], return_inverse=True)
+        code = code + stride * inverse.reshape(-1).astype(np.int64)
+        stride *= int(inverse.max()) + 1
+    codes, first, inverse = np.unique(code, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
-    merged_weight = np.bincount(inverse, weights=weight, minlength=unique.shape[0])
-    counts = np.bincount(inverse, minlength=unique.shape[0]).astype(np.int64)
+    merged_weight = np.bincount(inverse, weights=weight, minlength=codes.size)
+    counts = np.bincount(inverse, minlength=codes.size).astype(np.int64)
     return (
-        np.ascontiguousarray(unique[:, :-1]),
-        unique[:, -1] > 0.5,
+        np.ascontiguousarray(x[first]),
+        np.asarray(y[first], dtype=np.bool_),
         np.asarray(merged_weight, dtype=np.float64),
         counts,
     )
@@ -700,6 +706,11 @@ class InterferenceMonitor:
         path = leaf_path(arrays, row)
         leaf = path[-1]
         explanation = leaf_rule(arrays, path, ATTRIBUTE_NAMES)
+        if not explanation.conditions:
+            explanation = replace(
+                explanation,
+                note=f"no split separates the {y.size} local samples ({n_interfering} interfering)",
+            )
         interfering = explanation.interfering
         true_column = int(np.flatnonzero(tree.classes_)[0])
         value = tree.tree_.value[leaf, 0, :]
@@ -915,7 +926,7 @@ class InterferenceMonitor:
                 frame,
             )
             predictions = tuple(
-                self._predict_row(row, h.human_id) for row, h in zip(rows, humans, strict=True)
+                self._predict_row(row, int(h.human_id)) for row, h in zip(rows, humans, strict=True)
             )
             cost = (
                 (v_max - v) / v_span
@@ -980,6 +991,9 @@ class InterferenceMonitor:
             current = (float(current_command[0]), float(current_command[1]))
             if not all(math.isfinite(c) for c in current):
                 raise MonitorError(f"current_command must be finite, got {current_command}")
+        for human in humans:
+            if not isinstance(human, TrackedHuman):
+                raise MonitorError(f"decide expects TrackedHuman, got {type(human).__name__}")
         in_range = [
             h
             for h in humans
@@ -989,7 +1003,7 @@ class InterferenceMonitor:
         predictions: list[Prediction] = []
         for human in in_range:
             row = compute_attributes(robot, human, self.grid_.lanes, frame)
-            predictions.append(self._predict_row(row, human.human_id, timings))
+            predictions.append(self._predict_row(row, int(human.human_id), timings))
         # The local-tree stage is everything per human but the neighbourhood queries.
         local_stage_ms = (_time.perf_counter() - start) * 1e3
         timings["local_trees"] = local_stage_ms - timings["neighbourhood"]
