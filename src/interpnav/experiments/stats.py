@@ -1,0 +1,277 @@
+"""Benchmark statistics: the per-trial outcome, the Wilson interval and the per-planner summary.
+
+Rates are over the trials that ran (status ``ok``); failed trials are counted apart. Means of
+a metric skip trials where it is undefined (the time to goal of a robot that never arrived).
+Decision times are pooled over every decision of every trial of a planner before taking
+percentiles, so a long trial weighs by its number of decisions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from statistics import NormalDist
+from typing import Any, Literal
+
+import numpy as np
+
+from interpnav.types import InterpnavError
+
+__all__ = [
+    "TIMING_COLUMNS",
+    "PlannerSummary",
+    "TrialOutcome",
+    "summarize_planner",
+    "wilson_interval",
+]
+
+Status = Literal["ok", "failed"]
+
+
+def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion (Wilson 1927; Newcombe 1998).
+
+    Parameters
+    ----------
+    successes : int
+        Number of successes, ``0 <= successes <= trials``.
+    trials : int
+        Number of trials, >= 1.
+    confidence : float
+        Two-sided confidence level in (0, 1).
+
+    Returns
+    -------
+    (low, high) : tuple of float
+        Interval bounds in [0, 1].
+
+    Raises
+    ------
+    InterpnavError
+        For no trials, a success count out of range or a confidence outside (0, 1).
+    """
+    if isinstance(trials, bool) or int(trials) != trials or trials < 1:
+        raise InterpnavError(f"the Wilson interval needs at least one trial, got {trials}")
+    if isinstance(successes, bool) or int(successes) != successes or not 0 <= successes <= trials:
+        raise InterpnavError(f"successes must be an integer in [0, {trials}], got {successes}")
+    if not 0.0 < confidence < 1.0:
+        raise InterpnavError(f"confidence must be in (0, 1), got {confidence}")
+    z = NormalDist().inv_cdf(0.5 + confidence / 2.0)
+    n = float(trials)
+    p = successes / n
+    z2 = z * z
+    centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n)
+    half = z / (1.0 + z2 / n) * math.sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n))
+    # At p = 0 or 1 the bound is exactly 0 or 1; rounding must not leave it a hair off.
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == trials else min(1.0, centre + half)
+    return low, high
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """What one trial (one planner, one seed) gave.
+
+    Metrics are ``None`` for a failed trial.
+
+    Parameters
+    ----------
+    scenario, planner : str
+        Names.
+    trial : int
+        Trial index ``i``, 0-based.
+    seed : int
+        The trial's seed ``S + i``.
+    status : {"ok", "failed"}
+        Whether the trial ran to its end.
+    error : str
+        One line: the exception type and message of a failed trial ("" when ok).
+    interference_free : bool or None
+        No interference event in the episode.
+    interference_events : int or None
+        Number of interference events (entries into ``delta_th``).
+    min_distance_m : float or None
+        Minimum robot-human distance, m (``inf`` when nobody was ever there).
+    max_path_deviation_m : float or None
+        Largest deviation of a person from their intended path, m.
+    reached_goal : bool or None
+        The robot reached its goal before the episode's time limit.
+    success : bool or None
+        The robot reached its goal within the benchmark's time limit.
+    time_to_goal_s : float or None
+        When the robot reached its goal, s (None when it did not).
+    path_length_m : float or None
+        Length of the robot's path, m.
+    decision_ms : tuple of float
+        Wall time of every decision of the trial, ms (timing: not reproducible bit for bit).
+    wall_s : float
+        Wall time of the whole trial, s (timing).
+    """
+
+    scenario: str
+    planner: str
+    trial: int
+    seed: int
+    status: Status
+    error: str = ""
+    interference_free: bool | None = None
+    interference_events: int | None = None
+    min_distance_m: float | None = None
+    max_path_deviation_m: float | None = None
+    reached_goal: bool | None = None
+    success: bool | None = None
+    time_to_goal_s: float | None = None
+    path_length_m: float | None = None
+    decision_ms: tuple[float, ...] = field(default=(), repr=False)
+    wall_s: float = 0.0
+
+    def row(self) -> dict[str, Any]:
+        """The trial as one row of ``trials.csv`` (decision times reduced to p50/p95/max)."""
+        times = np.asarray(self.decision_ms, dtype=np.float64)
+        return {
+            "scenario": self.scenario,
+            "planner": self.planner,
+            "trial": self.trial,
+            "seed": self.seed,
+            "status": self.status,
+            "error": self.error,
+            "interference_free": self.interference_free,
+            "interference_events": self.interference_events,
+            "min_distance_m": self.min_distance_m,
+            "max_path_deviation_m": self.max_path_deviation_m,
+            "reached_goal": self.reached_goal,
+            "success": self.success,
+            "time_to_goal_s": self.time_to_goal_s,
+            "path_length_m": self.path_length_m,
+            "decisions": int(times.size),
+            "decision_ms_p50": float(np.percentile(times, 50)) if times.size else None,
+            "decision_ms_p95": float(np.percentile(times, 95)) if times.size else None,
+            "decision_ms_max": float(times.max()) if times.size else None,
+            "wall_s": self.wall_s,
+        }
+
+
+#: Columns of ``trials.csv`` that are wall-clock timings (differ between identical runs).
+TIMING_COLUMNS: tuple[str, ...] = (
+    "decision_ms_p50",
+    "decision_ms_p95",
+    "decision_ms_max",
+    "wall_s",
+)
+
+
+@dataclass(frozen=True)
+class PlannerSummary:
+    """The benchmark figures of one planner (issue 6, item 3).
+
+    Parameters
+    ----------
+    planner : str
+        Planner name.
+    trials : int
+        Trials run (ok and failed).
+    failed_trials : int
+        Trials that raised.
+    interference_free_rate : float or None
+        Fraction of ok trials without any interference event.
+    interference_free_rate_ci95_low, interference_free_rate_ci95_high : float or None
+        Its 95% Wilson interval.
+    mean_min_distance_m : float or None
+        Mean over ok trials of the minimum robot-human distance, m.
+    success_rate : float or None
+        Fraction of ok trials reaching the goal within the time limit.
+    mean_time_to_goal_s : float or None
+        Mean time to goal over the successful trials, s.
+    mean_max_path_deviation_m : float or None
+        Mean over ok trials of the largest path deviation, m.
+    mean_interference_events : float or None
+        Mean number of interference events per ok trial.
+    decision_ms_p50, decision_ms_p95, decision_ms_max : float or None
+        Percentiles of the decision time over all decisions, ms (None without decisions).
+    """
+
+    planner: str
+    trials: int
+    failed_trials: int
+    interference_free_rate: float | None
+    interference_free_rate_ci95_low: float | None
+    interference_free_rate_ci95_high: float | None
+    mean_min_distance_m: float | None
+    success_rate: float | None
+    mean_time_to_goal_s: float | None
+    mean_max_path_deviation_m: float | None
+    mean_interference_events: float | None
+    decision_ms_p50: float | None
+    decision_ms_p95: float | None
+    decision_ms_max: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (one key per field)."""
+        return {
+            "planner": self.planner,
+            "trials": self.trials,
+            "failed_trials": self.failed_trials,
+            "interference_free_rate": self.interference_free_rate,
+            "interference_free_rate_ci95_low": self.interference_free_rate_ci95_low,
+            "interference_free_rate_ci95_high": self.interference_free_rate_ci95_high,
+            "mean_min_distance_m": self.mean_min_distance_m,
+            "success_rate": self.success_rate,
+            "mean_time_to_goal_s": self.mean_time_to_goal_s,
+            "mean_max_path_deviation_m": self.mean_max_path_deviation_m,
+            "mean_interference_events": self.mean_interference_events,
+            "decision_ms_p50": self.decision_ms_p50,
+            "decision_ms_p95": self.decision_ms_p95,
+            "decision_ms_max": self.decision_ms_max,
+        }
+
+
+def _mean(values: Sequence[float | int | None]) -> float | None:
+    present = [float(v) for v in values if v is not None and math.isfinite(float(v))]
+    return float(np.mean(present)) if present else None
+
+
+def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> PlannerSummary:
+    """The figures of one planner from its trials.
+
+    Parameters
+    ----------
+    planner : str
+        The planner's name; only outcomes of this planner are used.
+    outcomes : sequence of TrialOutcome
+        Trials (of any planner).
+
+    Returns
+    -------
+    PlannerSummary
+        Rates and means are None when no trial of the planner ran.
+    """
+    mine = [o for o in outcomes if o.planner == planner]
+    ok = [o for o in mine if o.status == "ok"]
+    n_ok = len(ok)
+    rate: float | None = None
+    low: float | None = None
+    high: float | None = None
+    success: float | None = None
+    if n_ok:
+        free = sum(1 for o in ok if o.interference_free)
+        rate = free / n_ok
+        low, high = wilson_interval(free, n_ok)
+        success = sum(1 for o in ok if o.success) / n_ok
+    times = np.asarray([t for o in ok for t in o.decision_ms], dtype=np.float64)
+    return PlannerSummary(
+        planner=planner,
+        trials=len(mine),
+        failed_trials=len(mine) - n_ok,
+        interference_free_rate=rate,
+        interference_free_rate_ci95_low=low,
+        interference_free_rate_ci95_high=high,
+        mean_min_distance_m=_mean([o.min_distance_m for o in ok]),
+        success_rate=success,
+        mean_time_to_goal_s=_mean([o.time_to_goal_s for o in ok if o.success]),
+        mean_max_path_deviation_m=_mean([o.max_path_deviation_m for o in ok]),
+        mean_interference_events=_mean([o.interference_events for o in ok]),
+        decision_ms_p50=float(np.percentile(times, 50)) if times.size else None,
+        decision_ms_p95=float(np.percentile(times, 95)) if times.size else None,
+        decision_ms_max=float(times.max()) if times.size else None,
+    )
