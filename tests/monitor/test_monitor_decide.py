@@ -350,3 +350,20 @@ def test_decide_checks_its_arguments_and_serializes_numpy_ids() -> None:
     human = TrackedHuman(human_id=np.int64(3), position=[2.0, 0.0], velocity=[-1.0, 0.0])
     decision = monitor.decide(ROBOT, [human])
     assert json.loads(json.dumps(decision.to_dict()))["predictions"][0]["human_id"] == 3
+
+
+def test_local_set_lies_inside_the_correction_set() -> None:
+    samples = synthetic_samples(5000, 8)
+    monitor = InterferenceMonitor(min_local_size=5, random_state=0).fit(samples, GRID)
+    rng = np.random.default_rng(0)
+    checked = 0
+    for p in monitor.predict(samples.attributes[rng.choice(len(samples), 20)]):
+        np.testing.assert_array_equal(monitor.attributes_[p.local_indices], p.local_set)
+        correction, expanded = monitor.correction_set(np.asarray(p.attributes))
+        if p.local_set_expanded or expanded:
+            continue
+        # Projection onto the human-side coordinates never lengthens a distance.
+        assert np.all(np.isin(p.local_indices, correction))
+        assert correction.size > p.local_set_size
+        checked += 1
+    assert checked > 10

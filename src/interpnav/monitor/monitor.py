@@ -189,6 +189,8 @@ class Prediction:
         The local samples' attributes (not serialized; for Case 2 checks and figures).
     local_labels : bool array of shape (local_set_size,)
         Their labels (not serialized).
+    local_indices : int array of shape (local_set_size,)
+        Their positions in the monitor's dataset, ascending (not serialized).
     """
 
     human_id: int | None
@@ -205,6 +207,7 @@ class Prediction:
     tree: DecisionTreeClassifier | None = field(default=None, repr=False)
     local_set: FloatArray = field(default_factory=lambda: np.zeros((0, N_ATTRIBUTES)), repr=False)
     local_labels: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool), repr=False)
+    local_indices: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64), repr=False)
 
     def render(self) -> str:
         """``Interfering because: {...}`` and ``Not interfering when: {...} or {...}``."""
@@ -694,6 +697,7 @@ class InterferenceMonitor:
                 decision_path=(0,),
                 local_set=x,
                 local_labels=y,
+                local_indices=indices,
             )
         tree = _fit_tree(
             x,
@@ -734,6 +738,7 @@ class InterferenceMonitor:
             tree=tree,
             local_set=x,
             local_labels=y,
+            local_indices=indices,
         )
 
     def predict(self, attributes: FloatArray) -> list[Prediction]:
@@ -904,7 +909,16 @@ class InterferenceMonitor:
         frame: LaneFrame,
         current: tuple[float, float],
     ) -> list[WhatIfOption]:
-        """Every grid command (and a stop at the lowest speed), judged for every human."""
+        """Every grid command judged for every human, best first.
+
+        Each human's attributes are recomputed as if the robot stood at its current ``x`` (in
+        the start-goal frame) in that lane, moving along the line at that speed, and predicted
+        by their local tree. The lowest grid speed in the current lane is the yield option.
+        Admissible options (every human non-interfering) come first, ordered by the cost
+        ``(v_max - v) / v_span + |lane| / lane_span + |v - v_now| / v_span
+        + |lane - lane_now| / lane_span`` (velocity deficit, offset from the start-goal line,
+        change from the current command; spans of the training grid), then the higher speed.
+        """
         robot_frame = frame.to_frame(robot.position)
         heading = frame.angle  # the training runs drive along the start-goal line
         direction = np.array([math.cos(heading), math.sin(heading)])
