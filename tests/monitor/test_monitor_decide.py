@@ -367,3 +367,19 @@ def test_local_set_lies_inside_the_correction_set() -> None:
         assert correction.size > p.local_set_size
         checked += 1
     assert checked > 10
+
+
+def test_exploration_picks_repeat_with_the_seed() -> None:
+    samples = worked_samples()
+    all_interfering = SampleBatch.from_attributes(
+        samples.attributes, np.ones(len(samples), dtype=bool)
+    )
+    grid = TrainingGrid(velocities=(0.2, 0.6, 0.8, 1.0), lanes=(0.0, 1.0, 2.0, 3.0))
+
+    def picks(seed: int) -> list[tuple[float, float] | None]:
+        monitor = InterferenceMonitor(delta=50.0, min_local_size=10, random_state=seed)
+        monitor.fit(all_interfering, grid)
+        return [monitor.decide(ROBOT, [HUMAN]).command for _ in range(12)]
+
+    assert picks(5) == picks(5)
+    assert picks(5) != picks(6)
