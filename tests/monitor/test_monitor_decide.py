@@ -383,3 +383,33 @@ def test_exploration_picks_repeat_with_the_seed() -> None:
 
     assert picks(5) == picks(5)
     assert picks(5) != picks(6)
+
+
+def test_whatif_chooses_the_cheapest_command_every_human_clears() -> None:
+    samples = synthetic_samples(4000, 12, noise=0.02)
+    monitor = InterferenceMonitor(correction="whatif", random_state=0).fit(samples, GRID)
+    robot = RobotState(position=[0.0, 0.0], heading=0.0, velocity=[0.8, 0.0])
+    humans = [
+        TrackedHuman(human_id=1, position=[2.0, 0.5], velocity=[-0.5, 0.0]),
+        TrackedHuman(human_id=2, position=[3.0, -1.0], velocity=[-0.6, 0.2]),
+    ]
+    decision = monitor.decide(robot, humans)
+    assert decision.any_interfering
+    options = decision.whatif
+    assert options, "an interfering prediction must trigger the what-if search"
+    costs = [o.cost for o in options]
+    assert costs == sorted(costs)
+    for rejected in options[:-1]:
+        assert not rejected.admissible and rejected.predictions[-1].interfering
+        assert "rejected (human" in rejected.render()
+    if decision.action == "correct":
+        chosen = options[-1]
+        assert chosen.admissible and decision.command == chosen.command
+        assert len(chosen.predictions) == len(humans)
+        v, lane = chosen.command
+        rows = np.array([p.attributes for p in chosen.predictions])
+        assert np.all(rows[:, ATTRIBUTE_INDEX["v_r"]] == pytest.approx(v))
+        assert np.all(rows[:, ATTRIBUTE_INDEX["lane"]] == lane)
+        assert not any(p.interfering for p in monitor.predict(rows))
+    else:
+        assert decision.action == "failsafe" and len(options) == len(GRID.commands())

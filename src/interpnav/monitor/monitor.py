@@ -298,7 +298,8 @@ class WhatIfOption:
     cost : float
         Velocity deficit + lane offset + change from the current command (see the monitor).
     predictions : tuple of Prediction
-        Each human's prediction had the robot been in that lane at that speed.
+        The humans' predictions had the robot been in that lane at that speed; a rejected option
+        stops at its first interfering human.
     """
 
     command: tuple[float, float]
@@ -351,7 +352,8 @@ class Decision:
     correction : Correction or None
         The correction tree's result (``correction="tree"``, any prediction interfering).
     whatif : tuple of WhatIfOption
-        Every what-if option, best first (``correction="whatif"``, any prediction interfering).
+        The what-if options judged, cheapest first; the last is the chosen one when admissible
+        (``correction="whatif"``, any prediction interfering).
     reactive_avoidance : bool
         The fail-safe asks for reactive obstacle avoidance.
     reason : str
@@ -909,54 +911,68 @@ class InterferenceMonitor:
         frame: LaneFrame,
         current: tuple[float, float],
     ) -> list[WhatIfOption]:
-        """Every grid command judged for every human, best first.
+        """Grid commands in order of cost, judged until the first admissible one.
 
-        Each human's attributes are recomputed as if the robot stood at its current ``x`` (in
-        the start-goal frame) in that lane, moving along the line at that speed, and predicted
-        by their local tree. The lowest grid speed in the current lane is the yield option.
-        Admissible options (every human non-interfering) come first, ordered by the cost
-        ``(v_max - v) / v_span + |lane| / lane_span + |v - v_now| / v_span
-        + |lane - lane_now| / lane_span`` (velocity deficit, offset from the start-goal line,
-        change from the current command; spans of the training grid), then the higher speed.
+        The cost of ``(v, lane)`` is ``(v_max - v) / v_span + |lane| / lane_span
+        + |v - v_now| / v_span + |lane - lane_now| / lane_span`` (velocity deficit, offset from
+        the start-goal line, change from the current command; spans of the training grid);
+        equal costs go to the higher speed. For each command in that order, each human's
+        attributes are recomputed as if the robot stood at its current ``x`` (in the start-goal
+        frame) in that lane, moving along the line at that speed, and predicted by their local
+        tree; a command is rejected at its first interfering human (that prediction is its
+        explanation) and the first command with every human non-interfering is chosen, so
+        every cheaper command is listed with its reason. The lowest grid speed in the current
+        lane is the yield option.
         """
         robot_frame = frame.to_frame(robot.position)
         heading = frame.angle  # the training runs drive along the start-goal line
         direction = np.array([math.cos(heading), math.sin(heading)])
-        commands = self.grid_.commands()
         v_span = (self.grid_.velocities[-1] - self.grid_.velocities[0]) or 1.0
         lane_span = (self.grid_.lanes[-1] - self.grid_.lanes[0]) or 1.0
         v_max = self.grid_.velocities[-1]
-        options: list[WhatIfOption] = []
-        for v, lane in commands:
-            position = frame.to_world(np.array([robot_frame[0], lane]))
-            n = len(humans)
-            rows = attributes_batch(
-                np.repeat(position[None, :], n, axis=0),
-                np.repeat((v * direction)[None, :], n, axis=0),
-                np.full(n, heading),
-                np.array([h.position for h in humans]),
-                np.array([h.velocity for h in humans]),
-                self.grid_.lanes,
-                frame,
-            )
-            predictions = tuple(
-                self._predict_row(row, int(h.human_id)) for row, h in zip(rows, humans, strict=True)
-            )
-            cost = (
+
+        def cost(command: tuple[float, float]) -> float:
+            v, lane = command
+            return (
                 (v_max - v) / v_span
                 + abs(lane) / lane_span
                 + abs(v - current[0]) / v_span
                 + abs(lane - current[1]) / lane_span
             )
+
+        commands = sorted(self.grid_.commands(), key=lambda c: (round(cost(c), 12), -c[0]))
+        human_positions = np.array([h.position for h in humans])
+        human_velocities = np.array([h.velocity for h in humans])
+        n = len(humans)
+        options: list[WhatIfOption] = []
+        for v, lane in commands:
+            position = frame.to_world(np.array([robot_frame[0], lane]))
+            rows = attributes_batch(
+                np.repeat(position[None, :], n, axis=0),
+                np.repeat((v * direction)[None, :], n, axis=0),
+                np.full(n, heading),
+                human_positions,
+                human_velocities,
+                self.grid_.lanes,
+                frame,
+            )
+            predictions: list[Prediction] = []
+            for row, human in zip(rows, humans, strict=True):
+                predictions.append(self._predict_row(row, int(human.human_id)))
+                if predictions[-1].interfering:
+                    break
+            admissible = not predictions[-1].interfering
             options.append(
                 WhatIfOption(
                     command=(v, lane),
-                    admissible=not any(p.interfering for p in predictions),
-                    cost=cost,
-                    predictions=predictions,
+                    admissible=admissible,
+                    cost=cost((v, lane)),
+                    predictions=tuple(predictions),
                 )
             )
-        return sorted(options, key=lambda o: (not o.admissible, round(o.cost, 12), -o.command[0]))
+            if admissible:
+                break
+        return options
 
     # ------------------------------------------------------------------ decision
 
@@ -1051,8 +1067,8 @@ class InterferenceMonitor:
         failsafe = (self.failsafe_speed_mps, current[1])
         if self.correction == "whatif":
             options = tuple(self._whatif(robot, in_range, frame, current))
-            if options and options[0].admissible:
-                best = options[0]
+            if options and options[-1].admissible:
+                best = options[-1]
                 return finish(
                     "correct",
                     best.command,
