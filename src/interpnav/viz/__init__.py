@@ -1,0 +1,1 @@
+"""Figures and animations of runs, trees and datasets (matplotlib, imported lazily)."""

@@ -1,0 +1,598 @@
+"""Figures of one run: paths (paper Figs. 4, 5a, 6), distances (Fig. 5c), the decision timeline
+(Fig. 5b) and the trees of one decision (Figs. 7, 8).
+
+Each function draws from a :class:`~interpnav.viz.run_view.RunView`, writes one PNG and returns
+the written path together with the data it drew.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from interpnav.types import ROBOT_ATTRIBUTES, FloatArray, IntArray, InterpnavError, LaneFrame
+from interpnav.viz.common import VizError, new_figure, save_figure
+from interpnav.viz.run_view import DecisionRecord, RunView
+from interpnav.viz.trees import TreeDrawing, plot_tree
+
+__all__ = [
+    "DistanceFigure",
+    "PathsFigure",
+    "TimelineFigure",
+    "plot_correction_tree",
+    "plot_distances",
+    "plot_paths",
+    "plot_prediction_tree",
+    "plot_timeline",
+]
+
+ROBOT_COLOUR = "#1f4fbf"
+GHOST_COLOUR = "#f2b705"
+HUMAN_COLOURS = ("#d62728", "#c2185b", "#8c564b", "#e377c2", "#ff7f0e", "#9467bd", "#7f7f7f")
+HIGHLIGHT_COLOUR = "#ffd400"
+#: Markers drawn along each path (every k-th row so that about this many show).
+_MARKERS_PER_PATH = 40
+#: Opacity of the first and of the last marker of a path (markers fade as time increases).
+_ALPHA_START, _ALPHA_END = 1.0, 0.15
+#: A correction bar gets its target written in it when at least this share of the time axis.
+_LABEL_MIN_FRACTION = 0.12
+
+
+def human_colour(index: int) -> str:
+    """Colour of the ``index``-th person (red first, as in the paper, then magenta...)."""
+    return HUMAN_COLOURS[index % len(HUMAN_COLOURS)]
+
+
+@dataclass(frozen=True, eq=False)
+class PathsFigure:
+    """The paths figure and what it shows.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG written.
+    robot_xy : array of shape (T, 2)
+        Robot path, m.
+    ghost_xy : array of shape (T, 2)
+        Ghost positions, m (NaN where none).
+    human_xy, intended_xy : arrays of shape (T, H, 2)
+        Actual and intended paths, m.
+    marker_rows : int array of shape (k,)
+        Rows at which markers are drawn; ``marker_alpha`` (shape (k,)) their opacity.
+    marker_alpha : array of shape (k,)
+    prediction_step : int or None
+        Step of the first interfering prediction (highlighted), None when there is none.
+    prediction_point : array of shape (2,) or None
+        Where the robot (or the ghost it was asked with) was at that step, m.
+    prediction_human_xy : array of shape (n, 2) or None
+        Where the people predicted interfering were at that step, m.
+    """
+
+    path: Path
+    robot_xy: FloatArray
+    ghost_xy: FloatArray
+    human_xy: FloatArray
+    intended_xy: FloatArray
+    marker_rows: IntArray
+    marker_alpha: FloatArray
+    prediction_step: int | None
+    prediction_point: FloatArray | None
+    prediction_human_xy: FloatArray | None
+
+
+def _marker_rows(n_rows: int) -> tuple[IntArray, FloatArray]:
+    stride = max(1, math.ceil(n_rows / _MARKERS_PER_PATH))
+    rows = np.arange(0, n_rows, stride, dtype=np.int64)
+    fraction = rows / max(n_rows - 1, 1)
+    return rows, _ALPHA_START + (_ALPHA_END - _ALPHA_START) * fraction
+
+
+def _faded(colour: str, alpha: FloatArray) -> FloatArray:
+    from matplotlib.colors import to_rgba
+
+    rgba = np.tile(np.asarray(to_rgba(colour)), (alpha.shape[0], 1))
+    rgba[:, 3] = alpha
+    return rgba
+
+
+def _lane_segments(run: RunView, span: tuple[float, float]) -> list[FloatArray]:
+    """World-frame end points of every lane line, over ``span`` along the start-goal line."""
+    if run.goal is None:
+        return []
+    try:
+        frame = LaneFrame.from_start_goal(run.start, run.goal)
+    except InterpnavError:  # a start on the goal has no lanes to draw
+        return []
+    return [frame.to_world(np.array([[span[0], lane], [span[1], lane]])) for lane in run.lanes]
+
+
+def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigure:
+    """Robot, ghost, the people's actual and intended paths, the goal, the lanes, and the point
+    of the first interfering prediction.
+
+    Parameters
+    ----------
+    run : RunView
+    path : str or Path
+        PNG to write.
+    title : str
+        Figure title; by default names the run directory.
+
+    Returns
+    -------
+    PathsFigure
+    """
+    n_rows = run.robot_xy.shape[0]
+    rows, alpha = _marker_rows(n_rows)
+    figure = new_figure(8.0, 6.0)
+    axes = figure.add_subplot(1, 1, 1)
+    all_points = [run.robot_xy, run.human_xy.reshape(-1, 2), run.intended_xy.reshape(-1, 2)]
+    finite = np.concatenate([p[np.all(np.isfinite(p), axis=1)] for p in all_points])
+    if run.goal is not None:
+        length = float(np.hypot(*(run.goal - run.start)))
+        for segment in _lane_segments(run, (-1.0, length + 1.0)):
+            axes.plot(segment[:, 0], segment[:, 1], color="#b0b0b0", linestyle=":", lw=1.0)
+        axes.plot([], [], color="#b0b0b0", linestyle=":", lw=1.0, label="lanes")
+        axes.plot(
+            *run.goal,
+            marker="*",
+            markersize=16,
+            color=ROBOT_COLOUR,
+            mec="black",
+            ls="none",
+            label="robot goal",
+            zorder=5,
+        )
+    axes.plot(run.robot_xy[:, 0], run.robot_xy[:, 1], color=ROBOT_COLOUR, lw=1.2, zorder=3)
+    axes.scatter(
+        run.robot_xy[rows, 0],
+        run.robot_xy[rows, 1],
+        s=28,
+        c=_faded(ROBOT_COLOUR, alpha),
+        edgecolors="none",
+        zorder=4,
+        label="robot",
+    )
+    ghost_rows = np.flatnonzero(np.all(np.isfinite(run.ghost_xy), axis=1))
+    if ghost_rows.size:
+        shown = ghost_rows[:: max(1, math.ceil(ghost_rows.size / _MARKERS_PER_PATH))]
+        axes.scatter(
+            run.ghost_xy[shown, 0],
+            run.ghost_xy[shown, 1],
+            s=30,
+            marker="D",
+            c=_faded(GHOST_COLOUR, np.interp(shown, [0, max(n_rows - 1, 1)], [1.0, 0.3])),
+            edgecolors="#8a6d00",
+            linewidths=0.5,
+            zorder=4,
+            label="ghost",
+        )
+    for j, human_id in enumerate(run.human_ids):
+        colour = human_colour(j)
+        actual = run.human_xy[:, j]
+        intended = run.intended_xy[:, j]
+        axes.plot(intended[:, 0], intended[:, 1], color=colour, lw=1.0, ls="--", alpha=0.7)
+        axes.plot(actual[:, 0], actual[:, 1], color=colour, lw=1.2, zorder=3)
+        present = rows[np.all(np.isfinite(actual[rows]), axis=1)]
+        axes.scatter(
+            actual[present, 0],
+            actual[present, 1],
+            s=24,
+            marker="o",
+            c=_faded(colour, alpha[np.searchsorted(rows, present)]),
+            edgecolors="none",
+            zorder=4,
+            label=f"human {human_id}",
+        )
+    axes.plot([], [], color="#505050", ls="--", lw=1.0, label="intended paths")
+    first = run.first_interfering_decision()
+    point: FloatArray | None = None
+    human_points: FloatArray | None = None
+    if first is not None:
+        row = run.row_of_step(first.step)
+        state = first.query_state
+        point = (
+            np.array([state["x"], state["y"]])
+            if "x" in state and "y" in state
+            else run.robot_xy[row].copy()
+        )
+        columns = [int(np.searchsorted(run.human_ids, h)) for h in first.interfering_ids]
+        human_points = run.human_xy[row, columns].reshape(-1, 2)
+        axes.scatter(
+            [point[0]],
+            [point[1]],
+            s=220,
+            c=HIGHLIGHT_COLOUR,
+            edgecolors="black",
+            linewidths=1.2,
+            zorder=6,
+            label=f"interfering prediction (t = {first.time_s:.1f} s)",
+        )
+        axes.scatter(
+            human_points[:, 0],
+            human_points[:, 1],
+            s=220,
+            facecolors="none",
+            edgecolors=HIGHLIGHT_COLOUR,
+            linewidths=2.5,
+            zorder=6,
+        )
+    axes.set_aspect("equal", adjustable="box")
+    if finite.size:
+        low, high = finite.min(axis=0) - 0.5, finite.max(axis=0) + 0.5
+        axes.set_xlim(low[0], high[0])
+        axes.set_ylim(low[1], high[1])
+    axes.set_xlabel("x (m)")
+    axes.set_ylabel("y (m)")
+    axes.grid(True, lw=0.3, alpha=0.5)
+    axes.set_title(title or f"Paths — {run.run_dir.name}")
+    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
+    figure.tight_layout()
+    written = save_figure(figure, path)
+    return PathsFigure(
+        path=written,
+        robot_xy=run.robot_xy,
+        ghost_xy=run.ghost_xy,
+        human_xy=run.human_xy,
+        intended_xy=run.intended_xy,
+        marker_rows=rows,
+        marker_alpha=alpha,
+        prediction_step=first.step if first is not None else None,
+        prediction_point=point,
+        prediction_human_xy=human_points,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceFigure:
+    """The distance figure and what it shows.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG written.
+    times : array of shape (T,)
+        Times, s.
+    human_ids : int array of shape (H,)
+    distances : array of shape (H, T)
+        Robot-human centre distance, m; NaN while a person is absent.
+    delta_th_m : float
+        The threshold drawn, m.
+    minimum_m : float
+        Smallest distance drawn, m (NaN when no one was present).
+    """
+
+    path: Path
+    times: FloatArray
+    human_ids: IntArray
+    distances: FloatArray
+    delta_th_m: float
+    minimum_m: float
+
+
+def plot_distances(run: RunView, path: str | Path, *, title: str = "") -> DistanceFigure:
+    """Distance from the robot to every person over time, with ``delta_th`` (paper Fig. 5c).
+
+    Parameters
+    ----------
+    run : RunView
+    path : str or Path
+        PNG to write.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    DistanceFigure
+    """
+    distances = run.distances()
+    figure = new_figure(7.0, 3.8)
+    axes = figure.add_subplot(1, 1, 1)
+    for j, human_id in enumerate(run.human_ids):
+        axes.plot(run.times, distances[j], color=human_colour(j), lw=1.5, label=f"human {human_id}")
+    axes.axhline(
+        run.delta_th_m, color="black", ls="--", lw=1.2, label=f"δ_th = {run.delta_th_m:g} m"
+    )
+    minimum = float(np.nanmin(distances)) if np.any(np.isfinite(distances)) else math.nan
+    if math.isfinite(minimum):
+        closest_row = int(np.unravel_index(int(np.nanargmin(distances)), distances.shape)[1])
+        axes.plot(run.times[closest_row], minimum, marker="v", color="black", ls="none")
+        axes.annotate(
+            f"min {minimum:.2f} m",
+            (run.times[closest_row], minimum),
+            textcoords="offset points",
+            xytext=(8, 4),
+            fontsize=8,
+        )
+        axes.set_ylim(0.0, float(np.nanmax(distances)) * 1.05)
+    axes.set_xlabel("time (s)")
+    axes.set_ylabel("robot-human distance (m)")
+    axes.grid(True, lw=0.3, alpha=0.5)
+    axes.set_title(title or "Distance to every person")
+    axes.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    figure.tight_layout()
+    written = save_figure(figure, path)
+    return DistanceFigure(
+        path=written,
+        times=run.times,
+        human_ids=run.human_ids,
+        distances=distances,
+        delta_th_m=run.delta_th_m,
+        minimum_m=minimum,
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class TimelineFigure:
+    """The decision timeline and what it shows.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG written.
+    times : array of shape (T,)
+        Times, s.
+    prediction : int array of shape (H, T)
+        Per person and step: 1 predicted interfering, 0 predicted not, -1 no prediction (out of
+        range or before the first decision). A decision holds until the next one.
+    human_ids : int array of shape (H,)
+    modes : dict of str to bool array of shape (T,)
+        ``correction``, ``ghost tracking``, ``exploration``, ``fail-safe`` in force per step.
+    """
+
+    path: Path
+    times: FloatArray
+    prediction: IntArray
+    human_ids: IntArray
+    modes: dict[str, np.ndarray]
+
+
+def _held_decision_rows(run: RunView) -> IntArray:
+    """For every row, the index of the latest decision at or before it (-1 before the first)."""
+    decision_steps = np.array([d.step for d in run.decisions], dtype=np.int64)
+    return np.searchsorted(decision_steps, run.steps, side="right").astype(np.int64) - 1
+
+
+def timeline_data(run: RunView) -> tuple[IntArray, dict[str, np.ndarray]]:
+    """The per-step prediction matrix (H, T) and mode rows of :func:`plot_timeline`."""
+    held = _held_decision_rows(run)
+    per_decision = np.full((len(run.decisions), run.human_ids.size), -1, dtype=np.int64)
+    for k, decision in enumerate(run.decisions):
+        for p in decision.predictions:
+            if p.get("human_id") is None:
+                continue
+            column = int(np.searchsorted(run.human_ids, int(p["human_id"])))
+            if column < run.human_ids.size and run.human_ids[column] == int(p["human_id"]):
+                per_decision[k, column] = 1 if p.get("interfering") else 0
+    prediction = np.full((run.human_ids.size, run.steps.size), -1, dtype=np.int64)
+    has = held >= 0
+    prediction[:, has] = per_decision[held[has]].T
+    ghost = np.all(np.isfinite(run.ghost_xy), axis=1) | run.query_is_ghost
+    modes = {
+        "correction": run.mode == "correct",
+        "ghost tracking": ghost,
+        "exploration": run.mode == "explore",
+        "fail-safe": run.mode == "failsafe",
+    }
+    return prediction, modes
+
+
+def _runs_of(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last + 1) of every run of True in a boolean array."""
+    padded = np.concatenate([[False], mask.astype(bool), [False]])
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def plot_timeline(run: RunView, path: str | Path, *, title: str = "") -> TimelineFigure:
+    """Per step: the prediction about every person, and the correction, ghost tracking,
+    exploration and fail-safe in force (paper Fig. 5b).
+
+    Parameters
+    ----------
+    run : RunView
+    path : str or Path
+        PNG to write.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    TimelineFigure
+    """
+    prediction, modes = timeline_data(run)
+    times = run.times
+    dt = float(np.median(np.diff(times))) if times.size > 1 else 0.1
+    row_names = [f"human {h}" for h in run.human_ids] + list(modes)
+    n_rows = len(row_names)
+    figure = new_figure(8.0, 1.2 + 0.42 * n_rows)
+    axes = figure.add_subplot(1, 1, 1)
+    mode_colours = {
+        "correction": "#1f77b4",
+        "ghost tracking": GHOST_COLOUR,
+        "exploration": "#9467bd",
+        "fail-safe": "#404040",
+    }
+
+    def bars(y: float, mask: np.ndarray, colour: str) -> None:
+        spans = [(times[a], times[b - 1] - times[a] + dt) for a, b in _runs_of(mask)]
+        if spans:
+            axes.broken_barh(spans, (y - 0.35, 0.7), facecolors=colour, edgecolors="none")
+
+    for j in range(run.human_ids.size):
+        y = n_rows - 1 - j
+        bars(y, prediction[j] == 1, "#d62728")
+        bars(y, prediction[j] == 0, "#a8d5a2")
+    for k, name in enumerate(modes):
+        bars(n_rows - 1 - (run.human_ids.size + k), modes[name], mode_colours[name])
+    # The target of each correction, written inside its bar when the bar is long enough.
+    span_s = float(times[-1] - times[0]) + dt if times.size else dt
+    for a, b in _runs_of(modes["correction"]):
+        decision = _decision_at(run, int(run.steps[a]))
+        command = decision.decision.get("command") if decision is not None else None
+        if command and (times[b - 1] - times[a] + dt) >= _LABEL_MIN_FRACTION * span_s:
+            axes.text(
+                times[a] + 0.2 * dt,
+                n_rows - 1 - run.human_ids.size,
+                f"v_r={command[0]:g}, lane={command[1]:g}",
+                fontsize=7,
+                color="white",
+                va="center",
+                ha="left",
+                clip_on=True,
+            )
+    axes.set_yticks(range(n_rows), list(reversed(row_names)))
+    axes.set_ylim(-0.6, n_rows - 0.4)
+    if times.size:
+        axes.set_xlim(times[0], times[-1] + dt)
+    axes.set_xlabel("time (s)")
+    axes.grid(True, axis="x", lw=0.3, alpha=0.5)
+    from matplotlib.patches import Patch
+
+    legend = [
+        Patch(color="#d62728", label="predicted interfering"),
+        Patch(color="#a8d5a2", label="predicted not interfering"),
+    ]
+    axes.legend(handles=legend, fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes.set_title(title or "Decision timeline")
+    figure.tight_layout()
+    written = save_figure(figure, path)
+    return TimelineFigure(
+        path=written, times=times, prediction=prediction, human_ids=run.human_ids, modes=modes
+    )
+
+
+def _decision_at(run: RunView, step: int) -> DecisionRecord | None:
+    """The latest decision at or before ``step``."""
+    latest = None
+    for decision in run.decisions:
+        if decision.step > step:
+            break
+        latest = decision
+    return latest
+
+
+def _choose_decision(run: RunView, step: int | None, need_correction: bool) -> DecisionRecord:
+    if not run.decisions:
+        raise VizError(f"{run.run_dir}: the run recorded no decisions")
+    if step is not None:
+        found = next((d for d in run.decisions if d.step == step), None)
+        if found is None:
+            raise VizError(f"{run.run_dir}: no decision at step {step}")
+        return found
+    for decision in run.decisions:
+        if not decision.interfering_ids:
+            continue
+        if need_correction and decision.correction_tree is None:
+            continue
+        if not need_correction and not any(
+            h in decision.local_trees for h in decision.interfering_ids
+        ):
+            continue
+        return decision
+    what = "a correction tree" if need_correction else "an interfering local tree"
+    raise VizError(f"{run.run_dir}: no decision has {what}")
+
+
+def plot_prediction_tree(
+    run: RunView,
+    path: str | Path,
+    *,
+    step: int | None = None,
+    human_id: int | None = None,
+    max_depth: int = 4,
+) -> TreeDrawing:
+    """The local tree of one decision with the observation's path bold (paper Fig. 7).
+
+    Parameters
+    ----------
+    run : RunView
+    path : str or Path
+        PNG to write.
+    step : int, optional
+        The decision's step; by default the first decision with an interfering prediction.
+    human_id : int, optional
+        Whose tree; by default the first person predicted interfering.
+    max_depth : int
+        Levels drawn in full off the bold path.
+
+    Returns
+    -------
+    TreeDrawing
+    """
+    decision = _choose_decision(run, step, need_correction=False)
+    if human_id is None:
+        candidates = [h for h in decision.interfering_ids if h in decision.local_trees]
+        human_id = candidates[0] if candidates else next(iter(decision.local_trees), None)
+    if human_id is None or human_id not in decision.local_trees:
+        raise VizError(
+            f"{run.run_dir}: the decision at step {decision.step} has no tree for human {human_id}"
+        )
+    prediction = decision.prediction_of(human_id)
+    if prediction is None:
+        raise VizError(f"{run.run_dir}: step {decision.step} has no prediction of human {human_id}")
+    attributes = prediction.get("attributes", {})
+    observed = ", ".join(f"{k} = {float(v):.2f}" for k, v in attributes.items())
+    return plot_tree(
+        decision.local_trees[human_id],
+        [int(n) for n in prediction.get("decision_path", [])],
+        path,
+        title=f"Local tree of human {human_id} at t = {decision.time_s:.1f} s "
+        f"(query: {decision.query})\nobservation: {observed}",
+        caption=str(prediction.get("text", "")),
+        max_depth=max_depth,
+    )
+
+
+def plot_correction_tree(
+    run: RunView, path: str | Path, *, step: int | None = None, max_depth: int = 4
+) -> TreeDrawing:
+    """The correction tree of one decision with the chosen counterfactual bold (paper Fig. 8).
+
+    Parameters
+    ----------
+    run : RunView
+    path : str or Path
+        PNG to write.
+    step : int, optional
+        The decision's step; by default the first decision with a correction tree.
+    max_depth : int
+        Levels drawn in full off the bold path.
+
+    Returns
+    -------
+    TreeDrawing
+    """
+    decision = _choose_decision(run, step, need_correction=True)
+    tree = decision.correction_tree
+    if tree is None:
+        raise VizError(
+            f"{run.run_dir}: the decision at step {decision.step} has no correction tree"
+        )
+    correction: dict[str, Any] = decision.decision.get("correction") or {}
+    chosen = correction.get("chosen")
+    caption = f"current command: v_r = {decision.decision.get('current_command', ['?'])[0]}"
+    if chosen is not None:
+        target = chosen.get("target")
+        caption = (
+            f"chosen counterfactual: {chosen['rule']['text']} -> target v_r = {target[0]:g} m/s, "
+            f"lane = {target[1]:g} m (score {chosen['score']:.3g})"
+            if target is not None
+            else f"chosen counterfactual: {chosen['rule']['text']}"
+        )
+    else:
+        caption = f"no non-interfering leaf; action: {decision.decision.get('action')}"
+    names = ", ".join(tree.feature_names) or ", ".join(ROBOT_ATTRIBUTES)
+    return plot_tree(
+        tree,
+        [int(n) for n in correction.get("decision_path", [])],
+        path,
+        title=f"Correction tree on ({names}) at t = {decision.time_s:.1f} s, humans "
+        f"{', '.join(str(h) for h in correction.get('human_ids', []))}",
+        caption=caption,
+        max_depth=max_depth,
+    )

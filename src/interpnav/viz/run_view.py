@@ -1,0 +1,350 @@
+"""A recorded run as the figures need it: arrays per step, and every decision with its trees.
+
+:func:`read_run_view` reads a run directory (``trajectory.csv``, ``humans.csv``,
+``decisions.jsonl``, ``scenario.toml``, ``metrics.json``) into a :class:`RunView`. Row ``k`` of
+every per-step array is the ``k``-th row of ``trajectory.csv``; humans are columns in the order
+of their ids.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from interpnav.config import WorldConfig
+from interpnav.types import BoolArray, FloatArray, IntArray, TrainingGrid
+from interpnav.viz.common import VizError
+from interpnav.viz.trees import TreeView
+
+__all__ = ["DecisionRecord", "RunView", "read_run_view"]
+
+#: Robot columns of ``trajectory.csv`` (the run-directory contract of
+#: :mod:`interpnav.experiments.records`).
+_ROBOT_COLUMNS = ("x", "y", "heading", "vx", "vy", "ghost_x", "ghost_y")
+
+
+@dataclass(frozen=True, eq=False)
+class DecisionRecord:
+    """One monitor decision of a run (one line of ``decisions.jsonl``).
+
+    Parameters
+    ----------
+    step : int
+        Step of the run at which it was made.
+    time_s : float
+        Its time, s.
+    query : {"robot", "ghost"}
+        Whose state the monitor was asked with.
+    query_state : dict
+        ``x``, ``y`` (m), ``heading`` (rad), ``speed`` (m/s), ``lane`` (m) of the queried state.
+    mode : str
+        The planner's mode after the decision.
+    decision : dict
+        ``Decision.to_dict()``: predictions with explanations, correction, action, timings.
+    local_trees : dict of int to TreeView
+        The local prediction tree of every human that had one (one-class local sets have none).
+    correction_tree : TreeView or None
+        The correction tree, when one was fitted.
+    """
+
+    step: int
+    time_s: float
+    query: str
+    query_state: dict[str, float]
+    mode: str
+    decision: dict[str, Any]
+    local_trees: dict[int, TreeView] = field(default_factory=dict)
+    correction_tree: TreeView | None = None
+
+    @property
+    def predictions(self) -> list[dict[str, Any]]:
+        """The per-human predictions (``Prediction.to_dict()`` each)."""
+        return list(self.decision.get("predictions", []))
+
+    @property
+    def interfering_ids(self) -> list[int]:
+        """Humans predicted interfering."""
+        return [int(p["human_id"]) for p in self.predictions if p.get("interfering")]
+
+    def prediction_of(self, human_id: int) -> dict[str, Any] | None:
+        """The prediction about ``human_id``, None when they were out of range."""
+        for p in self.predictions:
+            if p.get("human_id") is not None and int(p["human_id"]) == human_id:
+                return p
+        return None
+
+    @classmethod
+    def from_json(cls, data: Mapping[str, Any], where: str) -> DecisionRecord:
+        """Read one ``decisions.jsonl`` line (already parsed); errors name ``where``."""
+        missing = [k for k in ("step", "time_s", "decision") if k not in data]
+        if missing:
+            raise VizError(f"{where}: decision record lacks {', '.join(missing)}")
+        trees = {
+            int(key): TreeView.from_dict(tree, f"{where} local tree of human {key}")
+            for key, tree in (data.get("local_trees") or {}).items()
+            if tree is not None
+        }
+        correction = data.get("correction_tree")
+        return cls(
+            step=int(data["step"]),
+            time_s=float(data["time_s"]),
+            query=str(data.get("query", "robot")),
+            query_state={k: float(v) for k, v in (data.get("query_state") or {}).items()},
+            mode=str(data.get("mode", "")),
+            decision=dict(data["decision"]),
+            local_trees=trees,
+            correction_tree=(
+                TreeView.from_dict(correction, f"{where} correction tree")
+                if correction is not None
+                else None
+            ),
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class RunView:
+    """A run, one row per recorded step.
+
+    Parameters
+    ----------
+    run_dir : Path
+        Where it was read from.
+    steps : int array of shape (T,)
+        Step numbers.
+    times : array of shape (T,)
+        Times, s.
+    robot_xy : array of shape (T, 2)
+        Robot positions, world frame, m.
+    robot_heading : array of shape (T,)
+        Robot headings, rad.
+    robot_velocity : array of shape (T, 2)
+        Robot velocities, m/s.
+    ghost_xy : array of shape (T, 2)
+        The ghost the robot pursues, m; NaN when none.
+    mode : str array of shape (T,)
+        The planner's mode at each step.
+    query_is_ghost : bool array of shape (T,)
+        The monitor was asked with the ghost's state.
+    decision_ms : array of shape (T,)
+        Decision wall time, ms; NaN at steps without a decision.
+    human_ids : int array of shape (H,)
+        People of the scene, ascending.
+    human_xy, human_velocity, intended_xy : arrays of shape (T, H, 2)
+        True positions (m), velocities (m/s) and intended (robot-free) positions (m);
+        NaN while absent.
+    decisions : tuple of DecisionRecord
+        Every decision, in step order.
+    delta_th_m : float
+        Interference threshold, m.
+    goal : array of shape (2,) or None
+        The robot's goal, m.
+    lanes : tuple of float
+        Lane offsets from the start-goal line, m.
+    """
+
+    run_dir: Path
+    steps: IntArray
+    times: FloatArray
+    robot_xy: FloatArray
+    robot_heading: FloatArray
+    robot_velocity: FloatArray
+    ghost_xy: FloatArray
+    mode: np.ndarray
+    query_is_ghost: BoolArray
+    decision_ms: FloatArray
+    human_ids: IntArray
+    human_xy: FloatArray
+    human_velocity: FloatArray
+    intended_xy: FloatArray
+    decisions: tuple[DecisionRecord, ...]
+    delta_th_m: float
+    goal: FloatArray | None
+    lanes: tuple[float, ...]
+
+    @property
+    def start(self) -> FloatArray:
+        """The robot's first position, m."""
+        return np.asarray(self.robot_xy[0], dtype=np.float64)
+
+    def row_of_step(self, step: int) -> int:
+        """Row index of a step number."""
+        row = int(np.searchsorted(self.steps, step))
+        if row >= self.steps.shape[0] or int(self.steps[row]) != step:
+            raise VizError(f"{self.run_dir}: step {step} is not in trajectory.csv")
+        return row
+
+    def distances(self) -> FloatArray:
+        """Robot-human centre distances, m, shape (H, T); NaN while a person is absent."""
+        delta = self.human_xy - self.robot_xy[:, None, :]
+        return np.asarray(np.hypot(delta[..., 0], delta[..., 1]).T, dtype=np.float64)
+
+    def first_interfering_decision(self) -> DecisionRecord | None:
+        """The first decision with any interfering prediction."""
+        return next((d for d in self.decisions if d.interfering_ids), None)
+
+
+def _read_csv(path: Path) -> list[dict[str, str]]:
+    if not path.is_file():
+        raise VizError(f"{path} is missing")
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def _column(rows: list[dict[str, str]], names: Sequence[str], path: Path) -> FloatArray:
+    """A numeric column (empty cells are NaN) under the first of ``names`` present."""
+    header = rows[0].keys() if rows else ()
+    name = next((n for n in names if n in header), None)
+    if name is None:
+        raise VizError(f"{path} has no column {' or '.join(names)}")
+    values = np.full(len(rows), math.nan)
+    for i, row in enumerate(rows):
+        cell = (row.get(name) or "").strip()
+        if cell:
+            try:
+                values[i] = float(cell)
+            except ValueError:
+                raise VizError(f"{path} line {i + 2}: {name} = {cell!r} is not a number") from None
+    return values
+
+
+def _truthy(cell: str) -> bool:
+    return cell.strip().lower() in ("1", "true", "yes")
+
+
+def _find_key(table: Any, names: Sequence[str]) -> Any:
+    """The first value under any of ``names`` in a nested TOML/JSON table (depth first)."""
+    if isinstance(table, Mapping):
+        for name in names:
+            if name in table:
+                return table[name]
+        for value in table.values():
+            found = _find_key(value, names)
+            if found is not None:
+                return found
+    return None
+
+
+def read_run_view(run_dir: str | Path) -> RunView:
+    """Read a run directory.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        Holds ``trajectory.csv`` and ``humans.csv``; ``decisions.jsonl``, ``scenario.toml`` and
+        ``metrics.json`` are read when present.
+
+    Returns
+    -------
+    RunView
+    """
+    root = Path(run_dir)
+    if not root.is_dir():
+        raise VizError(f"run directory {root} does not exist")
+    trajectory_path = root / "trajectory.csv"
+    rows = _read_csv(trajectory_path)
+    if not rows:
+        raise VizError(f"{trajectory_path} has no rows")
+    steps = _column(rows, ("step",), trajectory_path).astype(np.int64)
+    if np.any(np.diff(steps) <= 0):
+        raise VizError(f"{trajectory_path}: steps must increase")
+    column = {name: _column(rows, (name,), trajectory_path) for name in _ROBOT_COLUMNS}
+    header = rows[0].keys()
+    n_rows = len(rows)
+    mode = np.array([r.get("mode", "") or "" for r in rows], dtype=np.str_)
+    query_is_ghost = np.array(
+        [_truthy(r.get("query_is_ghost", "") or "") for r in rows], dtype=np.bool_
+    )
+    decision_ms = (
+        _column(rows, ("decision_ms",), trajectory_path)
+        if "decision_ms" in header
+        else np.full(n_rows, math.nan)
+    )
+
+    humans_path = root / "humans.csv"
+    human_rows = _read_csv(humans_path)
+    if human_rows:
+        h_step = _column(human_rows, ("step",), humans_path).astype(np.int64)
+        h_id = _column(human_rows, ("human_id",), humans_path).astype(np.int64)
+        h_cols = {
+            k: _column(human_rows, (k,), humans_path)
+            for k in ("x", "y", "vx", "vy", "intended_x", "intended_y")
+        }
+    else:
+        h_step = h_id = np.zeros(0, dtype=np.int64)
+        h_cols = {k: np.zeros(0) for k in ("x", "y", "vx", "vy", "intended_x", "intended_y")}
+    human_ids = np.unique(h_id)
+    human_xy = np.full((n_rows, human_ids.size, 2), math.nan)
+    human_velocity = np.full_like(human_xy, math.nan)
+    intended_xy = np.full_like(human_xy, math.nan)
+    if human_rows:
+        row_index = np.searchsorted(steps, h_step)
+        valid = (row_index < n_rows) & (steps[np.minimum(row_index, n_rows - 1)] == h_step)
+        if not np.all(valid):
+            bad = int(np.flatnonzero(~valid)[0])
+            raise VizError(
+                f"{humans_path} line {bad + 2}: step {h_step[bad]} is not in trajectory.csv"
+            )
+        col = np.searchsorted(human_ids, h_id)
+        human_xy[row_index, col] = np.stack([h_cols["x"], h_cols["y"]], axis=1)
+        human_velocity[row_index, col] = np.stack([h_cols["vx"], h_cols["vy"]], axis=1)
+        intended_xy[row_index, col] = np.stack([h_cols["intended_x"], h_cols["intended_y"]], axis=1)
+
+    decisions: list[DecisionRecord] = []
+    decisions_path = root / "decisions.jsonl"
+    if decisions_path.is_file():
+        with decisions_path.open() as handle:
+            for number, line in enumerate(handle, start=1):
+                if not line.strip():
+                    continue
+                where = f"{decisions_path} line {number}"
+                try:
+                    data = json.loads(line)
+                except json.JSONDecodeError as exc:
+                    raise VizError(f"{where}: not JSON ({exc.msg})") from None
+                decisions.append(DecisionRecord.from_json(data, where))
+    decisions.sort(key=lambda d: d.step)
+
+    settings: dict[str, Any] = {}
+    scenario_path = root / "scenario.toml"
+    if scenario_path.is_file():
+        try:
+            settings["scenario"] = tomllib.loads(scenario_path.read_text())
+        except tomllib.TOMLDecodeError as exc:
+            raise VizError(f"{scenario_path}: {exc}") from None
+    metrics_path = root / "metrics.json"
+    if metrics_path.is_file():
+        try:
+            settings["metrics"] = json.loads(metrics_path.read_text())
+        except json.JSONDecodeError as exc:
+            raise VizError(f"{metrics_path}: not JSON ({exc.msg})") from None
+    delta_th = _find_key(settings, ("delta_th_m",))
+    goal = _find_key(settings, ("robot_goal", "goal"))
+    lanes = _find_key(settings, ("lanes_m", "lanes"))
+    return RunView(
+        run_dir=root,
+        steps=steps,
+        times=_column(rows, ("time_s",), trajectory_path),
+        robot_xy=np.stack([column["x"], column["y"]], axis=1),
+        robot_heading=column["heading"],
+        robot_velocity=np.stack([column["vx"], column["vy"]], axis=1),
+        ghost_xy=np.stack([column["ghost_x"], column["ghost_y"]], axis=1),
+        mode=mode,
+        query_is_ghost=query_is_ghost,
+        decision_ms=decision_ms,
+        human_ids=human_ids,
+        human_xy=human_xy,
+        human_velocity=human_velocity,
+        intended_xy=intended_xy,
+        decisions=tuple(decisions),
+        delta_th_m=float(delta_th) if delta_th is not None else WorldConfig().delta_th_m,
+        goal=np.asarray(goal, dtype=np.float64).reshape(2) if goal is not None else None,
+        lanes=tuple(float(x) for x in lanes) if lanes is not None else TrainingGrid().lanes,
+    )
