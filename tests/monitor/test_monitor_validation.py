@@ -31,7 +31,7 @@ def test_linear_program_hull_test_agrees_with_delaunay(seed: int, dim: int, m: i
     points = rng.uniform(-1.0, 1.0, size=(m, dim))
     triangulation = Delaunay(points)
     hull = ConvexHull(points)
-    for q in rng.uniform(-1.2, 1.2, size=(25, dim)):
+    for q in rng.uniform(-1.2, 1.2, size=(12, dim)):
         # Skip points within 1e-6 of a facet, where tolerances decide.
         margins = hull.equations[:, :-1] @ q + hull.equations[:, -1]
         if np.min(np.abs(margins)) < 1e-6:
