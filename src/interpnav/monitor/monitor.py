@@ -1101,6 +1101,8 @@ class InterferenceMonitor:
                 correction,
             )
         why = "no non-interfering leaf and " + (
-            "exploration is off" if not self.exploration else "every grid command occurs in the data"
+            "exploration is off"
+            if not self.exploration
+            else "every grid command occurs in the data"
         )
         return finish("failsafe", failsafe, why + "; slow down and avoid reactively", correction)
