@@ -1,0 +1,292 @@
+"""The oracle: a benchmark-only planner that knows where everyone intends to walk.
+
+It is not a robot's planner: it reads every person's intended path (the robot-free shadow
+world, computed up front) for the next few seconds and searches piecewise-constant
+``(velocity, lane)`` schedules for one that keeps ``delta_th`` (plus a margin) from everyone
+while making the most progress. People react to the robot only inside ``delta_th``, so a
+schedule that keeps out of it meets them exactly on their intended paths: what the oracle
+achieves is what is achievable on a scenario with the training grid's commands, and every
+table shows the gap to it.
+
+Search: a beam search over segments of ``segment_s``, re-planned every ``replan_s``. The
+robot's motion in the search is the velocity-towards-a-look-ahead-point model of the
+ghost pursuit (``speed`` along the direction to a point ``lookahead_m`` ahead on the target
+lane); the margin covers the real model's lag.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from interpnav.config import HumanConfig, RobotConfig, WorldConfig, replace
+from interpnav.planners.base import PlannerOutput
+from interpnav.planners.steering import VelocitySteering
+from interpnav.sim import HumanSpec, World
+from interpnav.types import (
+    Command,
+    FloatArray,
+    InterpnavError,
+    LaneFrame,
+    Observation,
+    TrainingGrid,
+)
+
+__all__ = ["IntendedPaths", "OraclePlanner", "intended_paths"]
+
+#: Where the robot stands while the shadow world is computed: far from everyone, m.
+_FAR_AWAY_M = 1.0e6
+
+
+@dataclass(frozen=True, eq=False)
+class IntendedPaths:
+    """Every person's intended path: where they walk without the robot.
+
+    Parameters
+    ----------
+    dt_s : float
+        Time between rows, s.
+    positions : array of shape (T, H, 2)
+        Positions at ``t = k dt``, world frame, m; NaN where the person is not in the scene.
+    """
+
+    dt_s: float
+    positions: FloatArray
+
+    def window(self, time_s: float, steps: int) -> FloatArray:
+        """Positions from ``time_s`` on for ``steps + 1`` rows, shape (steps + 1, H, 2), m.
+
+        Rows past the end of the record are NaN (nobody there).
+        """
+        first = round(time_s / self.dt_s)
+        out = np.full((steps + 1, self.positions.shape[1], 2), np.nan)
+        available = self.positions[first : first + steps + 1]
+        out[: available.shape[0]] = available
+        return out
+
+
+def intended_paths(
+    humans: Sequence[HumanSpec],
+    *,
+    world_config: WorldConfig,
+    human_config: HumanConfig,
+) -> IntendedPaths:
+    """Simulate the people of a scene without the robot for the whole time limit.
+
+    Parameters
+    ----------
+    humans : sequence of HumanSpec
+        The scene's people.
+    world_config, human_config : configs
+        ``dt``, time limit and the social forces, as in the run.
+    """
+    far = np.array([_FAR_AWAY_M, _FAR_AWAY_M])
+    world = World(
+        humans,
+        robot_start=far,
+        robot_goal=far + 1.0,
+        world=world_config,
+        human_config=human_config,
+        shadow=False,  # with the robot this far, the real crowd is the shadow crowd
+    )
+    world.reset(seed=0)
+    stay = Command(speed=0.0)
+    while not (world.terminated or world.truncated):
+        world.advance(stay)
+    return IntendedPaths(dt_s=world_config.dt_s, positions=world.episode().human_position)
+
+
+class OraclePlanner:
+    """Beam search over ``(velocity, lane)`` schedules against the intended paths.
+
+    Parameters
+    ----------
+    intended : IntendedPaths
+        Everyone's intended path for the episode.
+    grid : TrainingGrid
+        Candidate velocities and lanes (a stop, 0 m/s, is added).
+    delta_th_m : float
+        Interference threshold, m.
+    robot : RobotConfig
+        The robot model, for steering.
+    nominal_speed_mps : float
+        Speed cap of the progress the oracle aims for, m/s.
+    margin_m : float
+        Extra clearance demanded beyond ``delta_th``, m.
+    segment_s, horizon_s, replan_s : float
+        Schedule segment length, search horizon and re-planning period, s.
+    beam_width : int
+        Partial schedules kept per segment.
+    lookahead_m : float
+        Look-ahead of the lane-following motion, m.
+    """
+
+    name = "oracle"
+
+    def __init__(
+        self,
+        intended: IntendedPaths,
+        *,
+        grid: TrainingGrid,
+        delta_th_m: float,
+        robot: RobotConfig | None = None,
+        nominal_speed_mps: float = 0.6,
+        margin_m: float = 0.2,
+        segment_s: float = 1.0,
+        horizon_s: float = 8.0,
+        replan_s: float = 1.0,
+        beam_width: int = 48,
+        lookahead_m: float = 1.5,
+    ) -> None:
+        if horizon_s < segment_s or segment_s <= 0 or replan_s <= 0:
+            raise InterpnavError(
+                f"oracle needs 0 < segment_s <= horizon_s and replan_s > 0, got "
+                f"segment {segment_s}, horizon {horizon_s}, replan {replan_s}"
+            )
+        self.intended = intended
+        self.grid = grid
+        self.delta_th_m = delta_th_m
+        self.robot = robot if robot is not None else RobotConfig()
+        self.nominal_speed_mps = nominal_speed_mps
+        self.margin_m = margin_m
+        self.segment_s = segment_s
+        self.n_segments = round(horizon_s / segment_s)
+        self.replan_s = replan_s
+        self.beam_width = beam_width
+        self.lookahead_m = lookahead_m
+        speeds = sorted({0.0, *grid.velocities})
+        self.commands: FloatArray = np.array(
+            [(v, lane) for v in speeds for lane in grid.lanes], dtype=np.float64
+        )
+        self._steering = VelocitySteering(robot=self.robot)
+        self._frame = LaneFrame()
+        self._goal_x = 0.0
+        self._plan: tuple[float, float] = (nominal_speed_mps, 0.0)
+        self._planned_at = -math.inf
+        #: Predicted worst clearance of the schedule chosen at the last re-planning, m.
+        self.planned_clearance_m = math.inf
+
+    def reset(self, observation: Observation, rng: np.random.Generator) -> None:
+        """Start an episode (the oracle draws nothing from ``rng``)."""
+        self._frame = observation.lane_frame
+        self._goal_x = float(self._frame.to_frame(observation.goal)[0])
+        self._plan = (self.nominal_speed_mps, 0.0)
+        self._planned_at = -math.inf
+
+    def _simulate(
+        self, start: FloatArray, commands: FloatArray, steps: int, dt: float
+    ) -> FloatArray:
+        """Frame positions (n, steps, 2) of n robots from ``start`` (n, 2) under ``commands``."""
+        position = start.copy()
+        out = np.empty((start.shape[0], steps, 2))
+        speed = commands[:, 0]
+        lane = commands[:, 1]
+        for k in range(steps):
+            to_lane = lane - position[:, 1]
+            norm = np.hypot(self.lookahead_m, to_lane)
+            remaining = np.maximum(self._goal_x - position[:, 0], 0.0)
+            step_x = np.minimum(speed * self.lookahead_m / norm * dt, remaining)
+            position = position + np.stack([step_x, speed * to_lane / norm * dt], axis=1)
+            out[:, k] = position
+        return out
+
+    def _search(self, observation: Observation) -> tuple[float, float]:
+        dt = self.intended.dt_s
+        seg_steps = max(1, round(self.segment_s / dt))
+        total_steps = seg_steps * self.n_segments
+        people = self._frame.to_frame(self.intended.window(observation.time, total_steps))
+        clearance = self.delta_th_m + self.margin_m
+        start = self._frame.to_frame(observation.robot.position)[None, :]
+        # Beam entries: state, first command index, worst clearance so far, lane effort.
+        states = start
+        first = np.full(1, -1, dtype=np.int64)
+        worst = np.full(1, np.inf)
+        effort = np.zeros(1)
+        n_commands = self.commands.shape[0]
+        for segment in range(self.n_segments):
+            n = states.shape[0]
+            cand_first = np.where(
+                first[:, None] < 0, np.arange(n_commands)[None, :], first[:, None]
+            ).reshape(-1)
+            commands = np.tile(self.commands, (n, 1))
+            paths = self._simulate(np.repeat(states, n_commands, axis=0), commands, seg_steps, dt)
+            rows = people[1 + segment * seg_steps : 1 + (segment + 1) * seg_steps]
+            offset = paths[:, :, None, :] - rows[None, :, :, :]
+            with np.errstate(invalid="ignore"):
+                distance = np.hypot(offset[..., 0], offset[..., 1])
+            nearest = np.nanmin(np.where(np.isnan(distance), np.inf, distance), axis=(1, 2))
+            cand_worst = np.minimum(np.repeat(worst, n_commands), nearest)
+            cand_effort = (
+                np.repeat(effort, n_commands)
+                + np.abs(commands[:, 1])
+                + np.abs(commands[:, 0] - self.nominal_speed_mps)
+            )
+            # Progress counts up to the nominal pace: driving faster than nominal is allowed
+            # when it keeps clear of people, but not sought for its own sake.
+            elapsed_s = (segment + 1) * seg_steps * dt
+            progress = np.minimum(
+                paths[:, -1, 0], start[0, 0] + self.nominal_speed_mps * elapsed_s + 1e-9
+            )
+            progress = np.round(progress, 6)  # equal progress ties go to the least effort
+            # Safe first, then progress, then the least effort.
+            order = np.lexsort((cand_effort, -progress, -np.minimum(cand_worst, clearance)))
+            keep = order[: self.beam_width]
+            states = paths[keep, -1]
+            first = cand_first[keep]
+            worst = cand_worst[keep]
+            effort = cand_effort[keep]
+        best = 0  # the beam is sorted: safest, then most progress
+        self.planned_clearance_m = float(worst[best])
+        v, lane = self.commands[first[best]]
+        return float(v), float(lane)
+
+    def act(self, observation: Observation) -> PlannerOutput:
+        """Follow the current schedule's first segment; re-plan every ``replan_s``."""
+        if observation.time - self._planned_at >= self.replan_s - 1e-9:
+            self._plan = self._search(observation)
+            self._planned_at = observation.time
+        speed, lane = self._plan
+        robot = observation.robot
+        here = self._frame.to_frame(robot.position)
+        to_goal = self._goal_x - float(here[0])
+        if to_goal < self.lookahead_m:
+            # The last stretch: head for the goal itself.
+            target = np.asarray(observation.goal, dtype=np.float64)
+            lane = 0.0
+        else:
+            target = self._frame.to_world(np.array([here[0] + self.lookahead_m, lane]))
+        offset = target - robot.position
+        distance = float(np.hypot(offset[0], offset[1]))
+        velocity = np.zeros(2) if distance < 1e-9 else offset * (min(speed, distance) / distance)
+        return PlannerOutput(
+            command=self._steering.command(robot, velocity),
+            mode="nominal" if (speed, lane) == (self.nominal_speed_mps, 0.0) else "correct",
+            ghost_position=None,
+        )
+
+
+def oracle_for_scene(
+    humans: Sequence[HumanSpec],
+    *,
+    grid: TrainingGrid,
+    world_config: WorldConfig,
+    human_config: HumanConfig,
+    robot: RobotConfig,
+    nominal_speed_mps: float,
+) -> OraclePlanner:
+    """An oracle for one scene: its people's intended paths, computed now."""
+    paths = intended_paths(
+        humans,
+        world_config=replace(world_config),
+        human_config=human_config,
+    )
+    return OraclePlanner(
+        paths,
+        grid=grid,
+        delta_th_m=world_config.delta_th_m,
+        robot=robot,
+        nominal_speed_mps=nominal_speed_mps,
+    )
