@@ -45,6 +45,9 @@ class PlannerOutput:
         The monitor was asked with the ghost's state instead of the robot's.
     learned : SampleBatch
         Samples the planner's online validation produced this step (to persist).
+    return_check : Decision or None
+        The monitor's decision on the nominal command, when the planner asked it whether it
+        may return to nominal this step.
     """
 
     command: Command
@@ -54,6 +57,7 @@ class PlannerOutput:
     decision_ms: float | None = None
     query_is_ghost: bool = False
     learned: SampleBatch = field(default_factory=SampleBatch.empty)
+    return_check: Decision | None = None
 
     def __post_init__(self) -> None:
         if self.ghost_position is not None:

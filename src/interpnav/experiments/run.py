@@ -1,0 +1,414 @@
+"""One closed-loop run: a scenario, a planner, a seed -> a :class:`RunRecord`.
+
+:func:`run_episode` is the loop: build the seeded scene, reset the world and the planner,
+then step until the goal or the time limit, recording every planner output. With learning on
+disk, the samples the planner learns are appended to the dataset in batches (each append is
+crash-safe, see :func:`interpnav.io.append`), so a run killed at any moment leaves a loadable
+dataset holding every batch appended before the kill.
+
+:func:`scenario_dataset` finds the training data of a scenario (the built-in library for its
+``delta_th``, or a given dataset, checked against the scenario) and :func:`make_planner`
+builds the planner a run asks for by name.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Final, Literal
+
+import numpy as np
+
+from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
+from interpnav.experiments.library import build_dataset
+from interpnav.experiments.records import (
+    PlannerTrace,
+    RunMetrics,
+    RunRecord,
+    leaf_tree_dict,
+    tree_to_dict,
+)
+from interpnav.io import (
+    Dataset,
+    append,
+    default_cache_dir,
+    default_dataset_path,
+    load,
+    load_or_create,
+)
+from interpnav.io.dataset import SCHEMA_VERSION
+from interpnav.metrics import episode_metrics
+from interpnav.monitor import Decision
+from interpnav.planners.base import Planner, PlannerOutput
+from interpnav.planners.monitored import MonitoredPlanner
+from interpnav.planners.straight import StraightPlanner
+from interpnav.scenarios import Scenario, ScenarioError
+from interpnav.types import (
+    ATTRIBUTE_NAMES,
+    ROBOT_ATTRIBUTES,
+    InterpnavError,
+    LaneFrame,
+    RobotState,
+    SampleBatch,
+)
+
+__all__ = [
+    "PLANNER_NAMES",
+    "LearningMode",
+    "decision_record",
+    "library_path",
+    "make_planner",
+    "run_episode",
+    "scenario_dataset",
+]
+
+LearningMode = Literal["off", "memory", "disk"]
+#: Planners :func:`make_planner` builds by name.
+PLANNER_NAMES: Final[tuple[str, ...]] = ("dt", "straight")
+#: Learned samples are appended to the dataset on disk once this many are pending (an append
+#: re-reads the manifest and rewrites nothing old, but costs a few fsyncs), samples.
+APPEND_BATCH_SAMPLES: Final[int] = 64
+#: The default library's threshold: its cache keeps the historical name, m.
+_DEFAULT_DELTA_TH_M = WorldConfig().delta_th_m
+
+
+# ------------------------------------------------------------------------------ data
+
+
+def library_path(delta_th_m: float) -> Path:
+    """Where the built-in library for ``delta_th_m`` is cached.
+
+    The default threshold's library is :func:`interpnav.io.default_dataset_path`; another
+    threshold's is ``<cache>/datasets/default-dth<delta_th>-v<schema>``.
+    """
+    if math.isclose(delta_th_m, _DEFAULT_DELTA_TH_M, abs_tol=1e-9):
+        return default_dataset_path()
+    return default_cache_dir() / "datasets" / f"default-dth{delta_th_m:g}-v{SCHEMA_VERSION}"
+
+
+def scenario_dataset(
+    scenario: Scenario,
+    dataset_path: str | Path | None = None,
+    *,
+    on_rebuild: Callable[[str], None] | None = None,
+) -> Dataset:
+    """The training data of a scenario, checked against its ``delta_th`` and training grid.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario.
+    dataset_path : path-like or None
+        A dataset directory; ``None``: the built-in library generated for the scenario's
+        ``delta_th`` (built into the cache on first use).
+    on_rebuild : callable, optional
+        Told in one line why a cached library is being built.
+
+    Returns
+    -------
+    Dataset
+        The whole dataset (the scenario's exclusions are applied by :func:`make_planner`).
+
+    Raises
+    ------
+    InterpnavError
+        The dataset's ``delta_th`` or grid disagrees with the scenario, or it is unreadable.
+    """
+    grid = scenario.grid
+    if dataset_path is not None:
+        return load(dataset_path, expect_delta_th_m=scenario.delta_th_m, expect_grid=grid)
+    defaults = DatasetConfig()
+    if grid != defaults.grid:
+        raise ScenarioError(
+            f"{scenario.source}: the built-in library has the velocity set "
+            f"{list(defaults.velocities_mps)} m/s and lane set {list(defaults.lanes_m)} m; "
+            "this scenario expects another grid, so give it a dataset (--dataset)"
+        )
+    config = LibraryConfig(world=replace(WorldConfig(), delta_th_m=scenario.delta_th_m))
+    jobs = max(1, min(2, os.cpu_count() or 1))
+    return load_or_create(
+        library_path(scenario.delta_th_m),
+        lambda: build_dataset(config, seed=0, jobs=jobs),
+        expect_delta_th_m=scenario.delta_th_m,
+        expect_grid=grid,
+        on_rebuild=on_rebuild,
+    )
+
+
+def make_planner(
+    name: str,
+    scenario: Scenario,
+    dataset: Dataset | None = None,
+    *,
+    learning: bool | None = None,
+) -> Planner:
+    """The planner named ``name`` for ``scenario``.
+
+    Parameters
+    ----------
+    name : {"dt", "straight"}
+        ``dt``: the monitored planner; ``straight``: the non-reactive lower bound.
+    scenario : Scenario
+        Planner, monitor, robot and world configuration come from it.
+    dataset : Dataset or None
+        Training data (required for ``dt``); the scenario's exclusions are applied.
+    learning : bool or None
+        Online validation on; ``None``: on unless the scenario's learning mode is ``off``.
+
+    Raises
+    ------
+    InterpnavError
+        An unknown name, or ``dt`` without data.
+    """
+    config = scenario.config
+    model = config.robot.model
+    if name == "straight":
+        return StraightPlanner(config.planner, robot_model=model)
+    if name == "dt":
+        if dataset is None:
+            raise InterpnavError("the dt planner needs a training dataset")
+        samples = config.training.select(dataset.samples)
+        if len(samples) == 0:
+            raise ScenarioError(f"{scenario.source}: [training] exclude removes every sample")
+        return MonitoredPlanner(
+            samples,
+            dataset.metadata.grid,
+            planner_config=config.planner,
+            monitor_config=config.monitor,
+            delta_th_m=scenario.delta_th_m,
+            sensing_range_m=config.world.sensing_range_m,
+            robot_model=model,
+            learning=config.scenario.learning != "off" if learning is None else learning,
+        )
+    raise InterpnavError(f"unknown planner {name!r} (known: {', '.join(PLANNER_NAMES)})")
+
+
+# ------------------------------------------------------------------------------ records
+
+
+def _query_state(output: PlannerOutput, robot: RobotState, frame: LaneFrame) -> dict[str, float]:
+    """The state the monitor was asked with (the ghost's or the robot's)."""
+    decision = output.decision
+    assert decision is not None
+    if output.query_is_ghost and output.ghost_position is not None:
+        # The ghost drives along the frame at its speed, in its lane (the current command).
+        speed, lane = decision.current_command
+        x, y = (float(v) for v in output.ghost_position)
+        heading = frame.angle
+    else:
+        x, y = (float(v) for v in robot.position)
+        speed, heading = robot.speed, robot.motion_heading
+        lane = float(frame.to_frame(robot.position)[1])
+    return {"x": x, "y": y, "heading": heading, "speed": speed, "lane": lane}
+
+
+def _correction_tree(decision: Decision) -> dict[str, Any] | None:
+    correction = decision.correction
+    if correction is None:
+        return None
+    if correction.tree is not None:
+        return tree_to_dict(correction.tree, ROBOT_ATTRIBUTES)
+    return None
+
+
+def decision_record(
+    step: int, time_s: float, output: PlannerOutput, robot: RobotState, frame: LaneFrame
+) -> dict[str, Any]:
+    """The JSON record of one decision (one line of ``decisions.jsonl``).
+
+    Parameters
+    ----------
+    step : int
+        Control step of the decision.
+    time_s : float
+        Its time, s.
+    output : PlannerOutput
+        The planner's output of that step (with a decision).
+    robot : RobotState
+        The robot's state at that step.
+    frame : LaneFrame
+        The start-goal frame.
+
+    Returns
+    -------
+    dict
+        ``step``, ``time_s``, ``query`` ("robot" or "ghost"), ``query_state`` (x, y m,
+        heading rad, speed m/s, lane m), ``mode``, ``decision_ms``, ``decision``
+        (:meth:`Decision.to_dict`), ``local_trees`` (human id -> TREE),
+        ``correction_tree`` (TREE or null), ``return_check`` (the nominal-command decision
+        when the planner asked whether to return to nominal, else null).
+    """
+    decision = output.decision
+    if decision is None:
+        raise InterpnavError(f"step {step}: no decision to record")
+    local_trees: dict[str, Any] = {}
+    for prediction in decision.predictions:
+        key = str(prediction.human_id)
+        if prediction.tree is not None:
+            local_trees[key] = tree_to_dict(prediction.tree, ATTRIBUTE_NAMES)
+        else:
+            local_trees[key] = leaf_tree_dict(prediction.local_labels, ATTRIBUTE_NAMES)
+    return {
+        "step": step,
+        "time_s": time_s,
+        "query": "ghost" if output.query_is_ghost else "robot",
+        "query_state": _query_state(output, robot, frame),
+        "mode": output.mode,
+        "decision_ms": output.decision_ms,
+        "decision": decision.to_dict(),
+        "local_trees": local_trees,
+        "correction_tree": _correction_tree(decision),
+        "return_check": output.return_check.to_dict() if output.return_check else None,
+    }
+
+
+def _percentiles(values: list[float]) -> dict[str, float]:
+    if not values:
+        return {"p50": 0.0, "p95": 0.0, "max": 0.0}
+    array = np.asarray(values)
+    return {
+        "p50": float(np.percentile(array, 50)),
+        "p95": float(np.percentile(array, 95)),
+        "max": float(array.max()),
+    }
+
+
+# ------------------------------------------------------------------------------ the loop
+
+
+def run_episode(
+    scenario: Scenario,
+    planner: Planner,
+    *,
+    seed: int,
+    learning: LearningMode = "off",
+    learn_path: str | Path | None = None,
+    record_decisions: bool = True,
+    on_decision: Callable[[dict[str, Any]], None] | None = None,
+) -> RunRecord:
+    """Run one episode of ``scenario`` with ``planner``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scene description.
+    planner : Planner
+        The planner; reset here with the seed's planner stream.
+    seed : int
+        The run's seed: the same scenario, planner and seed give the same trajectory.
+    learning : {"off", "memory", "disk"}
+        Recorded in the metrics; with ``"disk"`` the samples the planner learns are appended
+        to ``learn_path`` in batches (the planner itself must have learning on).
+    learn_path : path-like or None
+        The dataset directory to grow (``learning="disk"``).
+    record_decisions : bool
+        Keep every decision record (with trees); off saves memory in large benchmarks.
+    on_decision : callable, optional
+        Called with every decision record as it is made (e.g. to print the first one).
+
+    Returns
+    -------
+    RunRecord
+    """
+    if learning == "disk" and learn_path is None:
+        raise InterpnavError("learning on disk needs the dataset path to grow")
+    scene = scenario.build(seed)
+    world = scene.world
+    observation = world.reset(seed=scene.world_seed)
+    planner.reset(observation, np.random.default_rng(scene.planner_seed))
+    frame = observation.lane_frame
+    outputs: list[PlannerOutput] = []
+    decisions: list[dict[str, Any]] = []
+    pending: list[SampleBatch] = []
+    samples_added = 0
+
+    def flush() -> None:
+        nonlocal pending
+        batch = SampleBatch.concatenate(pending)
+        pending = []
+        if learning == "disk" and len(batch) and learn_path is not None:
+            append(learn_path, batch)
+
+    while not (world.terminated or world.truncated):
+        output = planner.act(observation)
+        step = len(outputs)
+        outputs.append(output)
+        if len(output.learned):
+            samples_added += len(output.learned)
+            pending.append(output.learned)
+            if sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
+                flush()
+        if output.decision is not None and (record_decisions or on_decision is not None):
+            record = decision_record(step, observation.time, output, observation.robot, frame)
+            if record_decisions:
+                decisions.append(record)
+            if on_decision is not None:
+                on_decision(record)
+        observation = world.step(output.command).observation
+    finish = getattr(planner, "finish", None)
+    if callable(finish):
+        final: SampleBatch = finish(observation)
+        samples_added += len(final)
+        pending.append(final)
+    flush()
+
+    episode = world.episode()
+    metrics = episode_metrics(episode)
+    rows = episode.times.shape[0]
+    ghost = np.full((rows, 2), np.nan)
+    modes = np.empty(rows, dtype="<U8")
+    query = np.zeros(rows, dtype=bool)
+    decision_ms = np.full(rows, np.nan)
+    for k, output in enumerate(outputs):
+        if output.ghost_position is not None:
+            ghost[k] = output.ghost_position
+        modes[k] = output.mode
+        query[k] = output.query_is_ghost
+        if output.decision_ms is not None:
+            decision_ms[k] = output.decision_ms
+    modes[len(outputs) :] = outputs[-1].mode if outputs else "nominal"
+    actions = [o.decision.action for o in outputs if o.decision is not None]
+    timings = [o.decision_ms for o in outputs if o.decision_ms is not None]
+    monitor_config = scenario.config.monitor
+    run_metrics = RunMetrics(
+        scenario=scenario.name,
+        seed=seed,
+        planner=planner.name,
+        interference_free=metrics.interference_free,
+        interference_events=metrics.interference_count,
+        min_distance_m=metrics.min_robot_human_distance_m,
+        max_path_deviation_m=metrics.max_path_deviation_m,
+        reached_goal=metrics.reached_goal,
+        time_to_goal_s=metrics.time_to_goal_s,
+        path_length_m=metrics.robot_path_length_m,
+        corrections=actions.count("correct"),
+        explorations=actions.count("explore"),
+        failsafe_steps=sum(1 for o in outputs if o.mode == "failsafe"),
+        samples_added=samples_added,
+        decision_ms=_percentiles(timings),
+        delta_th_m=scenario.delta_th_m,
+        decisions=len(actions),
+        interfering_predictions=sum(
+            1 for o in outputs if o.decision is not None and o.decision.any_interfering
+        ),
+        steps=episode.n_steps,
+        dt_s=episode.dt_s,
+        learning=learning,
+        correction=monitor_config.correction if planner.name == "dt" else "",
+        robot_model=scenario.config.robot.model,
+    )
+    trace = PlannerTrace(
+        ghost_position=ghost,
+        mode=modes.astype(np.str_),
+        query_is_ghost=query,
+        decision_ms=decision_ms,
+    )
+    return RunRecord(
+        metrics=run_metrics,
+        episode=episode,
+        trace=trace,
+        decisions=tuple(decisions),
+        scenario_toml=scenario.to_toml(),
+    )

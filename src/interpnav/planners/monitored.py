@@ -1,0 +1,332 @@
+"""The monitored planner: nominal go-to-goal, corrected by the monitor through a ghost (Sec. IV-D).
+
+Nominal behaviour: drive to the goal at the nominal speed in the goal's lane (lane 0 of the
+start-goal frame). Every decision step the monitor is asked about the people in range:
+
+* ``correct`` / ``explore`` with a target ``(v*, lane*)`` that differs from the command being
+  followed: a *ghost* is placed where the robot would be had it applied the target at that
+  instant -- the robot's along-track position, in lane ``lane*`` -- and moves along the
+  frame's x axis at ``v*``. The robot pursues it (pure pursuit on the ghost's lane line, with
+  the speed closing the along-track gap) and the monitor is asked with the *ghost's* state
+  until the robot is within ``tracking_tolerance_m`` of it, then with the robot's own again.
+* ``nominal`` while a correction is followed: the monitor is asked once more with the state
+  the robot would have under the nominal command (its along-track position, lane 0, nominal
+  speed); when every person in range is predicted non-interfering under it, the planner
+  returns to nominal the same way, through a ghost at nominal speed in lane 0.
+* ``failsafe``: very low speed (the monitor's fail-safe speed) and reactive avoidance (the
+  goal direction pushed away from every person closer than twice ``delta_th``), until the
+  monitor offers a correction or clears the nominal command.
+
+Near the goal the robot returns to the goal's lane (lane changes are no longer taken, speed
+corrections still are) and stops at the goal.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from interpnav.config import MonitorConfig, PlannerConfig
+from interpnav.monitor import Decision, InterferenceMonitor
+from interpnav.planners.base import Mode, PlannerOutput
+from interpnav.planners.pursuit import (
+    RobotModelName,
+    lane_point,
+    lookahead_distance,
+    pursue_point,
+    stopping_speed,
+)
+from interpnav.planners.validation import OnlineValidator
+from interpnav.types import (
+    Command,
+    FloatArray,
+    InterpnavError,
+    LaneFrame,
+    Observation,
+    RobotState,
+    SampleBatch,
+    TrackedHuman,
+    TrainingGrid,
+)
+
+__all__ = ["MonitoredPlanner"]
+
+#: Gain of the speed loop that closes the along-track gap to the ghost, 1/s.
+_GAP_GAIN_PER_S = 1.0
+#: Deceleration the stop at the goal is planned with, m/s^2.
+_GOAL_DECEL_MPS2 = 0.5
+#: Slowest approach to the goal, m/s.
+_GOAL_CREEP_MPS = 0.1
+#: Within this along-track distance of the goal the robot returns to the goal's lane, m, plus
+#: this many metres per metre of lateral offset (a lane change needs room).
+_FINAL_APPROACH_M = 1.0
+_FINAL_APPROACH_PER_OFFSET = 1.5
+#: The fail-safe's reactive avoidance pushes away from people closer than this many delta_th.
+_AVOID_RANGE_FACTOR = 2.0
+
+
+@dataclass
+class _Ghost:
+    """The virtual vehicle carrying a command: along-track position in the frame, lane, speed."""
+
+    along_m: float
+    lane_m: float
+    speed_mps: float
+
+    def state(self, frame: LaneFrame) -> RobotState:
+        """The ghost as a robot driving along the frame's x axis."""
+        direction = np.array([math.cos(frame.angle), math.sin(frame.angle)])
+        return RobotState(
+            position=frame.to_world(np.array([self.along_m, self.lane_m])),
+            heading=frame.angle,
+            velocity=self.speed_mps * direction,
+        )
+
+
+class MonitoredPlanner:
+    """Go to the goal; predict, explain and correct interference with the monitor (``dt``).
+
+    Parameters
+    ----------
+    samples : SampleBatch
+        The training data; a fresh monitor is fitted on them at every :meth:`reset` (plus
+        what was learned in earlier episodes, with ``learning``).
+    grid : TrainingGrid
+        The training grid (velocity and lane sets).
+    planner_config : PlannerConfig
+        Nominal speed, decision cadence, look-ahead, tracking tolerance.
+    monitor_config : MonitorConfig
+        The monitor's parameters (``correction`` and ``criterion`` among them).
+    delta_th_m : float
+        Interference threshold, m (fail-safe avoidance range, online validation).
+    sensing_range_m : float
+        The monitor considers people this close, m.
+    robot_model : {"unicycle", "omni"}
+        The kinematic model the commands are made for.
+    learning : bool
+        Online validation (Case 1 and 2) on: the monitor grows during the episode, and what
+        it learned is kept for later episodes of this planner.
+    label_horizon_s : float or None
+        Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
+    """
+
+    name = "dt"
+
+    def __init__(
+        self,
+        samples: SampleBatch,
+        grid: TrainingGrid,
+        *,
+        planner_config: PlannerConfig = PlannerConfig(),
+        monitor_config: MonitorConfig = MonitorConfig(),
+        delta_th_m: float = 1.5,
+        sensing_range_m: float = 5.0,
+        robot_model: RobotModelName = "unicycle",
+        learning: bool = False,
+        label_horizon_s: float | None = None,
+    ) -> None:
+        if len(samples) == 0:
+            raise InterpnavError("the monitored planner needs training samples, got none")
+        self.samples = samples
+        self.grid = grid
+        self.config = planner_config
+        self.monitor_config = monitor_config
+        self.delta_th_m = delta_th_m
+        self.sensing_range_m = sensing_range_m
+        self.robot_model: RobotModelName = robot_model
+        self.learning = learning
+        self.label_horizon_s = label_horizon_s
+        self.learned = SampleBatch.empty()
+        self.monitor: InterferenceMonitor | None = None
+        self._validator: OnlineValidator | None = None
+        self._frame = LaneFrame()
+        self._goal = np.zeros(2)
+        self._goal_along = 0.0
+        self._nominal: tuple[float, float] = (planner_config.nominal_speed_mps, 0.0)
+        self._target: tuple[float, float] = self._nominal
+        self._ghost: _Ghost | None = None
+        self._mode: Mode = "nominal"
+        self._steps = 0
+        self._last_time = 0.0
+
+    # ------------------------------------------------------------------ episode
+
+    def reset(self, observation: Observation, rng: np.random.Generator) -> None:
+        """Fit a fresh monitor (seeded from ``rng``) and start driving nominally."""
+        data = SampleBatch.concatenate([self.samples, self.learned])
+        self.monitor = InterferenceMonitor.from_config(
+            self.monitor_config, sensing_range_m=self.sensing_range_m, random_state=rng
+        ).fit(data, self.grid)
+        self._validator = (
+            OnlineValidator(
+                self.monitor, delta_th_m=self.delta_th_m, label_horizon_s=self.label_horizon_s
+            )
+            if self.learning
+            else None
+        )
+        self._frame = observation.lane_frame
+        self._goal = np.array(observation.goal, dtype=np.float64)
+        self._goal_along = float(self._frame.to_frame(self._goal)[0])
+        self._target = self._nominal
+        self._ghost = None
+        self._mode = "nominal"
+        self._steps = 0
+        self._last_time = observation.time
+
+    def finish(self, observation: Observation) -> SampleBatch:
+        """End the episode: label what is still pending (Case 2); returns the samples added."""
+        if self._validator is None:
+            return SampleBatch.empty()
+        batch = self._validator.finish(observation.time)
+        self._keep(batch)
+        return batch
+
+    def _keep(self, batch: SampleBatch) -> None:
+        if len(batch):
+            self.learned = SampleBatch.concatenate([self.learned, batch])
+
+    # ------------------------------------------------------------------ decisions
+
+    def _in_final_approach(self, robot: RobotState) -> bool:
+        along, lateral = (float(v) for v in self._frame.to_frame(robot.position))
+        room = _FINAL_APPROACH_M + _FINAL_APPROACH_PER_OFFSET * abs(lateral)
+        return self._goal_along - along <= room
+
+    def _place_ghost(self, robot: RobotState, command: tuple[float, float]) -> None:
+        """A ghost where the robot would be had it applied ``command`` now."""
+        along = float(self._frame.to_frame(robot.position)[0])
+        self._target = command
+        self._ghost = _Ghost(along_m=along, lane_m=command[1], speed_mps=command[0])
+
+    def _nominal_clear(
+        self, robot: RobotState, humans: tuple[TrackedHuman, ...]
+    ) -> tuple[bool, Decision]:
+        """Whether every person in range is predicted non-interfering under the nominal command."""
+        assert self.monitor is not None
+        along = float(self._frame.to_frame(robot.position)[0])
+        probe = _Ghost(along_m=along, lane_m=self._nominal[1], speed_mps=self._nominal[0])
+        check = self.monitor.decide(
+            probe.state(self._frame), humans, frame=self._frame, current_command=self._nominal
+        )
+        return not check.any_interfering, check
+
+    def _decide(self, observation: Observation) -> tuple[Decision, Decision | None, bool]:
+        """Ask the monitor and act on its answer; returns (decision, return check, ghost query)."""
+        assert self.monitor is not None
+        robot = observation.robot
+        query_is_ghost = self._ghost is not None
+        query = self._ghost.state(self._frame) if self._ghost is not None else robot
+        decision = self.monitor.decide(
+            query, observation.humans, frame=self._frame, current_command=self._target
+        )
+        final = self._in_final_approach(robot)
+        return_check: Decision | None = None
+        if decision.action in ("correct", "explore") and decision.command is not None:
+            command = (decision.command[0], self._nominal[1]) if final else decision.command
+            if command != self._target or self._mode == "failsafe":
+                self._place_ghost(robot, command)
+            self._mode = "correct" if decision.action == "correct" else "explore"
+        elif decision.action == "failsafe":
+            self._mode = "failsafe"
+            self._ghost = None
+            self._target = (self.monitor.failsafe_speed_mps, self._target[1])
+        elif self._target != self._nominal or self._mode == "failsafe":
+            clear, return_check = self._nominal_clear(robot, observation.humans)
+            if clear:
+                self._place_ghost(robot, self._nominal)
+                self._mode = "correct"
+        if self._validator is not None and not query_is_ghost:
+            self._validator.consider(observation.time, decision.predictions)
+        return decision, return_check, query_is_ghost
+
+    # ------------------------------------------------------------------ control
+
+    def _failsafe_command(self, observation: Observation) -> Command:
+        """Very low speed towards the goal, pushed away from people that are close."""
+        robot = observation.robot
+        to_goal = self._goal - robot.position
+        direction = to_goal / max(float(np.hypot(to_goal[0], to_goal[1])), 1e-9)
+        reach = _AVOID_RANGE_FACTOR * self.delta_th_m
+        for human in observation.humans:
+            away = robot.position - human.position
+            distance = float(np.hypot(away[0], away[1]))
+            if 1e-9 < distance < reach:
+                direction = direction + (away / distance) * (reach / distance - 1.0)
+        norm = float(np.hypot(direction[0], direction[1]))
+        if norm < 1e-9:
+            return Command(speed=0.0)
+        point = robot.position + lookahead_distance(self.config, robot.speed) * direction / norm
+        assert self.monitor is not None
+        return pursue_point(robot, point, self.monitor.failsafe_speed_mps, self.robot_model)
+
+    def _drive(self, robot: RobotState) -> tuple[Command, FloatArray | None]:
+        """Pure pursuit of the ghost (or of the target lane once caught), then the goal."""
+        along = float(self._frame.to_frame(robot.position)[0])
+        speed, lane = self._target
+        ghost_position: FloatArray | None = None
+        if self._ghost is not None:
+            gap = self._ghost.along_m - along
+            speed = self._ghost.speed_mps + _GAP_GAIN_PER_S * gap
+            ghost_position = self._ghost.state(self._frame).position
+            lane = self._ghost.lane_m
+        lookahead = lookahead_distance(self.config, robot.speed)
+        remaining = self._goal_along - along
+        to_goal = float(math.dist(robot.position, self._goal))
+        if self._in_final_approach(robot):
+            lane = self._nominal[1]
+        speed = min(speed, stopping_speed(to_goal, _GOAL_DECEL_MPS2, _GOAL_CREEP_MPS))
+        speed = max(speed, 0.0)
+        if remaining <= lookahead and abs(lane - self._nominal[1]) < 1e-9:
+            point = self._goal
+        else:
+            point = lane_point(self._frame, robot, lane, lookahead)
+        return pursue_point(robot, point, speed, self.robot_model), ghost_position
+
+    def act(self, observation: Observation) -> PlannerOutput:
+        """One control step: decide (every ``decision_every_steps``), learn, pursue."""
+        if self.monitor is None:
+            raise InterpnavError("call reset(observation, rng) before act()")
+        robot = observation.robot
+        if self._ghost is not None:
+            self._ghost.along_m += self._ghost.speed_mps * (observation.time - self._last_time)
+        self._last_time = observation.time
+        learned: list[SampleBatch] = []
+        if self._validator is not None:
+            learned.append(
+                self._validator.observe(observation.time, robot, observation.humans, self._frame)
+            )
+        decision: Decision | None = None
+        return_check: Decision | None = None
+        decision_ms: float | None = None
+        query_is_ghost = False
+        if self._steps % self.config.decision_every_steps == 0:
+            started = time.perf_counter()
+            decision, return_check, query_is_ghost = self._decide(observation)
+            decision_ms = (time.perf_counter() - started) * 1e3
+        self._steps += 1
+        if self._ghost is not None:
+            error = float(math.dist(self._ghost.state(self._frame).position, robot.position))
+            if error < self.config.tracking_tolerance_m:
+                self._ghost = None  # caught: predict with the robot's own state again
+        if self._mode == "failsafe":
+            command = self._failsafe_command(observation)
+            ghost_position = None
+        else:
+            command, ghost_position = self._drive(robot)
+            if self._ghost is None and self._target == self._nominal:
+                self._mode = "nominal"
+        batch = SampleBatch.concatenate([b for b in learned if len(b)])
+        self._keep(batch)
+        return PlannerOutput(
+            command=command,
+            mode=self._mode,
+            ghost_position=ghost_position,
+            decision=decision,
+            decision_ms=decision_ms,
+            query_is_ghost=query_is_ghost,
+            learned=batch,
+            return_check=return_check,
+        )

@@ -1,0 +1,79 @@
+"""Pure pursuit of a lane line or a point, for the unicycle and the omnidirectional robot.
+
+The robot follows the straight line ``y = lane`` of the start-goal frame: the look-ahead point
+is the point of that line ``L`` ahead of the robot's along-track position, with ``L`` growing
+with speed (``L = clamp(gain * speed, min, max)``). A unicycle turns with the pure-pursuit
+curvature ``kappa = 2 y / l^2`` of that point (``y`` its lateral coordinate in the robot's
+body frame, ``l`` its distance), i.e. ``omega = kappa * v``; an omnidirectional robot moves
+straight towards it (Coulter 1992, "Implementation of the Pure Pursuit Path Tracking
+Algorithm").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+
+from interpnav.config import PlannerConfig
+from interpnav.types import Command, FloatArray, LaneFrame, RobotState
+
+__all__ = ["RobotModelName", "lookahead_distance", "pursue_point", "stopping_speed"]
+
+RobotModelName = Literal["unicycle", "omni"]
+
+
+def lookahead_distance(config: PlannerConfig, speed_mps: float) -> float:
+    """``clamp(gain * speed, min, max)``, m."""
+    return min(
+        max(config.lookahead_gain_s * abs(speed_mps), config.lookahead_min_m),
+        config.lookahead_max_m,
+    )
+
+
+def lane_point(
+    frame: LaneFrame, robot: RobotState, lane_m: float, lookahead_m: float
+) -> FloatArray:
+    """The point of the lane line ``lookahead_m`` ahead of the robot along the frame, world, m."""
+    along = float(frame.to_frame(robot.position)[0])
+    return frame.to_world(np.array([along + lookahead_m, lane_m]))
+
+
+def pursue_point(
+    robot: RobotState, point: FloatArray, speed_mps: float, model: RobotModelName
+) -> Command:
+    """The command that drives towards ``point`` (world, m) at ``speed_mps`` (m/s).
+
+    Parameters
+    ----------
+    robot : RobotState
+        The robot.
+    point : array of shape (2,)
+        The look-ahead point, world frame, m.
+    speed_mps : float
+        Forward speed to drive at, m/s (non-negative).
+    model : {"unicycle", "omni"}
+        Unicycle: pure-pursuit curvature ``2 y / l^2``; omni: velocity towards the point.
+    """
+    offset = np.asarray(point, dtype=np.float64) - robot.position
+    if model == "omni":
+        if float(np.hypot(offset[0], offset[1])) < 1e-9:
+            return Command(speed=0.0)
+        return Command(speed=speed_mps, direction=math.atan2(offset[1], offset[0]))
+    c, s = math.cos(robot.heading), math.sin(robot.heading)
+    lateral = -s * float(offset[0]) + c * float(offset[1])
+    distance_sq = float(offset[0] ** 2 + offset[1] ** 2)
+    if distance_sq < 1e-12:
+        return Command(speed=0.0)
+    curvature = 2.0 * lateral / distance_sq
+    ahead = c * float(offset[0]) + s * float(offset[1])
+    if ahead < 0.0:
+        # A point behind the robot: turn on the spot as fast as the speed allows, towards it.
+        curvature = math.copysign(max(abs(curvature), 2.0 / math.sqrt(distance_sq)), lateral)
+    return Command(speed=speed_mps, turn_rate=curvature * speed_mps)
+
+
+def stopping_speed(distance_m: float, decel_mps2: float, floor_mps: float) -> float:
+    """The speed from which the robot can stop within ``distance_m`` (m/s), at least ``floor``."""
+    return max(math.sqrt(2.0 * decel_mps2 * max(distance_m, 0.0)), floor_mps)

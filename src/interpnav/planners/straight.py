@@ -1,0 +1,72 @@
+"""The non-reactive lower bound: straight to the goal at the nominal speed, people ignored."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from interpnav.config import PlannerConfig
+from interpnav.planners.base import PlannerOutput
+from interpnav.planners.pursuit import (
+    RobotModelName,
+    lane_point,
+    lookahead_distance,
+    pursue_point,
+    stopping_speed,
+)
+from interpnav.types import LaneFrame, Observation
+
+__all__ = ["StraightPlanner"]
+
+#: Deceleration the planner plans its stop at the goal with, m/s^2.
+_GOAL_DECEL_MPS2 = 0.5
+#: Slowest approach to the goal, m/s (the world ends the episode within its tolerance).
+_GOAL_CREEP_MPS = 0.1
+
+
+class StraightPlanner:
+    """Drive along the start-goal line to the goal at the nominal speed; never react.
+
+    Parameters
+    ----------
+    config : PlannerConfig
+        ``nominal_speed_mps`` and the pure-pursuit look-ahead.
+    robot_model : {"unicycle", "omni"}
+        The kinematic model the commands are made for.
+    """
+
+    name = "straight"
+
+    def __init__(
+        self,
+        config: PlannerConfig = PlannerConfig(),
+        *,
+        robot_model: RobotModelName = "unicycle",
+    ) -> None:
+        self.config = config
+        self.robot_model: RobotModelName = robot_model
+        self._frame = LaneFrame()
+        self._goal = np.zeros(2)
+
+    def reset(self, observation: Observation, rng: np.random.Generator) -> None:
+        """Start an episode (no randomness is used)."""
+        self._frame = observation.lane_frame
+        self._goal = np.array(observation.goal, dtype=np.float64)
+
+    def act(self, observation: Observation) -> PlannerOutput:
+        """Pursue the goal's lane, then the goal itself, at the nominal speed."""
+        robot = observation.robot
+        to_goal = float(math.dist(robot.position, self._goal))
+        speed = min(
+            self.config.nominal_speed_mps,
+            stopping_speed(to_goal, _GOAL_DECEL_MPS2, _GOAL_CREEP_MPS),
+        )
+        lookahead = lookahead_distance(self.config, robot.speed)
+        remaining = float(
+            self._frame.to_frame(self._goal)[0] - self._frame.to_frame(robot.position)[0]
+        )
+        point = (
+            self._goal if remaining <= lookahead else lane_point(self._frame, robot, 0.0, lookahead)
+        )
+        return PlannerOutput(command=pursue_point(robot, point, speed, self.robot_model))

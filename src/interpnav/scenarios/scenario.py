@@ -1,0 +1,595 @@
+"""Scenarios: seeded scenes read from TOML files, built-in by name or the user's own.
+
+A scenario file has these tables (every one optional but ``[scenario]``'s start and goal have
+defaults too; unknown keys are errors naming the key and the file):
+
+``[scenario]``
+    :class:`ScenarioConfig`: name, description, default seed, the robot's start and goal,
+    learning mode, time limit as a multiple of the nominal travel time.
+``[world]``, ``[robot]``, ``[humans]``, ``[planner]``, ``[monitor]``
+    :class:`~interpnav.config.WorldConfig`, :class:`~interpnav.config.RobotConfig`,
+    :class:`~interpnav.config.HumanConfig` (the social forces), :class:`PlannerConfig`,
+    :class:`MonitorConfig`.
+``[[people]]``
+    :class:`PersonConfig`: one table per scripted person (ids 0, 1, ... in file order).
+``[crowd]``
+    :class:`CrowdConfig`: a generated crowd crossing the robot's way; the seed chooses it.
+``[training]``
+    :class:`TrainingConfig`: the training grid the scenario expects and parts of the training
+    data to leave out.
+
+The seed of a run is split (``numpy.random.SeedSequence.spawn``) into independent streams:
+the crowd's draws, the world's (tracker noise) and the planner's.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from interpnav.config import (
+    ConfigError,
+    HumanConfig,
+    MonitorConfig,
+    PlannerConfig,
+    RobotConfig,
+    WorldConfig,
+    from_mapping,
+    read_toml,
+    replace,
+)
+from interpnav.sim import HumanSpec, World
+from interpnav.types import ATTRIBUTE_NAMES, InterpnavError, SampleBatch, TrainingGrid
+
+__all__ = [
+    "CrowdConfig",
+    "ExcludeBand",
+    "PersonConfig",
+    "Scenario",
+    "ScenarioConfig",
+    "ScenarioError",
+    "ScenarioFile",
+    "Scene",
+    "TrainingConfig",
+    "known_scenarios",
+    "load_scenario",
+]
+
+LearningMode = Literal["off", "memory", "disk"]
+_PACKAGE = "interpnav.scenarios"
+
+
+class ScenarioError(InterpnavError):
+    """An unknown scenario, or a scenario file that cannot be used; the message says which."""
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """The ``[scenario]`` table.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name (defaults to the file's stem).
+    description : str
+        One sentence shown by ``interpnav run``.
+    seed : int
+        Seed used when the run does not give one.
+    robot_start, robot_goal : tuple of 2 floats
+        The robot's start and goal, world frame, m.
+    robot_initial_speed_mps : float
+        Speed at time 0 along the start-goal line, m/s.
+    learning : {"off", "memory", "disk"}
+        Online learning: none, in memory for the run, or appended to the dataset on disk.
+    time_limit_factor : float
+        When positive, the time limit is this multiple of the nominal travel time
+        (start-goal distance / nominal speed) and ``world.time_limit_s`` is ignored.
+    tracking_noise_m : float
+        Standard deviation of the tracker's position noise, m.
+    """
+
+    name: str = ""
+    description: str = ""
+    seed: int = 0
+    robot_start: tuple[float, float] = (0.0, 0.0)
+    robot_goal: tuple[float, float] = (6.0, 0.0)
+    robot_initial_speed_mps: float = 0.0
+    learning: LearningMode = "off"
+    time_limit_factor: float = 0.0
+    tracking_noise_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.learning not in ("off", "memory", "disk"):
+            raise ConfigError(
+                f"scenario.learning must be 'off', 'memory' or 'disk', got {self.learning!r}"
+            )
+        for key in ("robot_start", "robot_goal"):
+            if not all(math.isfinite(v) for v in getattr(self, key)):
+                raise ConfigError(f"scenario.{key} must be finite, got {getattr(self, key)}")
+        if math.dist(self.robot_start, self.robot_goal) == 0.0:
+            raise ConfigError(f"scenario.robot_start equals robot_goal {self.robot_start}")
+        for key in ("robot_initial_speed_mps", "time_limit_factor", "tracking_noise_m"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"scenario.{key} must be a non-negative number, got {value}")
+
+
+@dataclass(frozen=True)
+class PersonConfig:
+    """One ``[[people]]`` table: a scripted person.
+
+    Attributes
+    ----------
+    start, goal : tuple of 2 floats
+        Where the person appears and where they leave, world frame, m (required).
+    speed_mps : float
+        Preferred walking speed, m/s.
+    start_time_s : float
+        When the person appears, s.
+    waypoints : list of [x, y]
+        Intermediate targets, m.
+    waypoint_times_s : list of float
+        When to be at each waypoint, s (empty: as soon as possible).
+    """
+
+    start: tuple[float, float] | None = None
+    goal: tuple[float, float] | None = None
+    speed_mps: float = 1.2
+    start_time_s: float = 0.0
+    waypoints: tuple[tuple[float, float], ...] = ()
+    waypoint_times_s: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.start is None or self.goal is None:
+            raise ConfigError("every [[people]] table needs 'start' and 'goal'")
+
+
+@dataclass(frozen=True)
+class CrowdConfig:
+    """The ``[crowd]`` table: people with random starts, goals and speeds crossing the robot.
+
+    Each person crosses the robot's start-goal line at a random point of it, walking in a
+    random direction at a random speed, timed to reach that point about when the robot,
+    driving at its nominal speed, does.
+
+    Attributes
+    ----------
+    count : int
+        Number of people (0: no crowd).
+    speed_mps : tuple of 2 floats
+        Range of preferred walking speeds, m/s.
+    crossing_fraction : tuple of 2 floats
+        Range of the crossing point along the start-goal line, as a fraction of its length.
+    lateral_spread_m : float
+        The crossing point lies within this lateral distance of the line, m.
+    approach_distance_m : tuple of 2 floats
+        Range of the distance walked before and after the crossing point, m.
+    timing_jitter_s : float
+        The meeting is off by up to this much either way, s.
+    """
+
+    count: int = 0
+    speed_mps: tuple[float, float] = (0.8, 1.5)
+    crossing_fraction: tuple[float, float] = (0.15, 0.85)
+    lateral_spread_m: float = 1.0
+    approach_distance_m: tuple[float, float] = (4.0, 8.0)
+    timing_jitter_s: float = 3.0
+
+    def __post_init__(self) -> None:
+        if self.count < 0:
+            raise ConfigError(f"crowd.count must be >= 0, got {self.count}")
+        low, high = self.speed_mps
+        if not 0 < low <= high:
+            raise ConfigError(f"crowd.speed_mps must be a range 0 < low <= high, got {low, high}")
+        low, high = self.crossing_fraction
+        if not 0 <= low <= high <= 1:
+            raise ConfigError(
+                f"crowd.crossing_fraction must be a range 0 <= low <= high <= 1, got {low, high}"
+            )
+        low, high = self.approach_distance_m
+        if not 0 < low <= high:
+            raise ConfigError(
+                f"crowd.approach_distance_m must be a range 0 < low <= high, got {low, high}"
+            )
+        for key in ("lateral_spread_m", "timing_jitter_s"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f"crowd.{key} must be a non-negative number, got {value}")
+
+
+@dataclass(frozen=True)
+class ExcludeBand:
+    """Training samples whose ``attribute`` lies in ``[low, high]`` are left out.
+
+    Attributes
+    ----------
+    attribute : str
+        One of :data:`~interpnav.types.ATTRIBUTE_NAMES`.
+    low, high : float
+        The band, in the attribute's unit.
+    """
+
+    attribute: str = ""
+    low: float = -math.inf
+    high: float = math.inf
+
+    def __post_init__(self) -> None:
+        if self.attribute not in ATTRIBUTE_NAMES:
+            raise ConfigError(
+                f"training.exclude: attribute must be one of {list(ATTRIBUTE_NAMES)}, "
+                f"got {self.attribute!r}"
+            )
+        if not self.low <= self.high:
+            raise ConfigError(
+                f"training.exclude: low must not exceed high, got {self.low} > {self.high}"
+            )
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """The ``[training]`` table: what the scenario expects of its training data.
+
+    Attributes
+    ----------
+    velocities_mps, lanes_m : tuple of float
+        The training grid; a dataset with another grid is an error.
+    exclude : list of ExcludeBand
+        Parts of the training data removed before the monitor sees them (to show learning).
+    """
+
+    velocities_mps: tuple[float, ...] = (0.2, 0.4, 0.6, 0.8, 1.0)
+    lanes_m: tuple[float, ...] = (-2.0, -1.0, 0.0, 1.0, 2.0)
+    exclude: tuple[ExcludeBand, ...] = ()
+
+    def __post_init__(self) -> None:
+        try:
+            TrainingGrid(velocities=self.velocities_mps, lanes=self.lanes_m)
+        except InterpnavError as error:
+            raise ConfigError(f"training: {error}") from None
+
+    @property
+    def grid(self) -> TrainingGrid:
+        """The expected training grid."""
+        return TrainingGrid(velocities=self.velocities_mps, lanes=self.lanes_m)
+
+    def select(self, samples: SampleBatch) -> SampleBatch:
+        """The samples outside every exclusion band (all of them without bands)."""
+        if not self.exclude:
+            return samples
+        keep = np.ones(len(samples), dtype=bool)
+        for band in self.exclude:
+            column = samples.attributes[:, ATTRIBUTE_NAMES.index(band.attribute)]
+            keep &= ~((column >= band.low) & (column <= band.high))
+        return samples.subset(keep)
+
+
+@dataclass(frozen=True)
+class ScenarioFile:
+    """Every table of a scenario file."""
+
+    scenario: ScenarioConfig = ScenarioConfig()
+    world: WorldConfig = WorldConfig()
+    robot: RobotConfig = RobotConfig()
+    humans: HumanConfig = HumanConfig()
+    planner: PlannerConfig = PlannerConfig()
+    monitor: MonitorConfig = MonitorConfig()
+    training: TrainingConfig = TrainingConfig()
+    crowd: CrowdConfig = CrowdConfig()
+    people: tuple[PersonConfig, ...] = field(default_factory=tuple)
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """One seeded instance of a scenario, ready to run.
+
+    Parameters
+    ----------
+    world : World
+        The world, not yet reset.
+    world_seed : int
+        Seed to pass to ``world.reset``.
+    planner_seed : int
+        Seed of the planner's generator.
+    humans : tuple of HumanSpec
+        The people of the scene (scripted first, then the crowd).
+    """
+
+    world: World
+    world_seed: int
+    planner_seed: int
+    humans: tuple[HumanSpec, ...]
+
+
+def _crowd(
+    crowd: CrowdConfig,
+    start: np.ndarray,
+    goal: np.ndarray,
+    nominal_speed_mps: float,
+    first_id: int,
+    rng: np.random.Generator,
+) -> list[HumanSpec]:
+    """Draw the crowd: each person crosses the start-goal line about when the robot passes."""
+    line = goal - start
+    length = float(np.hypot(line[0], line[1]))
+    along = line / length
+    normal = np.array([-along[1], along[0]])
+    people: list[HumanSpec] = []
+    for i in range(crowd.count):
+        fraction = rng.uniform(*crowd.crossing_fraction)
+        lateral = rng.uniform(-crowd.lateral_spread_m, crowd.lateral_spread_m)
+        meet = start + fraction * length * along + lateral * normal
+        heading = rng.uniform(-math.pi, math.pi)
+        direction = np.array([math.cos(heading), math.sin(heading)])
+        speed = rng.uniform(*crowd.speed_mps)
+        before_m = rng.uniform(*crowd.approach_distance_m)
+        after_m = rng.uniform(*crowd.approach_distance_m)
+        meet_time_s = fraction * length / nominal_speed_mps + rng.uniform(
+            -crowd.timing_jitter_s, crowd.timing_jitter_s
+        )
+        start_time_s = meet_time_s - before_m / speed
+        if start_time_s < 0.0:
+            # Already on the way at time 0, so as to reach the crossing on time.
+            before_m = max(speed * max(meet_time_s, 0.0), 0.5)
+            start_time_s = 0.0
+        people.append(
+            HumanSpec(
+                human_id=first_id + i,
+                start=meet - before_m * direction,
+                goal=meet + after_m * direction,
+                preferred_speed_mps=speed,
+                start_time_s=start_time_s,
+            )
+        )
+    return people
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isinf(value):
+            return "inf" if value > 0 else "-inf"
+        return repr(value)
+    if isinstance(value, str):
+        escaped = value.replace("\\", "\\\\").replace('"', '\\"')
+        return f'"{escaped}"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+
+
+def _toml_table(name: str, data: Mapping[str, Any], array: bool = False) -> list[str]:
+    lines = [f"[[{name}]]" if array else f"[{name}]"]
+    nested: list[tuple[str, Any]] = []
+    for key, value in data.items():
+        if value is None:
+            continue  # TOML has no null: a missing key means the default (None)
+        if isinstance(value, list | tuple) and value and isinstance(value[0], Mapping):
+            nested.append((key, value))
+            continue
+        lines.append(f"{key} = {_toml_value(value)}")
+    for key, tables in nested:
+        for table in tables:
+            lines.append("")
+            lines.extend(_toml_table(f"{name}.{key}", table, array=True))
+    return lines
+
+
+def _to_plain(value: Any) -> Any:
+    if is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _to_plain(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, list | tuple):
+        return [_to_plain(v) for v in value]
+    return value
+
+
+class Scenario:
+    """A named, seeded scene description.
+
+    Parameters
+    ----------
+    config : ScenarioFile
+        Every table of the scenario.
+    source : str
+        Where it came from (a file path, or ``<builtin>/NAME.toml``), for messages.
+    """
+
+    def __init__(self, config: ScenarioFile, source: str) -> None:
+        self.config = config
+        self.source = source
+
+    @property
+    def name(self) -> str:
+        """The scenario's name."""
+        return self.config.scenario.name
+
+    @property
+    def delta_th_m(self) -> float:
+        """The interference threshold, m."""
+        return self.config.world.delta_th_m
+
+    @property
+    def grid(self) -> TrainingGrid:
+        """The training grid the scenario expects."""
+        return self.config.training.grid
+
+    @property
+    def world_config(self) -> WorldConfig:
+        """The world configuration with the time limit resolved."""
+        world = self.config.world
+        factor = self.config.scenario.time_limit_factor
+        if factor > 0:
+            s = self.config.scenario
+            travel_s = (
+                math.dist(s.robot_start, s.robot_goal) / self.config.planner.nominal_speed_mps
+            )
+            world = replace(world, time_limit_s=factor * travel_s)
+        return world
+
+    def with_changes(self, **tables: Any) -> Scenario:
+        """A copy with whole tables replaced, e.g. ``with_changes(robot=RobotConfig(...))``."""
+        return Scenario(replace(self.config, **tables), self.source)
+
+    def people(self, seed: int) -> tuple[HumanSpec, ...]:
+        """The scene's people for ``seed``: the scripted ones, then the drawn crowd."""
+        return self.build(seed).humans
+
+    def build(self, seed: int) -> Scene:
+        """The scene of one seed: the world (not reset) and the seeds to run it with.
+
+        Parameters
+        ----------
+        seed : int
+            The run's seed (non-negative).
+
+        Returns
+        -------
+        Scene
+        """
+        if seed < 0:
+            raise ScenarioError(f"the seed must be non-negative, got {seed}")
+        crowd_seq, world_seq, planner_seq = np.random.SeedSequence(seed).spawn(3)
+        s = self.config.scenario
+        start = np.array(s.robot_start, dtype=np.float64)
+        goal = np.array(s.robot_goal, dtype=np.float64)
+        humans: list[HumanSpec] = []
+        for i, person in enumerate(self.config.people):
+            assert person.start is not None and person.goal is not None  # checked at load
+            waypoints = np.array(person.waypoints, dtype=np.float64) if person.waypoints else None
+            times = (
+                np.array(person.waypoint_times_s, dtype=np.float64)
+                if person.waypoint_times_s
+                else None
+            )
+            try:
+                humans.append(
+                    HumanSpec(
+                        human_id=i,
+                        start=np.array(person.start, dtype=np.float64),
+                        goal=np.array(person.goal, dtype=np.float64),
+                        preferred_speed_mps=person.speed_mps,
+                        start_time_s=person.start_time_s,
+                        waypoints=waypoints,
+                        waypoint_times_s=times,
+                    )
+                )
+            except InterpnavError as error:
+                raise ScenarioError(f"{self.source}: people[{i}]: {error}") from None
+        humans.extend(
+            _crowd(
+                self.config.crowd,
+                start,
+                goal,
+                self.config.planner.nominal_speed_mps,
+                len(humans),
+                np.random.default_rng(crowd_seq),
+            )
+        )
+        try:
+            world = World(
+                humans,
+                robot_start=start,
+                robot_goal=goal,
+                robot_initial_speed_mps=s.robot_initial_speed_mps,
+                world=self.world_config,
+                human_config=self.config.humans,
+                robot_config=self.config.robot,
+                shadow=True,
+                record=True,
+                tracking_noise_m=s.tracking_noise_m,
+            )
+        except InterpnavError as error:
+            raise ScenarioError(f"{self.source}: {error}") from None
+        return Scene(
+            world=world,
+            world_seed=int(world_seq.generate_state(1)[0]),
+            planner_seed=int(planner_seq.generate_state(1)[0]),
+            humans=tuple(humans),
+        )
+
+    def to_toml(self) -> str:
+        """The resolved scenario (every key, defaults filled in) as TOML text."""
+        plain = _to_plain(self.config)
+        lines = [f"# resolved scenario {self.name!r} from {self.source}"]
+        for table in (
+            "scenario",
+            "world",
+            "robot",
+            "humans",
+            "planner",
+            "monitor",
+            "training",
+            "crowd",
+        ):
+            lines.append("")
+            lines.extend(_toml_table(table, plain[table]))
+        for person in plain["people"]:
+            lines.append("")
+            lines.extend(_toml_table("people", person, array=True))
+        return "\n".join(lines) + "\n"
+
+    def to_dict(self) -> dict[str, Any]:
+        """The resolved scenario as plain data."""
+        return asdict(self.config)
+
+
+def known_scenarios() -> list[str]:
+    """Names of the built-in scenarios, sorted."""
+    root = resources.files(_PACKAGE)
+    return sorted(
+        entry.name.removesuffix(".toml") for entry in root.iterdir() if entry.name.endswith(".toml")
+    )
+
+
+def _from_mapping(data: Mapping[str, Any], source: str, default_name: str) -> Scenario:
+    config = from_mapping(ScenarioFile, data, source=source)
+    if not config.scenario.name:
+        config = replace(config, scenario=replace(config.scenario, name=default_name))
+    return Scenario(config, source)
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A built-in scenario by name, or a scenario TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name of :func:`known_scenarios`, or the path of a ``.toml`` file.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        An unknown name (the message lists the known ones).
+    ConfigError
+        A bad file: unknown key, wrong type, value out of range (naming key and file).
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if isinstance(name_or_path, Path) or text.endswith(".toml") or path.exists():
+        data = read_toml(path)
+        return _from_mapping(data, str(path), path.stem)
+    known = known_scenarios()
+    if text not in known:
+        raise ScenarioError(
+            f"unknown scenario {text!r} (known: {', '.join(known)}; or give a .toml file)"
+        )
+    resource = resources.files(_PACKAGE) / f"{text}.toml"
+    source = f"<builtin>/{text}.toml"
+    try:
+        data = tomllib.loads(resource.read_text())
+    except tomllib.TOMLDecodeError as error:  # a packaging bug, but say where
+        raise ConfigError(f"{source}: not valid TOML: {error}") from None
+    return _from_mapping(data, source, text)
