@@ -114,6 +114,34 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ figures
+
+
+def _cmd_figures(args: argparse.Namespace) -> int:
+    from interpnav.viz import make_run_figures, split_learned
+
+    samples_before = learned = None
+    if args.dataset is not None:
+        from interpnav.io import load
+
+        samples_before, learned = split_learned(load(args.dataset).samples)
+    for path in make_run_figures(
+        args.run_dir, animate=args.animate, samples_before=samples_before, learned=learned
+    ):
+        print(path)
+    return 0
+
+
+def _cmd_dataset_importance(args: argparse.Namespace) -> int:
+    from interpnav.io import load
+    from interpnav.viz import attribute_importance, plot_attribute_importance
+
+    importance = attribute_importance(load(args.path).samples, n_trees=args.trees, seed=args.seed)
+    print(importance.render())
+    print(f"\nwrote {plot_attribute_importance(importance, args.out)}")
+    return 0
+
+
 # ------------------------------------------------------------------------------ parser
 
 
@@ -150,6 +178,30 @@ def build_parser() -> argparse.ArgumentParser:
     info = dataset_commands.add_parser("info", help="summarise a dataset")
     info.add_argument("path", help="dataset directory")
     info.set_defaults(handler=_cmd_dataset_info)
+    importance = dataset_commands.add_parser(
+        "importance", help="attribute importance over random local trees (paper Fig. 3)"
+    )
+    importance.add_argument("path", help="dataset directory")
+    importance.add_argument(
+        "--trees", type=_positive_int, default=100, help="local trees (default 100)"
+    )
+    importance.add_argument("--seed", type=int, default=0, help="draw seed (default 0)")
+    importance.add_argument(
+        "--out",
+        default="attribute_importance.png",
+        help="PNG to write (default ./attribute_importance.png)",
+    )
+    importance.set_defaults(handler=_cmd_dataset_importance)
+
+    figures = commands.add_parser("figures", help="draw every figure of a run directory")
+    figures.add_argument("run_dir", help="run directory (written by interpnav run)")
+    figures.add_argument("--animate", action="store_true", help="also write run.gif")
+    figures.add_argument(
+        "--dataset",
+        help="dataset the run learned into: its generated samples are the data before, "
+        "its other samples the run-time additions (draws bounds.png)",
+    )
+    figures.set_defaults(handler=_cmd_figures)
     return parser
 
 

@@ -1,1 +1,63 @@
-"""Figures and animations of runs, trees and datasets (matplotlib, imported lazily)."""
+"""Figures and animations of runs, trees and datasets.
+
+matplotlib is imported inside the drawing functions only, on the Agg canvas without pyplot, so
+importing :mod:`interpnav.viz` is cheap and leaves no global figure state. Every function writes
+one file and returns its path together with the data it drew, so that what a figure shows can be
+checked without looking at pixels.
+"""
+
+from interpnav.viz.animation import RunAnimation, animate_run, caption_at, ffmpeg_available
+from interpnav.viz.bounds import BoundsFigure, LocalBounds, local_bounds, plot_bounds_before_after
+from interpnav.viz.common import VizError
+from interpnav.viz.importance import (
+    AttributeImportance,
+    attribute_importance,
+    plot_attribute_importance,
+)
+from interpnav.viz.run_figures import (
+    DistanceFigure,
+    PathsFigure,
+    TimelineFigure,
+    plot_correction_tree,
+    plot_distances,
+    plot_paths,
+    plot_prediction_tree,
+    plot_timeline,
+    timeline_data,
+)
+from interpnav.viz.run_report import bounds_observation, make_run_figures, split_learned
+from interpnav.viz.run_view import DecisionRecord, RunView, read_run_view
+from interpnav.viz.trees import TreeDrawing, TreeView, plot_tree
+
+__all__ = [
+    "AttributeImportance",
+    "BoundsFigure",
+    "DecisionRecord",
+    "DistanceFigure",
+    "LocalBounds",
+    "PathsFigure",
+    "RunAnimation",
+    "RunView",
+    "TimelineFigure",
+    "TreeDrawing",
+    "TreeView",
+    "VizError",
+    "animate_run",
+    "attribute_importance",
+    "bounds_observation",
+    "caption_at",
+    "ffmpeg_available",
+    "local_bounds",
+    "make_run_figures",
+    "plot_attribute_importance",
+    "plot_bounds_before_after",
+    "plot_correction_tree",
+    "plot_distances",
+    "plot_paths",
+    "plot_prediction_tree",
+    "plot_timeline",
+    "plot_tree",
+    "read_run_view",
+    "split_learned",
+    "timeline_data",
+]

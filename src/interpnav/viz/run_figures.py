@@ -17,7 +17,7 @@ import numpy as np
 from interpnav.types import ROBOT_ATTRIBUTES, FloatArray, IntArray, InterpnavError, LaneFrame
 from interpnav.viz.common import VizError, new_figure, save_figure
 from interpnav.viz.run_view import DecisionRecord, RunView
-from interpnav.viz.trees import TreeDrawing, plot_tree
+from interpnav.viz.trees import TreeDrawing, TreeView, plot_tree
 
 __all__ = [
     "DistanceFigure",
@@ -28,6 +28,7 @@ __all__ = [
     "plot_paths",
     "plot_prediction_tree",
     "plot_timeline",
+    "timeline_data",
 ]
 
 ROBOT_COLOUR = "#1f4fbf"
@@ -476,6 +477,11 @@ def _decision_at(run: RunView, step: int) -> DecisionRecord | None:
     return latest
 
 
+def _is_split(tree: TreeView | None) -> bool:
+    """Whether a tree exists and has a split (a one-class set gives a single leaf)."""
+    return tree is not None and not tree.is_leaf(0)
+
+
 def _choose_decision(run: RunView, step: int | None, need_correction: bool) -> DecisionRecord:
     if not run.decisions:
         raise VizError(f"{run.run_dir}: the run recorded no decisions")
@@ -487,10 +493,10 @@ def _choose_decision(run: RunView, step: int | None, need_correction: bool) -> D
     for decision in run.decisions:
         if not decision.interfering_ids:
             continue
-        if need_correction and decision.correction_tree is None:
+        if need_correction and not _is_split(decision.correction_tree):
             continue
         if not need_correction and not any(
-            h in decision.local_trees for h in decision.interfering_ids
+            _is_split(decision.local_trees.get(h)) for h in decision.interfering_ids
         ):
             continue
         return decision
@@ -526,7 +532,7 @@ def plot_prediction_tree(
     """
     decision = _choose_decision(run, step, need_correction=False)
     if human_id is None:
-        candidates = [h for h in decision.interfering_ids if h in decision.local_trees]
+        candidates = [h for h in decision.interfering_ids if _is_split(decision.local_trees.get(h))]
         human_id = candidates[0] if candidates else next(iter(decision.local_trees), None)
     if human_id is None or human_id not in decision.local_trees:
         raise VizError(

@@ -1,0 +1,156 @@
+"""Every applicable figure of a run directory, in one call (``interpnav figures`` and the end of
+``interpnav run``).
+
+Always: ``paths.png``, ``distance.png``, ``timeline.png``. When a decision predicted
+interference with a fitted local tree: ``prediction_tree.png``; when one fitted a correction
+tree: ``correction_tree.png``. When the samples learned during the run are given (and the
+dataset before them): ``bounds.png``. With ``animate``: ``run.gif`` (and ``run.mp4`` where
+ffmpeg exists). Everything goes to ``RUN_DIR/figures/``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from interpnav.config import MonitorConfig
+from interpnav.types import ATTRIBUTE_NAMES, FloatArray, SampleBatch
+from interpnav.viz.bounds import DEFAULT_VIEW_ATTRIBUTES, local_bounds, plot_bounds_before_after
+from interpnav.viz.run_figures import (
+    plot_correction_tree,
+    plot_distances,
+    plot_paths,
+    plot_prediction_tree,
+    plot_timeline,
+)
+from interpnav.viz.run_view import RunView, read_run_view
+
+__all__ = ["FIGURES_DIR", "bounds_observation", "make_run_figures", "split_learned"]
+
+FIGURES_DIR = "figures"
+
+
+def split_learned(samples: SampleBatch) -> tuple[SampleBatch, SampleBatch]:
+    """A dataset split into its generated samples and its run-time additions (any other source).
+
+    Parameters
+    ----------
+    samples : SampleBatch
+
+    Returns
+    -------
+    generated, learned : SampleBatch
+    """
+    generated = samples.source == "generated"
+    return samples.subset(generated), samples.subset(~generated)
+
+
+def bounds_observation(run: RunView, learned: SampleBatch) -> FloatArray | None:
+    """The observation whose bounds to draw, shape (8,).
+
+    The first sample learned because it lay outside its local data's bounds (Case 2), else the
+    first learned after a threshold violation (Case 1), else the first interfering prediction
+    of the run; None when there is none of these.
+    """
+    for source in ("out_of_bounds", "threshold_violation"):
+        rows = np.flatnonzero(learned.source == source)
+        if rows.size:
+            return np.asarray(learned.attributes[rows[0]], dtype=np.float64)
+    first = run.first_interfering_decision()
+    if first is None:
+        return None
+    prediction = first.prediction_of(first.interfering_ids[0])
+    if prediction is None or "attributes" not in prediction:
+        return None
+    values = prediction["attributes"]
+    return np.array([float(values[name]) for name in ATTRIBUTE_NAMES])
+
+
+def _has_prediction_tree(run: RunView) -> bool:
+    return any(
+        any(h in d.local_trees and not d.local_trees[h].is_leaf(0) for h in d.interfering_ids)
+        for d in run.decisions
+    )
+
+
+def _has_correction_tree(run: RunView) -> bool:
+    return any(
+        d.interfering_ids and d.correction_tree is not None and not d.correction_tree.is_leaf(0)
+        for d in run.decisions
+    )
+
+
+def make_run_figures(
+    run_dir: str | Path,
+    *,
+    animate: bool = False,
+    samples_before: SampleBatch | None = None,
+    learned: SampleBatch | None = None,
+    bounds_attributes: Sequence[str] = DEFAULT_VIEW_ATTRIBUTES,
+    monitor_config: MonitorConfig = MonitorConfig(),
+    seed: int = 0,
+) -> list[Path]:
+    """Write every applicable figure of a run directory to ``RUN_DIR/figures/``.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        A run directory (``trajectory.csv``, ``humans.csv``, ``decisions.jsonl``, ...).
+    animate : bool
+        Also write ``run.gif`` (and ``run.mp4`` when ffmpeg is installed).
+    samples_before : SampleBatch, optional
+        The dataset the run started from; with a non-empty ``learned``, ``bounds.png`` is drawn.
+    learned : SampleBatch, optional
+        The samples the run added (online validation).
+    bounds_attributes : sequence of 3 str
+        Attributes of the bounds view.
+    monitor_config : MonitorConfig
+        Neighbourhood parameters of the bounds view (those of the run).
+    seed : int
+        Seeds the bounds view's monitor.
+
+    Returns
+    -------
+    list of Path
+        The files written, in the order above.
+    """
+    run = read_run_view(run_dir)
+    out = run.run_dir / FIGURES_DIR
+    written = [
+        plot_paths(run, out / "paths.png").path,
+        plot_distances(run, out / "distance.png").path,
+        plot_timeline(run, out / "timeline.png").path,
+    ]
+    if _has_prediction_tree(run):
+        written.append(plot_prediction_tree(run, out / "prediction_tree.png").path)
+    if _has_correction_tree(run):
+        written.append(plot_correction_tree(run, out / "correction_tree.png").path)
+    if samples_before is not None and learned is not None and len(learned) and len(samples_before):
+        observation = bounds_observation(run, learned)
+        if observation is not None:
+            before, after = local_bounds(
+                samples_before,
+                learned,
+                observation,
+                attributes=bounds_attributes,
+                monitor_config=monitor_config,
+                seed=seed,
+            )
+            written.append(
+                plot_bounds_before_after(
+                    before,
+                    after,
+                    out / "bounds.png",
+                    title=f"{run.run_dir.name}: local data of the observation before and "
+                    f"after {len(learned)} run-time samples",
+                ).path
+            )
+    if animate:
+        from interpnav.viz.animation import animate_run, ffmpeg_available
+
+        written.append(animate_run(run, out / "run.gif").path)
+        if ffmpeg_available():
+            written.append(animate_run(run, out / "run.mp4").path)
+    return written
