@@ -25,7 +25,9 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -52,7 +54,7 @@ from interpnav.types import (
     TrainingGrid,
 )
 
-__all__ = ["MonitoredPlanner"]
+__all__ = ["DecisionSource", "MonitoredPlanner"]
 
 #: Gain of the speed loop that closes the along-track gap to the ghost, 1/s.
 _GAP_GAIN_PER_S = 1.0
@@ -66,6 +68,24 @@ _FINAL_APPROACH_M = 1.0
 _FINAL_APPROACH_PER_OFFSET = 1.5
 #: The fail-safe's reactive avoidance pushes away from people closer than this many delta_th.
 _AVOID_RANGE_FACTOR = 2.0
+
+
+class DecisionSource(Protocol):
+    """What the planner asks at a decision step (an :class:`InterferenceMonitor` is one)."""
+
+    #: Speed of the fail-safe order, m/s.
+    failsafe_speed_mps: float
+
+    def decide(
+        self,
+        robot: RobotState,
+        humans: Sequence[TrackedHuman],
+        *,
+        frame: LaneFrame | None = None,
+        current_command: tuple[float, float] | None = None,
+    ) -> Decision:
+        """Predict, explain and, if needed, correct at one instant."""
+        ...
 
 
 @dataclass
@@ -111,6 +131,10 @@ class MonitoredPlanner:
         it learned is kept for later episodes of this planner.
     label_horizon_s : float or None
         Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
+    decision_source : DecisionSource or None
+        A fitted decision source used as it is in every episode instead of a fresh
+        monitor fitted on ``samples`` (the global-tree ablation); it does not learn, so
+        ``learning`` must be off, and ``samples`` may be empty.
     """
 
     name = "dt"
@@ -127,9 +151,13 @@ class MonitoredPlanner:
         robot_model: RobotModelName = "unicycle",
         learning: bool = False,
         label_horizon_s: float | None = None,
+        decision_source: DecisionSource | None = None,
     ) -> None:
-        if len(samples) == 0:
+        if decision_source is None and len(samples) == 0:
             raise InterpnavError("the monitored planner needs training samples, got none")
+        if decision_source is not None and learning:
+            raise InterpnavError("a given decision source does not learn: turn learning off")
+        self.decision_source = decision_source
         self.samples = samples
         self.grid = grid
         self.config = planner_config
@@ -140,7 +168,7 @@ class MonitoredPlanner:
         self.learning = learning
         self.label_horizon_s = label_horizon_s
         self.learned = SampleBatch.empty()
-        self.monitor: InterferenceMonitor | None = None
+        self.monitor: DecisionSource | None = None
         self._validator: OnlineValidator | None = None
         self._frame = LaneFrame()
         self._goal = np.zeros(2)
@@ -156,17 +184,22 @@ class MonitoredPlanner:
 
     def reset(self, observation: Observation, rng: np.random.Generator) -> None:
         """Fit a fresh monitor (seeded from ``rng``) and start driving nominally."""
-        data = SampleBatch.concatenate([self.samples, self.learned])
-        self.monitor = InterferenceMonitor.from_config(
-            self.monitor_config, sensing_range_m=self.sensing_range_m, random_state=rng
-        ).fit(data, self.grid)
-        self._validator = (
-            OnlineValidator(
-                self.monitor, delta_th_m=self.delta_th_m, label_horizon_s=self.label_horizon_s
+        if self.decision_source is not None:
+            self.monitor = self.decision_source
+            self._validator = None
+        else:
+            data = SampleBatch.concatenate([self.samples, self.learned])
+            monitor = InterferenceMonitor.from_config(
+                self.monitor_config, sensing_range_m=self.sensing_range_m, random_state=rng
+            ).fit(data, self.grid)
+            self.monitor = monitor
+            self._validator = (
+                OnlineValidator(
+                    monitor, delta_th_m=self.delta_th_m, label_horizon_s=self.label_horizon_s
+                )
+                if self.learning
+                else None
             )
-            if self.learning
-            else None
-        )
         self._frame = observation.lane_frame
         self._goal = np.array(observation.goal, dtype=np.float64)
         self._goal_along = float(self._frame.to_frame(self._goal)[0])
