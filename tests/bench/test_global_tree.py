@@ -145,3 +145,50 @@ def test_bad_input_is_a_monitor_error() -> None:
 def test_the_grid_is_inferred_from_the_samples() -> None:
     fitted = GlobalTreeMonitor(random_state=0).fit(samples())
     assert fitted.grid_ == GRID
+
+
+# ------------------------------------------------------------------ the planner
+
+
+def test_global_tree_planner_corrects_through_the_monitored_planners_ghost() -> None:
+    from interpnav.planners.global_tree import GlobalTreePlanner
+    from interpnav.sim import HumanSpec, World
+
+    monitor = GlobalTreeMonitor(random_state=0).fit(samples(), GRID)
+    planner = GlobalTreePlanner(monitor)
+    assert planner.name == "global-tree"
+    # A person all but standing 6 m ahead on the robot's line: within 3 m the tree says
+    # "interfering at v_r >= 0.6 in lane >= 0", and the nearest admissible command is lane -1.
+    person = HumanSpec(0, start=(6.0, 0.0), goal=(6.0, 30.0), preferred_speed_mps=0.02)
+    world = World(
+        [person], robot_start=(0.0, 0.0), robot_goal=(12.0, 0.0), robot_initial_speed_mps=0.6
+    )
+    obs = world.reset(seed=0)
+    planner.reset(obs, np.random.default_rng(0))
+    outputs = []
+    while not (world.terminated or world.truncated):
+        output = planner.act(obs)
+        outputs.append(output)
+        obs = world.step(output.command).observation
+    decisions = [o.decision for o in outputs if o.decision is not None]
+    corrections = [d for d in decisions if d.action == "correct"]
+    assert corrections and corrections[0].command == (0.6, -1.0)
+    assert corrections[0].whatif and corrections[0].correction is None
+    ghosts = [o.ghost_position for o in outputs if o.ghost_position is not None]
+    assert ghosts and ghosts[0][1] == pytest.approx(-1.0)
+    assert any(o.query_is_ghost for o in outputs)
+    record = world.episode()
+    passing = np.abs(record.robot_position[:, 0] - 6.0) < 0.3
+    assert np.all(record.robot_position[passing, 1] < -0.7)  # passes the person in lane -1
+
+
+def test_global_tree_planner_needs_a_fitted_monitor_and_does_not_learn() -> None:
+    from interpnav.planners.global_tree import GlobalTreePlanner
+    from interpnav.planners.monitored import MonitoredPlanner
+    from interpnav.types import InterpnavError
+
+    with pytest.raises(InterpnavError, match="fitted"):
+        GlobalTreePlanner(GlobalTreeMonitor())
+    fitted = GlobalTreeMonitor(random_state=0).fit(samples(), GRID)
+    with pytest.raises(InterpnavError, match="learning off"):
+        MonitoredPlanner(SampleBatch.empty(), GRID, decision_source=fitted, learning=True)
