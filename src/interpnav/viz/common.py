@@ -38,7 +38,7 @@ def save_figure(figure: Any, path: str | Path) -> Path:
     """Write ``figure`` as PNG to ``path`` (parent folders created); returns the path."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(target, dpi=DPI)
+    figure.savefig(target, dpi=DPI, bbox_inches="tight", pad_inches=0.12)
     return target
 
 

@@ -41,6 +41,9 @@ _MARKERS_PER_PATH = 40
 _ALPHA_START, _ALPHA_END = 1.0, 0.15
 #: A correction bar gets its target written in it when at least this share of the time axis.
 _LABEL_MIN_FRACTION = 0.12
+#: Height of the scene in the paths figure and width kept for its legend, inches.
+_PATHS_PLOT_HEIGHT_IN = 5.0
+_LEGEND_WIDTH_IN = 2.4
 
 
 def human_colour(index: int) -> str:
@@ -129,10 +132,25 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
     """
     n_rows = run.robot_xy.shape[0]
     rows, alpha = _marker_rows(n_rows)
-    figure = new_figure(8.0, 6.0)
-    axes = figure.add_subplot(1, 1, 1)
     all_points = [run.robot_xy, run.human_xy.reshape(-1, 2), run.intended_xy.reshape(-1, 2)]
+    if run.goal is not None:
+        all_points.append(run.goal[None, :])
     finite = np.concatenate([p[np.all(np.isfinite(p), axis=1)] for p in all_points])
+    low, high = finite.min(axis=0) - 0.5, finite.max(axis=0) + 0.5
+    # The axes keep equal scales, so the figure takes the scene's aspect (within limits) and
+    # the legend gets its own column instead of leaving a blank band beside a tall scene.
+    aspect = float((high[0] - low[0]) / max(high[1] - low[1], 1e-9))
+    plot_height_in = _PATHS_PLOT_HEIGHT_IN
+    plot_width_in = min(max(plot_height_in * aspect, 3.5), 10.0)
+    figure = new_figure(plot_width_in + _LEGEND_WIDTH_IN, plot_height_in + 1.0)
+    axes = figure.add_axes(
+        (
+            0.8 / (plot_width_in + _LEGEND_WIDTH_IN),
+            0.6 / (plot_height_in + 1.0),
+            (plot_width_in - 0.9) / (plot_width_in + _LEGEND_WIDTH_IN),
+            (plot_height_in - 0.1) / (plot_height_in + 1.0),
+        )
+    )
     if run.goal is not None:
         length = float(np.hypot(*(run.goal - run.start)))
         for segment in _lane_segments(run, (-1.0, length + 1.0)):
@@ -222,17 +240,14 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
             linewidths=2.5,
             zorder=6,
         )
+    axes.set_xlim(low[0], high[0])
+    axes.set_ylim(low[1], high[1])
     axes.set_aspect("equal", adjustable="box")
-    if finite.size:
-        low, high = finite.min(axis=0) - 0.5, finite.max(axis=0) + 0.5
-        axes.set_xlim(low[0], high[0])
-        axes.set_ylim(low[1], high[1])
     axes.set_xlabel("x (m)")
     axes.set_ylabel("y (m)")
     axes.grid(True, lw=0.3, alpha=0.5)
     axes.set_title(title or f"Paths — {run.run_dir.name}")
-    axes.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
-    figure.tight_layout()
+    axes.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, framealpha=0.9)
     written = save_figure(figure, path)
     return PathsFigure(
         path=written,
