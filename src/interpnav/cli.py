@@ -142,6 +142,38 @@ def _cmd_dataset_importance(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ bench
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from interpnav.experiments.bench import (
+        DEFAULT_PLANNERS,
+        BenchSpec,
+        markdown_table,
+        parse_planners,
+        run_benchmark,
+        write_benchmark,
+    )
+
+    spec = BenchSpec(
+        scenario=args.scenario,
+        trials=args.trials,
+        seed=args.seed,
+        planners=DEFAULT_PLANNERS if args.planners is None else parse_planners(args.planners),
+        dataset=args.dataset,
+    )
+    result = run_benchmark(spec, jobs=args.jobs, scheduler=args.scheduler, on_rebuild=_say)
+    out = write_benchmark(result, args.out or f"bench-{result.scenario_name}")
+    print(markdown_table(result), end="")
+    failed = sum(1 for o in result.outcomes if o.status == "failed")
+    if failed:
+        _say(f"{failed} trial(s) failed; their errors are in {out / 'trials.csv'}")
+    print(
+        f"\n{len(result.outcomes)} trials in {result.wall_s:.0f} s ({result.runner}); wrote {out}"
+    )
+    return 0
+
+
 # ------------------------------------------------------------------------------ parser
 
 
@@ -202,6 +234,25 @@ def build_parser() -> argparse.ArgumentParser:
         "its other samples the run-time additions (draws bounds.png)",
     )
     figures.set_defaults(handler=_cmd_figures)
+
+    bench = commands.add_parser(
+        "bench", help="benchmark planners on a scenario: same seeds, one table, figures"
+    )
+    bench.add_argument("scenario", help="built-in scenario name or scenario TOML file")
+    bench.add_argument("--trials", type=int, required=True, help="trials per planner")
+    bench.add_argument("--seed", type=int, default=0, help="trial i uses seed SEED + i (default 0)")
+    bench.add_argument(
+        "--planners",
+        help="comma-separated planner names (default: dt, dt-laplace, straight, social-force, "
+        "orca, global-tree; also dt-whatif)",
+    )
+    bench.add_argument("--jobs", type=int, default=_default_jobs(), help="worker processes")
+    bench.add_argument("--dataset", help="dataset directory (default: the built-in library)")
+    bench.add_argument("--out", help="output directory (default: bench-SCENARIO)")
+    bench.add_argument(
+        "--scheduler", help="address of a running Dask scheduler, e.g. tcp://host:8786"
+    )
+    bench.set_defaults(handler=_cmd_bench)
     return parser
 
 

@@ -1,0 +1,779 @@
+"""The benchmark harness: one scenario, several planners, the same seeds, one table.
+
+``run_benchmark`` runs trial ``i`` of every planner with seed ``S + i`` (so all planners face
+the same crowds), in this process, in parallel with joblib, or on a Dask cluster -- the same
+numbers either way, since a trial depends only on its scenario, planner, seed and dataset.
+A trial that raises is recorded as failed (its error in ``trials.csv``) and the benchmark goes
+on. ``write_benchmark`` writes::
+
+    summary.json    the benchmark's settings and every planner's figures
+    summary.csv     one row per planner (the same figures)
+    table.md        the figures as a Markdown table
+    trials.csv      one row per (planner, trial): status, error and every per-trial metric
+    interference_free.png, min_distance.png, decision_time.png
+
+Fitting once per process: a monitor is fitted on the whole dataset once per worker process
+and planner (a memo keyed by scenario, planner and dataset path); each trial runs on its own
+copy, so no trial sees another's state and a worker's order of trials does not matter.
+Workers (joblib's processes or a Dask cluster's) read the dataset from its path, so on a
+cluster the path must be readable by every worker.
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import importlib
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from interpnav.config import replace
+from interpnav.experiments.stats import (
+    PlannerSummary,
+    TrialOutcome,
+    summarize_planner,
+)
+from interpnav.monitor.global_tree import GlobalTreeMonitor
+from interpnav.planners.base import Planner
+from interpnav.planners.global_tree import GlobalTreePlanner
+from interpnav.planners.monitored import MonitoredPlanner
+from interpnav.planners.orca import OrcaParameters, OrcaPlanner
+from interpnav.planners.social_force import SocialForceParameters, SocialForcePlanner
+from interpnav.planners.straight import StraightPlanner
+from interpnav.scenarios import Scenario, load_scenario
+from interpnav.types import InterpnavError, SampleBatch
+
+__all__ = [
+    "DEFAULT_PLANNERS",
+    "KNOWN_PLANNERS",
+    "BenchError",
+    "BenchResult",
+    "BenchSpec",
+    "PlannerFactory",
+    "TrialTask",
+    "make_planner",
+    "parse_planners",
+    "run_benchmark",
+    "run_trial",
+    "write_benchmark",
+]
+
+#: Every planner the benchmark knows, by name.
+KNOWN_PLANNERS: tuple[str, ...] = (
+    "dt",
+    "dt-laplace",
+    "dt-whatif",
+    "straight",
+    "social-force",
+    "orca",
+    "global-tree",
+)
+#: The planners of the issue's crowd table.
+DEFAULT_PLANNERS: tuple[str, ...] = (
+    "dt",
+    "dt-laplace",
+    "straight",
+    "social-force",
+    "orca",
+    "global-tree",
+)
+#: Planners that learn from the dataset (the others never read it).
+_DATASET_PLANNERS = frozenset({"dt", "dt-laplace", "dt-whatif", "global-tree"})
+#: Seconds to wait for a Dask scheduler before giving up.
+SCHEDULER_TIMEOUT_S = 5.0
+
+
+class BenchError(InterpnavError):
+    """Bad benchmark input: no trials, an unknown planner, an unreachable scheduler."""
+
+
+def parse_planners(text: str, known: Sequence[str] = KNOWN_PLANNERS) -> tuple[str, ...]:
+    """Planner names from a comma-separated list, checked against ``known``.
+
+    Raises
+    ------
+    BenchError
+        For an empty list, an unknown name (listing the known ones) or a repeated name.
+    """
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    if not names:
+        raise BenchError(f"no planner given (known planners: {', '.join(known)})")
+    for name in names:
+        if name not in known:
+            raise BenchError(f"unknown planner {name!r} (known planners: {', '.join(known)})")
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise BenchError(f"planner {repeated[0]!r} is listed twice")
+    return names
+
+
+# ------------------------------------------------------------------------------ training data
+
+
+@functools.lru_cache(maxsize=8)
+def _scenario(name_or_path: str) -> Scenario:
+    return load_scenario(name_or_path)
+
+
+@functools.lru_cache(maxsize=2)
+def _samples(dataset: str, scenario: str) -> SampleBatch:
+    """The dataset's samples restricted by the scenario's ``[training]`` table (per process)."""
+    from interpnav.io import load
+
+    if not dataset:
+        raise BenchError("this planner needs a dataset; pass --dataset PATH")
+    s = _scenario(scenario)
+    loaded = load(dataset, expect_delta_th_m=s.delta_th_m, expect_grid=s.grid)
+    samples = s.config.training.select(loaded.samples)
+    if len(samples) == 0:
+        raise BenchError(f"{s.source}: [training] exclude removes every sample of {dataset}")
+    return samples
+
+
+@functools.lru_cache(maxsize=2)
+def _global_tree(dataset: str, scenario: str) -> GlobalTreeMonitor:
+    """The global tree, fitted once per process (it neither learns nor draws: shareable)."""
+    s = _scenario(scenario)
+    return GlobalTreeMonitor.from_config(
+        s.config.monitor, sensing_range_m=s.config.world.sensing_range_m, random_state=0
+    ).fit(_samples(dataset, scenario), s.grid)
+
+
+@dataclass(frozen=True)
+class TrainingData:
+    """The benchmark's training data as a worker process sees it: read and fitted once.
+
+    Parameters
+    ----------
+    dataset : str
+        Dataset directory ("" when no planner of the benchmark reads one).
+    scenario : str
+        The scenario (name or path) whose ``[training]`` table and grid apply.
+    """
+
+    dataset: str
+    scenario: str
+
+    def samples(self) -> SampleBatch:
+        """The training samples (loaded once per process)."""
+        return _samples(self.dataset, self.scenario)
+
+    def global_tree(self) -> GlobalTreeMonitor:
+        """The fitted global tree (fitted once per process)."""
+        return _global_tree(self.dataset, self.scenario)
+
+
+#: ``factory(name, scenario, data) -> Planner``: a fresh, not yet reset planner per trial.
+PlannerFactory = Callable[[str, Scenario, TrainingData], Planner]
+
+#: Monitor settings of the ``dt`` variants.
+_DT_VARIANTS: dict[str, dict[str, str]] = {
+    "dt": {"criterion": "node-risk", "correction": "tree"},
+    "dt-laplace": {"criterion": "laplace", "correction": "tree"},
+    "dt-whatif": {"correction": "whatif"},
+}
+
+
+def make_planner(name: str, scenario: Scenario, data: TrainingData) -> Planner:
+    """The planner ``name`` set up with the scenario's configuration.
+
+    ``dt`` (criterion node-risk), ``dt-laplace`` (criterion laplace) and ``dt-whatif`` (the
+    what-if correction) are the monitored planner as ``interpnav run`` builds it: it fits
+    its monitor at every reset from the trial's generator, so benchmark trial ``i`` replays
+    as ``interpnav run SCENARIO --seed S+i``. ``global-tree`` shares one tree fitted once per
+    process. The baselines take the scenario's robot model and nominal speed.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`KNOWN_PLANNERS`.
+    scenario : Scenario
+        Supplies the robot model, the planner and monitor settings and the sensing range.
+    data : TrainingData
+        The training data; read only by the planners that learn (``dt*``, ``global-tree``).
+
+    Returns
+    -------
+    Planner
+        Not yet reset.
+
+    Raises
+    ------
+    BenchError
+        For an unknown name (listing the known ones).
+    """
+    config = scenario.config
+    model = config.robot.model
+    if name == "straight":
+        return StraightPlanner(config.planner, robot_model=model)
+    if name == "social-force":
+        parameters = SocialForceParameters(
+            nominal_speed_mps=config.planner.nominal_speed_mps,
+            influence_range_m=config.world.sensing_range_m,
+        )
+        return SocialForcePlanner(parameters, config.robot)
+    if name == "orca":
+        orca = OrcaParameters(
+            nominal_speed_mps=config.planner.nominal_speed_mps,
+            time_step_s=config.world.dt_s,
+            neighbor_distance_m=config.world.sensing_range_m,
+        )
+        return OrcaPlanner(orca, config.robot)
+    if name == "global-tree":
+        return GlobalTreePlanner(
+            data.global_tree(),
+            planner_config=config.planner,
+            delta_th_m=scenario.delta_th_m,
+            sensing_range_m=config.world.sensing_range_m,
+            robot_model=model,
+        )
+    if name not in _DT_VARIANTS:
+        raise BenchError(f"unknown planner {name!r} (known planners: {', '.join(KNOWN_PLANNERS)})")
+    planner = MonitoredPlanner(
+        data.samples(),
+        scenario.grid,
+        planner_config=config.planner,
+        monitor_config=replace(config.monitor, **_DT_VARIANTS[name]),
+        delta_th_m=scenario.delta_th_m,
+        sensing_range_m=config.world.sensing_range_m,
+        robot_model=model,
+        learning=config.scenario.learning != "off",
+    )
+    planner.name = name
+    return planner
+
+
+# ------------------------------------------------------------------------------ trials
+
+
+@dataclass(frozen=True)
+class TrialTask:
+    """One trial to run: everything a worker needs, small and picklable.
+
+    Parameters
+    ----------
+    scenario : str
+        Built-in scenario name or TOML path.
+    planner : str
+        Planner name.
+    trial : int
+        Trial index ``i``.
+    seed : int
+        The trial's seed ``S + i``.
+    dataset : str
+        Path of the dataset directory ("" when no planner of the benchmark needs one).
+    factory : PlannerFactory
+        Makes the planner (a module-level function, so that it pickles).
+    """
+
+    scenario: str
+    planner: str
+    trial: int
+    seed: int
+    dataset: str
+    factory: PlannerFactory = make_planner
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split())
+    return f"{type(error).__name__}: {text}" if text else type(error).__name__
+
+
+def run_trial(task: TrialTask) -> TrialOutcome:
+    """Run one trial; an exception becomes a failed outcome with its error, never a raise.
+
+    Parameters
+    ----------
+    task : TrialTask
+        What to run.
+
+    Returns
+    -------
+    TrialOutcome
+        Its metrics (status ``ok``) or its error (status ``failed``).
+    """
+    from interpnav.experiments.run import run_episode
+
+    started = time.perf_counter()
+    try:
+        scenario = _scenario(task.scenario)
+        planner = task.factory(task.planner, scenario, TrainingData(task.dataset, task.scenario))
+        record = run_episode(scenario, planner, seed=task.seed, record_decisions=False)
+    except Exception as error:  # a failing trial is data: record it, the benchmark goes on
+        return TrialOutcome(
+            scenario=task.scenario,
+            planner=task.planner,
+            trial=task.trial,
+            seed=task.seed,
+            status="failed",
+            error=_one_line(error),
+            wall_s=time.perf_counter() - started,
+        )
+    metrics = record.metrics
+    decision_ms = record.trace.decision_ms
+    return TrialOutcome(
+        scenario=task.scenario,
+        planner=task.planner,
+        trial=task.trial,
+        seed=task.seed,
+        status="ok",
+        interference_free=bool(metrics.interference_free),
+        interference_events=int(metrics.interference_events),
+        min_distance_m=float(metrics.min_distance_m),
+        max_path_deviation_m=float(metrics.max_path_deviation_m),
+        reached_goal=bool(metrics.reached_goal),
+        # The scenario's time limit (2x the nominal travel time for the crowd) ends the
+        # episode, so reaching the goal at all is reaching it within the limit.
+        success=bool(metrics.reached_goal),
+        time_to_goal_s=metrics.time_to_goal_s,
+        path_length_m=float(metrics.path_length_m),
+        decision_ms=tuple(float(v) for v in decision_ms[np.isfinite(decision_ms)]),
+        wall_s=time.perf_counter() - started,
+    )
+
+
+# ------------------------------------------------------------------------------ benchmark
+
+
+@dataclass(frozen=True)
+class BenchSpec:
+    """What to benchmark.
+
+    Parameters
+    ----------
+    scenario : str
+        Built-in scenario name or TOML path.
+    trials : int
+        Trials per planner, >= 1.
+    seed : int
+        Trial ``i`` uses seed ``seed + i``, >= 0.
+    planners : tuple of str
+        Planner names, in table order.
+    dataset : str or None
+        Dataset directory; None: the built-in default dataset (built on first use).
+    """
+
+    scenario: str
+    trials: int
+    seed: int = 0
+    planners: tuple[str, ...] = DEFAULT_PLANNERS
+    dataset: str | None = None
+
+    def check(self, known: Sequence[str] = KNOWN_PLANNERS) -> None:
+        """Raise :class:`BenchError` for no trials, a negative seed or an unknown planner."""
+        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
+            raise BenchError(f"--trials must be a positive integer, got {self.trials}")
+        if self.seed < 0:
+            raise BenchError(f"--seed must be non-negative, got {self.seed}")
+        parse_planners(",".join(self.planners) or " ", known)
+
+    def tasks(self, dataset: str, factory: PlannerFactory = make_planner) -> list[TrialTask]:
+        """Every trial, planner by planner (so a worker's fitted planner is reused)."""
+        return [
+            TrialTask(
+                scenario=self.scenario,
+                planner=planner,
+                trial=i,
+                seed=self.seed + i,
+                dataset=dataset,
+                factory=factory,
+            )
+            for planner in self.planners
+            for i in range(self.trials)
+        ]
+
+
+@dataclass(frozen=True)
+class BenchResult:
+    """A finished benchmark.
+
+    Parameters
+    ----------
+    spec : BenchSpec
+        What was run.
+    scenario_name : str
+        The scenario's name.
+    delta_th_m : float
+        Its interference threshold, m.
+    dataset : str
+        The dataset path used.
+    outcomes : tuple of TrialOutcome
+        Every trial, planner by planner, trial by trial.
+    summaries : tuple of PlannerSummary
+        One per planner, in ``spec.planners`` order.
+    wall_s : float
+        Wall time of the whole benchmark, s.
+    runner : str
+        ``local``, ``joblib (N jobs)`` or ``dask (ADDRESS)``.
+    """
+
+    spec: BenchSpec
+    scenario_name: str
+    delta_th_m: float
+    dataset: str
+    outcomes: tuple[TrialOutcome, ...]
+    summaries: tuple[PlannerSummary, ...] = field(default=())
+    wall_s: float = 0.0
+    runner: str = "local"
+
+
+def _progress_bar(total: int, progress: bool | None) -> Any:
+    from tqdm import tqdm
+
+    show = sys.stderr.isatty() if progress is None else progress
+    return tqdm(total=total, desc="trials", unit="trial", disable=not show, file=sys.stderr)
+
+
+def _run_local(tasks: list[TrialTask], jobs: int) -> Iterator[TrialOutcome]:
+    if jobs == 1:
+        yield from (run_trial(t) for t in tasks)
+        return
+    from joblib import Parallel, delayed
+
+    parallel = Parallel(n_jobs=jobs, return_as="generator", batch_size=1)
+    yield from parallel(delayed(run_trial)(t) for t in tasks)
+
+
+def _connect(address: str) -> Any:
+    try:
+        distributed: Any = importlib.import_module("dask.distributed")
+    except ImportError as error:
+        raise BenchError(
+            f"--scheduler needs dask.distributed ({error}); "
+            "install it with: pip install interpnav[distributed]"
+        ) from None
+    try:
+        return distributed.Client(address, timeout=SCHEDULER_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as error:
+        raise BenchError(
+            f"cannot reach the Dask scheduler at {address!r} within {SCHEDULER_TIMEOUT_S:g} s "
+            f"({_one_line(error)})"
+        ) from None
+
+
+def _run_dask(tasks: list[TrialTask], client: Any) -> Iterator[tuple[int, TrialOutcome]]:
+    distributed: Any = importlib.import_module("dask.distributed")
+    futures = client.map(run_trial, tasks, pure=False)
+    index = {f.key: i for i, f in enumerate(futures)}
+    for future in distributed.as_completed(futures):
+        yield index[future.key], future.result()
+
+
+def _resolve_dataset(spec: BenchSpec, on_rebuild: Callable[[str], None] | None) -> str:
+    """The dataset path, checked against the scenario in this process (clear errors early)."""
+    if not any(p in _DATASET_PLANNERS for p in spec.planners):
+        return "" if spec.dataset is None else os.fspath(Path(spec.dataset).resolve())
+    from interpnav.experiments.run import scenario_dataset
+
+    dataset = scenario_dataset(_scenario(spec.scenario), spec.dataset, on_rebuild=on_rebuild)
+    return os.fspath(Path(dataset.path).resolve())
+
+
+def run_benchmark(
+    spec: BenchSpec,
+    *,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    progress: bool | None = None,
+    factory: PlannerFactory = make_planner,
+    known: Sequence[str] = KNOWN_PLANNERS,
+    on_rebuild: Callable[[str], None] | None = None,
+) -> BenchResult:
+    """Run every trial of every planner and summarise.
+
+    Parameters
+    ----------
+    spec : BenchSpec
+        Scenario, trials, seed, planners, dataset.
+    jobs : int
+        Worker processes for a local run (1: in this process).
+    scheduler : str or None
+        Address of a running Dask scheduler (``tcp://host:port``); overrides ``jobs``.
+    progress : bool or None
+        Progress bar on standard error; None: only on a terminal.
+    factory : PlannerFactory
+        Makes planners by name (tests inject planners here).
+    known : sequence of str
+        The names ``factory`` knows.
+    on_rebuild : callable, optional
+        Told in one line when the default dataset is being built.
+
+    Returns
+    -------
+    BenchResult
+
+    Raises
+    ------
+    BenchError
+        For bad input (see :meth:`BenchSpec.check`), ``jobs < 1`` or an unreachable scheduler.
+    """
+    started = time.perf_counter()
+    spec.check(known)
+    if jobs < 1:
+        raise BenchError(f"--jobs must be a positive integer, got {jobs}")
+    scenario = _scenario(spec.scenario)
+    client = _connect(scheduler) if scheduler is not None else None
+    try:
+        dataset = _resolve_dataset(spec, on_rebuild)
+        tasks = spec.tasks(dataset, factory)
+        outcomes: list[TrialOutcome | None] = [None] * len(tasks)
+        with _progress_bar(len(tasks), progress) as bar:
+            if client is not None:
+                for i, outcome in _run_dask(tasks, client):
+                    outcomes[i] = outcome
+                    bar.update(1)
+                runner = f"dask ({scheduler})"
+            else:
+                for i, outcome in enumerate(_run_local(tasks, jobs)):
+                    outcomes[i] = outcome
+                    bar.update(1)
+                runner = "local" if jobs == 1 else f"joblib ({jobs} jobs)"
+    finally:
+        if client is not None:
+            client.close()
+    done = tuple(o for o in outcomes if o is not None)
+    return BenchResult(
+        spec=spec,
+        scenario_name=scenario.name,
+        delta_th_m=scenario.delta_th_m,
+        dataset=dataset,
+        outcomes=done,
+        summaries=tuple(summarize_planner(p, done) for p in spec.planners),
+        wall_s=time.perf_counter() - started,
+        runner=runner,
+    )
+
+
+# ------------------------------------------------------------------------------ outputs
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _csv_value(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(list(rows[0]))
+        for row in rows:
+            writer.writerow([_csv_value(v) for v in row.values()])
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    return "n/a" if value is None else f"{value:.{digits}f}"
+
+
+def markdown_table(result: BenchResult) -> str:
+    """The per-planner figures as a Markdown table (one row per planner)."""
+    header = (
+        "| planner | trials | interference-free (95% CI) | mean min distance (m) | success | "
+        "mean time to goal (s) | mean max path deviation (m) | mean interference events | "
+        "decision ms p50 / p95 / max |"
+    )
+    lines = [header, "|" + "---|" * 9]
+    for s in result.summaries:
+        failed = f" ({s.failed_trials} failed)" if s.failed_trials else ""
+        free = (
+            "n/a"
+            if s.interference_free_rate is None
+            else f"{s.interference_free_rate:.2f} [{_fmt(s.interference_free_rate_ci95_low)}, "
+            f"{_fmt(s.interference_free_rate_ci95_high)}]"
+        )
+        timing = (
+            "n/a"
+            if s.decision_ms_p50 is None
+            else f"{_fmt(s.decision_ms_p50, 1)} / {_fmt(s.decision_ms_p95, 1)} / "
+            f"{_fmt(s.decision_ms_max, 1)}"
+        )
+        lines.append(
+            f"| {s.planner} | {s.trials}{failed} | {free} | {_fmt(s.mean_min_distance_m)} | "
+            f"{_fmt(s.success_rate)} | {_fmt(s.mean_time_to_goal_s, 1)} | "
+            f"{_fmt(s.mean_max_path_deviation_m)} | {_fmt(s.mean_interference_events)} | "
+            f"{timing} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_benchmark(result: BenchResult, out_dir: str | Path, *, figures: bool = True) -> Path:
+    """Write ``summary.json``, ``summary.csv``, ``table.md``, ``trials.csv`` and the figures.
+
+    Parameters
+    ----------
+    result : BenchResult
+        The benchmark.
+    out_dir : path-like
+        Directory (created if missing; the files are replaced).
+    figures : bool
+        Also draw the three PNG figures.
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+    """
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise BenchError(f"{out}: cannot create the output directory ({error.strerror})") from None
+    spec = result.spec
+    summary = {
+        "scenario": result.scenario_name,
+        "scenario_source": spec.scenario,
+        "trials": spec.trials,
+        "seed": spec.seed,
+        "seeds": [spec.seed, spec.seed + spec.trials - 1],
+        "planners": list(spec.planners),
+        "dataset": result.dataset,
+        "delta_th_m": result.delta_th_m,
+        "runner": result.runner,
+        "wall_s": result.wall_s,
+        "results": {
+            s.planner: {k: _json_value(v) for k, v in s.to_dict().items() if k != "planner"}
+            for s in result.summaries
+        },
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    _write_csv(out / "summary.csv", [s.to_dict() for s in result.summaries])
+    (out / "table.md").write_text(
+        f"Scenario `{result.scenario_name}`, {spec.trials} trials per planner, seeds "
+        f"{spec.seed}..{spec.seed + spec.trials - 1}, delta_th = {result.delta_th_m:g} m.\n\n"
+        + markdown_table(result)
+    )
+    _write_csv(out / "trials.csv", [o.row() for o in result.outcomes])
+    if figures:
+        draw_figures(result, out)
+    return out
+
+
+# ------------------------------------------------------------------------------ figures
+
+
+def _figure(width_in: float, height_in: float) -> Any:
+    # A Figure on the Agg canvas, no pyplot: no global figure state, no display needed.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(width_in, height_in), dpi=110)
+    FigureCanvasAgg(figure)
+    return figure
+
+
+def draw_figures(result: BenchResult, out_dir: str | Path) -> list[Path]:
+    """The interference-free rate, minimum distance and decision time figures, as PNG.
+
+    Returns
+    -------
+    list of Path
+        ``interference_free.png``, ``min_distance.png``, ``decision_time.png``.
+    """
+    out = Path(out_dir)
+    names = [s.planner for s in result.summaries]
+    x = np.arange(len(names))
+    width_in = max(5.0, 1.1 * len(names) + 1.5)
+    paths = []
+
+    figure = _figure(width_in, 3.6)
+    ax = figure.add_subplot()
+    rates = np.array(
+        [
+            np.nan if s.interference_free_rate is None else s.interference_free_rate
+            for s in result.summaries
+        ]
+    )
+    low = np.array(
+        [
+            np.nan
+            if s.interference_free_rate_ci95_low is None
+            else s.interference_free_rate_ci95_low
+            for s in result.summaries
+        ]
+    )
+    high = np.array(
+        [
+            np.nan
+            if s.interference_free_rate_ci95_high is None
+            else s.interference_free_rate_ci95_high
+            for s in result.summaries
+        ]
+    )
+    ax.bar(x, np.nan_to_num(rates), color="tab:blue", alpha=0.8)
+    ax.errorbar(x, rates, yerr=[rates - low, high - rates], fmt="none", ecolor="black", capsize=4)
+    ax.set_xticks(x, names, rotation=20)
+    ax.set_ylim(0.0, 1.05)
+    ax.set_ylabel("interference-free trials")
+    ax.set_title(f"{result.scenario_name}: interference-free rate, 95% Wilson interval")
+    figure.tight_layout()
+    paths.append(out / "interference_free.png")
+    figure.savefig(paths[-1])
+
+    figure = _figure(width_in, 3.6)
+    ax = figure.add_subplot()
+    distances = [
+        [
+            o.min_distance_m
+            for o in result.outcomes
+            if o.planner == name
+            and o.status == "ok"
+            and o.min_distance_m is not None
+            and math.isfinite(o.min_distance_m)
+        ]
+        for name in names
+    ]
+    ax.boxplot([d if d else [np.nan] for d in distances], positions=x)
+    ax.axhline(
+        result.delta_th_m,
+        color="tab:red",
+        linestyle="--",
+        label=f"delta_th = {result.delta_th_m:g} m",
+    )
+    ax.set_xticks(x, names, rotation=20)
+    ax.set_ylabel("minimum robot-human distance (m)")
+    ax.set_title(f"{result.scenario_name}: minimum distance per trial")
+    ax.legend(loc="best")
+    figure.tight_layout()
+    paths.append(out / "min_distance.png")
+    figure.savefig(paths[-1])
+
+    figure = _figure(width_in, 3.6)
+    ax = figure.add_subplot()
+    p50 = np.array(
+        [np.nan if s.decision_ms_p50 is None else s.decision_ms_p50 for s in result.summaries]
+    )
+    p95 = np.array(
+        [np.nan if s.decision_ms_p95 is None else s.decision_ms_p95 for s in result.summaries]
+    )
+    ax.bar(x - 0.2, np.nan_to_num(p50), width=0.4, label="p50", color="tab:green")
+    ax.bar(x + 0.2, np.nan_to_num(p95), width=0.4, label="p95", color="tab:orange")
+    for i, s in enumerate(result.summaries):
+        if s.decision_ms_p50 is None:
+            ax.text(x[i], 0.0, "no decisions", ha="center", va="bottom", fontsize=8, rotation=90)
+    ax.set_xticks(x, names, rotation=20)
+    ax.set_ylabel("decision time per step (ms)")
+    ax.set_title(f"{result.scenario_name}: decision time")
+    ax.legend(loc="best")
+    figure.tight_layout()
+    paths.append(out / "decision_time.png")
+    figure.savefig(paths[-1])
+    return paths
