@@ -12,8 +12,6 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
-
 from interpnav import __version__
 from interpnav.config import LibraryConfig, load_toml
 from interpnav.types import InterpnavError
@@ -66,51 +64,125 @@ def _cmd_dataset_info(args: argparse.Namespace) -> int:
     return 0
 
 
-# ------------------------------------------------------------------------------ demo
+# ------------------------------------------------------------------------------ run and demo
+
+
+def _make_figures(out_dir: Path, samples_before: object, learned: object) -> list[Path]:
+    """The one place where ``interpnav run`` draws its figures (into ``out_dir/figures``)."""
+    from interpnav.types import SampleBatch
+    from interpnav.viz import make_run_figures
+
+    added = learned if isinstance(learned, SampleBatch) and len(learned) else None
+    before = samples_before if isinstance(samples_before, SampleBatch) and added else None
+    return make_run_figures(out_dir, samples_before=before, learned=added)
+
+
+def _run_scenario(
+    scenario_name: str,
+    *,
+    dataset_path: str | None,
+    seed: int | None,
+    planner_name: str,
+    correction: str | None,
+    out: str | None,
+    learn: str | None,
+    robot: str | None,
+    figures: bool,
+) -> Path:
+    """``interpnav run``: one episode, its run directory and its summary on stdout."""
+    from interpnav.config import replace
+    from interpnav.experiments.records import write_run
+    from interpnav.experiments.run import (
+        LearningMode,
+        first_interfering,
+        library_path,
+        make_planner,
+        render_decision,
+        render_metrics,
+        run_episode,
+        scenario_dataset,
+    )
+    from interpnav.planners.monitored import MonitoredPlanner
+    from interpnav.scenarios import load_scenario
+
+    scenario = load_scenario(scenario_name)
+    config = scenario.config
+    if robot is not None:
+        scenario = scenario.with_changes(robot=replace(config.robot, model=robot))
+    if correction is not None:
+        scenario = scenario.with_changes(monitor=replace(config.monitor, correction=correction))
+    learning: LearningMode = config.scenario.learning
+    if learn in ("off", "memory", "disk"):
+        learning = learn  # type: ignore[assignment]  # argparse choices checked the value
+    run_seed = config.scenario.seed if seed is None else seed
+    if run_seed < 0:
+        raise InterpnavError(f"--seed must be non-negative, got {run_seed}")
+    print(f"scenario {scenario.name}: {config.scenario.description}")
+    dataset = None
+    if planner_name == "dt":
+        dataset = scenario_dataset(scenario, dataset_path, on_rebuild=_say)
+        print(f"dataset {dataset.path}: {len(dataset)} samples, delta_th {scenario.delta_th_m:g} m")
+    planner = make_planner(planner_name, scenario, dataset, learning=learning != "off")
+    learn_path = None
+    if learning == "disk":
+        learn_path = Path(dataset_path) if dataset_path else library_path(scenario.delta_th_m)
+    print(
+        f"planner {planner.name}, seed {run_seed}, robot {scenario.config.robot.model}, "
+        f"learning {learning}"
+        + (f", correction {scenario.config.monitor.correction}" if planner_name == "dt" else "")
+    )
+    record = run_episode(scenario, planner, seed=run_seed, learning=learning, learn_path=learn_path)
+    first = first_interfering(record.decisions)
+    if first is not None:
+        print("\nfirst interfering prediction")
+        print(render_decision(first))
+    elif planner_name == "dt":
+        print("\nno interfering prediction in this run")
+    print("\nmetrics")
+    print(render_metrics(record.metrics))
+    out_dir = Path(out) if out else Path("runs") / f"{scenario.name}-{run_seed}"
+    write_run(record, out_dir)
+    if figures:
+        learned = planner.learned if isinstance(planner, MonitoredPlanner) else None
+        before = planner.samples if isinstance(planner, MonitoredPlanner) else None
+        _make_figures(out_dir, before, learned)
+    return out_dir
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    out_dir = _run_scenario(
+        args.scenario,
+        dataset_path=args.dataset,
+        seed=args.seed,
+        planner_name=args.planner,
+        correction=args.correction,
+        out=args.out,
+        learn=args.learn,
+        robot=args.robot,
+        figures=not args.no_figures,
+    )
+    print(f"\nwrote {out_dir}/")
+    return 0
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from interpnav.experiments.defaults import default_dataset
-    from interpnav.io import summarize
-    from interpnav.metrics import episode_metrics
-    from interpnav.sim import HumanSpec, World
-    from interpnav.types import Command
-
-    dataset = default_dataset(on_rebuild=_say)
-    print(f"default dataset: {dataset.path}")
-    print(summarize(dataset).render())
-    # Until the monitored planner lands, the demo shows the world the data come from: a robot
-    # that does not react, driving through a person's path, and what that does to them.
-    world = World(
-        [
-            HumanSpec(
-                human_id=0,
-                start=np.array([3.0, 4.0]),
-                goal=np.array([3.0, -4.0]),
-                preferred_speed_mps=1.0,
-            )
-        ],
-        robot_start=np.array([0.0, 0.0]),
-        robot_goal=np.array([6.0, 0.0]),
-        robot_initial_speed_mps=0.6,
+    out_dir = _run_scenario(
+        "baseline",
+        dataset_path=None,
+        seed=args.seed,
+        planner_name="dt",
+        correction=None,
+        out=args.out,
+        learn=None,
+        robot=None,
+        figures=not args.no_figures,
     )
-    world.reset(seed=args.seed)
-    while not (world.terminated or world.truncated):
-        world.step(Command(speed=0.6))
-    episode = world.episode()
-    metrics = episode_metrics(episode)
-    print("\nstraight robot through one crossing person:")
-    for event in episode.events:
-        print(
-            f"  t = {event.time_s:.1f} s: interference with human {event.human_id} "
-            f"at {event.distance_m:.2f} m (< delta_th {episode.delta_th_m} m)"
-        )
-    print(
-        f"  interference-free: {metrics.interference_free}, "
-        f"minimum distance {metrics.min_robot_human_distance_m:.2f} m, "
-        f"the person's largest deviation from their intended path "
-        f"{metrics.max_path_deviation_m:.2f} m"
-    )
+    print(f"\nthe run is in {out_dir}/:")
+    print("  metrics.json     the numbers above")
+    print("  decisions.jsonl  every decision: predictions, explanations, trees, corrections")
+    print("  trajectory.csv   robot and ghost per step;  humans.csv  people and intended paths")
+    print("  scenario.toml    the scenario as run;        figures/    paths, distances, trees")
+    print(f"again with: interpnav run baseline --seed {args.seed}")
     return 0
 
 
@@ -186,8 +258,29 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"interpnav {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    demo = commands.add_parser("demo", help="run the demo on the built-in default data")
-    demo.add_argument("--seed", type=int, default=0, help="world seed (default 0)")
+    run = commands.add_parser("run", help="run a scenario: one episode, its files and summary")
+    run.add_argument("scenario", help="built-in scenario name or scenario TOML file")
+    run.add_argument("--dataset", help="dataset directory (default: the built-in library)")
+    run.add_argument("--seed", type=int, help="run seed (default: the scenario's)")
+    run.add_argument("--planner", choices=("dt", "straight"), default="dt", help="default dt")
+    run.add_argument("--correction", choices=("tree", "whatif"), help="the dt's correction")
+    run.add_argument("--out", help="run directory (default runs/SCENARIO-SEED)")
+    run.add_argument(
+        "--learn",
+        nargs="?",
+        const="disk",
+        choices=("disk", "memory", "off"),
+        help="online learning: --learn grows the dataset on disk, --learn=memory only in "
+        "memory (default: the scenario's, usually off)",
+    )
+    run.add_argument("--robot", choices=("unicycle", "omni"), help="robot kinematic model")
+    run.add_argument("--no-figures", action="store_true", help="skip the figures")
+    run.set_defaults(handler=_cmd_run)
+
+    demo = commands.add_parser("demo", help="run the baseline scenario on the default data")
+    demo.add_argument("--seed", type=int, default=0, help="run seed (default 0)")
+    demo.add_argument("--out", help="run directory (default runs/baseline-SEED)")
+    demo.add_argument("--no-figures", action="store_true", help="skip the figures")
     demo.set_defaults(handler=_cmd_demo)
 
     dataset = commands.add_parser("dataset", help="generate and inspect training datasets")

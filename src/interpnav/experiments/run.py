@@ -412,3 +412,72 @@ def run_episode(
         decisions=tuple(decisions),
         scenario_toml=scenario.to_toml(),
     )
+
+
+# ------------------------------------------------------------------------------ summaries
+
+
+def first_interfering(
+    decisions: list[dict[str, Any]] | tuple[dict[str, Any], ...],
+) -> dict[str, Any] | None:
+    """The first decision record with an interfering prediction, or None."""
+    for record in decisions:
+        if any(p["interfering"] for p in record["decision"]["predictions"]):
+            return record
+    return None
+
+
+def render_decision(record: dict[str, Any]) -> str:
+    """A decision record as the paper prints it: explanation, correction, action.
+
+    Parameters
+    ----------
+    record : dict
+        One record of ``decisions.jsonl`` (see :func:`decision_record`).
+    """
+    decision = record["decision"]
+    lines = [
+        f"t = {record['time_s']:.1f} s, monitor asked with the {record['query']}'s state:",
+    ]
+    for prediction in decision["predictions"]:
+        if not prediction["interfering"]:
+            continue
+        lines.append(f"  human {prediction['human_id']}:")
+        lines.extend("    " + line for line in prediction["text"].splitlines())
+    correction = decision.get("correction")
+    if correction is not None and correction.get("chosen") is not None:
+        chosen = correction["chosen"]
+        lines.append(f"  correction tree: Not interfering when: {chosen['rule']['text']}")
+    if decision["command"] is not None:
+        v, lane = decision["command"]
+        lines.append(f"  {decision['action']}: v_r = {v:g} m/s, lane = {lane:g} m")
+    else:
+        lines.append(f"  {decision['action']}")
+    lines.append(f"  ({decision['reason']})")
+    return "\n".join(lines)
+
+
+def render_metrics(metrics: RunMetrics) -> str:
+    """The run's metrics, one per line, with units."""
+    ms = metrics.decision_ms
+    time_to_goal = "-" if metrics.time_to_goal_s is None else f"{metrics.time_to_goal_s:.1f} s"
+    rows = [
+        ("interference-free", "yes" if metrics.interference_free else "no"),
+        ("interference events", str(metrics.interference_events)),
+        ("min distance", f"{metrics.min_distance_m:.2f} m (delta_th {metrics.delta_th_m:g} m)"),
+        ("max path deviation", f"{metrics.max_path_deviation_m:.2f} m"),
+        ("reached goal", f"{'yes' if metrics.reached_goal else 'no'} ({time_to_goal})"),
+        ("path length", f"{metrics.path_length_m:.2f} m"),
+        (
+            "decisions",
+            f"{metrics.decisions} ({metrics.corrections} corrections, "
+            f"{metrics.explorations} explorations, {metrics.failsafe_steps} fail-safe steps)",
+        ),
+        ("samples added", str(metrics.samples_added)),
+        (
+            "decision time",
+            f"p50 {ms['p50']:.1f} ms, p95 {ms['p95']:.1f} ms, max {ms['max']:.1f} ms",
+        ),
+    ]
+    width = max(len(name) for name, _ in rows)
+    return "\n".join(f"  {name:<{width}}  {value}" for name, value in rows)

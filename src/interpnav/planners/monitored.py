@@ -255,6 +255,14 @@ class MonitoredPlanner:
         decision = self.monitor.decide(
             query, observation.humans, frame=self._frame, current_command=self._target
         )
+        if query_is_ghost and decision.action == "failsafe":
+            # The ghost's situation has no answer; the robot's own state may still have one,
+            # and failing safe on the ghost's word alone would drop a correction that the
+            # robot's state supports (and flap between the two every step).
+            query_is_ghost = False
+            decision = self.monitor.decide(
+                robot, observation.humans, frame=self._frame, current_command=self._target
+            )
         final = self._in_final_approach(robot)
         return_check: Decision | None = None
         if decision.action in ("correct", "explore") and decision.command is not None:
