@@ -118,3 +118,20 @@ def test_bounds_view_needs_three_known_attributes(samples: SampleBatch) -> None:
         local_bounds(before_data, learned, observation, attributes=("dx", "dy", "speed"))
     with pytest.raises(VizError, match="8 attributes"):
         local_bounds(before_data, learned, observation[:5])
+
+
+def test_default_view_shows_the_attribute_that_was_out_of_bounds(samples: SampleBatch) -> None:
+    lane = samples.attributes[:, ATTRIBUTE_INDEX["lane"]]
+    # The data before hold no sample in the top lane; the observation drives in it.
+    top = lane == lane.max()
+    observation = samples.attributes[np.flatnonzero(top)[0]].copy()
+    before, after = local_bounds(samples.subset(~top), samples.subset(top), observation)
+    assert "lane" in before.outside_attributes
+    assert not set(before.outside_attributes) & {"dx", "dy", "d_dot"}
+    assert before.attributes == ("dx", "dy", before.outside_attributes[0])
+    assert after.attributes == before.attributes
+    assert after.outside_attributes == ()
+    explicit, _ = local_bounds(
+        samples.subset(~top), samples.subset(top), observation, attributes=("dx", "dy", "d_dot")
+    )
+    assert explicit.attributes == ("dx", "dy", "d_dot") and explicit.outside_bounds

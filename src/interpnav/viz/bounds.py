@@ -18,7 +18,14 @@ import numpy as np
 
 from interpnav.config import MonitorConfig
 from interpnav.monitor import InterferenceMonitor
-from interpnav.types import ATTRIBUTE_INDEX, ATTRIBUTE_UNITS, FloatArray, IntArray, SampleBatch
+from interpnav.types import (
+    ATTRIBUTE_INDEX,
+    ATTRIBUTE_NAMES,
+    ATTRIBUTE_UNITS,
+    FloatArray,
+    IntArray,
+    SampleBatch,
+)
 from interpnav.viz.common import VizError, new_figure, save_figure
 
 __all__ = ["BoundsFigure", "LocalBounds", "local_bounds", "plot_bounds_before_after"]
@@ -49,6 +56,9 @@ class LocalBounds:
         attributes (the monitor's Case 2 test).
     outside_view_bounds : bool
         The same test in the three drawn attributes only.
+    outside_attributes : tuple of str
+        The attributes (of all 8) in which the observation is below the local set's minimum or
+        above its maximum.
     """
 
     attributes: tuple[str, ...]
@@ -59,6 +69,7 @@ class LocalBounds:
     hull_simplices: IntArray
     outside_bounds: bool
     outside_view_bounds: bool
+    outside_attributes: tuple[str, ...]
 
 
 def _columns(attributes: Sequence[str]) -> list[int]:
@@ -78,6 +89,7 @@ def _view(
     attributes: tuple[str, ...],
     outside: bool,
 ) -> LocalBounds:
+    beyond = (observation < local_set.min(axis=0)) | (observation > local_set.max(axis=0))
     from scipy.spatial import ConvexHull, QhullError
 
     points = np.ascontiguousarray(local_set[:, columns])
@@ -101,6 +113,7 @@ def _view(
         hull_simplices=simplices,
         outside_bounds=outside,
         outside_view_bounds=not inside_view,
+        outside_attributes=tuple(ATTRIBUTE_NAMES[i] for i in np.flatnonzero(beyond)),
     )
 
 
@@ -109,7 +122,7 @@ def local_bounds(
     learned: SampleBatch,
     observation: FloatArray,
     *,
-    attributes: Sequence[str] = DEFAULT_VIEW_ATTRIBUTES,
+    attributes: Sequence[str] | None = None,
     monitor_config: MonitorConfig = MonitorConfig(),
     seed: int = 0,
 ) -> tuple[LocalBounds, LocalBounds]:
@@ -123,8 +136,10 @@ def local_bounds(
         The additions (Case 1 and Case 2 samples).
     observation : array of shape (8,)
         The observation's attributes.
-    attributes : sequence of 3 str
-        The attributes to view.
+    attributes : sequence of 3 str, optional
+        The attributes to view. By default ``dx, dy, d_dot``, except that when the observation
+        lies outside the data's bounds before learning only in attributes not among these, the
+        first of them replaces ``d_dot`` (so the view shows why it was out of bounds).
     monitor_config : MonitorConfig
         Neighbourhood parameters (as in the run).
     seed : int
@@ -134,8 +149,8 @@ def local_bounds(
     -------
     before, after : LocalBounds
     """
-    columns = _columns(attributes)
-    names = tuple(attributes)
+    if attributes is not None:
+        _columns(attributes)
     row = np.asarray(observation, dtype=np.float64).reshape(-1)
     if row.shape != (len(ATTRIBUTE_INDEX),):
         raise VizError(
@@ -145,6 +160,14 @@ def local_bounds(
         raise VizError("the dataset before learning is empty")
     monitor = InterferenceMonitor.from_config(monitor_config, random_state=seed).fit(samples_before)
     before = monitor.predict(row)[0]
+    if attributes is None:
+        attributes = DEFAULT_VIEW_ATTRIBUTES
+        beyond = (row < before.local_set.min(axis=0)) | (row > before.local_set.max(axis=0))
+        outside = [ATTRIBUTE_NAMES[i] for i in np.flatnonzero(beyond)]
+        if outside and not set(outside) & set(attributes):
+            attributes = (*DEFAULT_VIEW_ATTRIBUTES[:2], outside[0])
+    columns = _columns(attributes)
+    names = tuple(attributes)
     view_before = _view(
         before.local_set,
         before.local_labels,
@@ -211,10 +234,12 @@ def _draw_panel(axes: Any, view: LocalBounds, title: str) -> None:
     axes.set_ylabel(f"{view.attributes[1]} ({units[1]})", fontsize=8)
     axes.set_zlabel(f"{view.attributes[2]} ({units[2]})", fontsize=8)
     axes.tick_params(labelsize=7)
-    where = "outside" if view.outside_bounds else "inside"
-    axes.set_title(
-        f"{title}\n{points.shape[0]} local samples; observation {where} the bounds", fontsize=9
+    where = (
+        f"outside the bounds in {', '.join(view.outside_attributes)}"
+        if view.outside_bounds
+        else "inside the bounds"
     )
+    axes.set_title(f"{title}\n{points.shape[0]} local samples; observation {where}", fontsize=9)
 
 
 def plot_bounds_before_after(
@@ -251,6 +276,14 @@ def plot_bounds_before_after(
         axes.set_zlim(low[2] - pad[2], high[2] + pad[2])
     if title:
         figure.suptitle(title, fontsize=10)
-    figure.subplots_adjust(left=0.02, right=0.96, bottom=0.04, top=0.86, wspace=0.12)
+    from matplotlib.lines import Line2D
+
+    legend = [
+        Line2D([], [], ls="none", marker="o", ms=5, color="#d62728", label="interfering sample"),
+        Line2D([], [], ls="none", marker="o", ms=5, color="#2e7d32", label="not interfering"),
+        Line2D([], [], ls="none", marker="o", ms=9, color="red", mec="black", label="observation"),
+    ]
+    figure.legend(handles=legend, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    figure.subplots_adjust(left=0.02, right=0.96, bottom=0.08, top=0.86, wspace=0.12)
     written = save_figure(figure, path)
     return BoundsFigure(path=written, before=before, after=after)

@@ -39,8 +39,10 @@ HIGHLIGHT_COLOUR = "#ffd400"
 _MARKERS_PER_PATH = 40
 #: Opacity of the first and of the last marker of a path (markers fade as time increases).
 _ALPHA_START, _ALPHA_END = 1.0, 0.15
-#: A correction bar gets its target written in it when at least this share of the time axis.
-_LABEL_MIN_FRACTION = 0.12
+#: A correction bar gets its target written in it when the text fits: width of one 7 pt
+#: character and of the timeline's time axis, inches.
+_TIMELINE_CHAR_WIDTH_IN = 7 * 0.6 / 72
+_TIMELINE_AXES_WIDTH_IN = 5.6
 #: Height of the scene in the paths figure and width kept for its legend, inches.
 _PATHS_PLOT_HEIGHT_IN = 5.0
 _LEGEND_WIDTH_IN = 2.4
@@ -174,8 +176,9 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
         c=_faded(ROBOT_COLOUR, alpha),
         edgecolors="none",
         zorder=4,
-        label="robot",
     )
+    # Legend entries are drawn at full opacity (the first marker of a late person is faint).
+    axes.plot([], [], color=ROBOT_COLOUR, marker="o", ms=5, lw=1.2, label="robot")
     ghost_rows = np.flatnonzero(np.all(np.isfinite(run.ghost_xy), axis=1))
     if ghost_rows.size:
         shown = ghost_rows[:: max(1, math.ceil(ghost_rows.size / _MARKERS_PER_PATH))]
@@ -188,8 +191,8 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
             edgecolors="#8a6d00",
             linewidths=0.5,
             zorder=4,
-            label="ghost",
         )
+        axes.plot([], [], color=GHOST_COLOUR, marker="D", mec="#8a6d00", ls="none", label="ghost")
     for j, human_id in enumerate(run.human_ids):
         colour = human_colour(j)
         actual = run.human_xy[:, j]
@@ -205,8 +208,8 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
             c=_faded(colour, alpha[np.searchsorted(rows, present)]),
             edgecolors="none",
             zorder=4,
-            label=f"human {human_id}",
         )
+        axes.plot([], [], color=colour, marker="o", ms=5, lw=1.2, label=f"human {human_id}")
     axes.plot([], [], color="#505050", ls="--", lw=1.0, label="intended paths")
     first = run.first_interfering_decision()
     point: FloatArray | None = None
@@ -450,11 +453,15 @@ def plot_timeline(run: RunView, path: str | Path, *, title: str = "") -> Timelin
     for a, b in _runs_of(modes["correction"]):
         decision = _decision_at(run, int(run.steps[a]))
         command = decision.decision.get("command") if decision is not None else None
-        if command and (times[b - 1] - times[a] + dt) >= _LABEL_MIN_FRACTION * span_s:
+        if not command:
+            continue
+        label = f"v_r={command[0]:g}, lane={command[1]:g}"
+        label_s = 1.15 * len(label) * _TIMELINE_CHAR_WIDTH_IN * span_s / _TIMELINE_AXES_WIDTH_IN
+        if times[b - 1] - times[a] + dt >= label_s:
             axes.text(
                 times[a] + 0.2 * dt,
                 n_rows - 1 - run.human_ids.size,
-                f"v_r={command[0]:g}, lane={command[1]:g}",
+                label,
                 fontsize=7,
                 color="white",
                 va="center",

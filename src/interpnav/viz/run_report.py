@@ -16,8 +16,9 @@ from pathlib import Path
 import numpy as np
 
 from interpnav.config import MonitorConfig
+from interpnav.monitor import InterferenceMonitor
 from interpnav.types import ATTRIBUTE_NAMES, FloatArray, SampleBatch
-from interpnav.viz.bounds import DEFAULT_VIEW_ATTRIBUTES, local_bounds, plot_bounds_before_after
+from interpnav.viz.bounds import local_bounds, plot_bounds_before_after
 from interpnav.viz.run_figures import (
     plot_correction_tree,
     plot_distances,
@@ -30,6 +31,8 @@ from interpnav.viz.run_view import RunView, read_run_view
 __all__ = ["FIGURES_DIR", "bounds_observation", "make_run_figures", "split_learned"]
 
 FIGURES_DIR = "figures"
+#: Candidate observations tried for the bounds view (each costs one local-set query).
+_MAX_BOUNDS_CANDIDATES = 200
 
 
 def split_learned(samples: SampleBatch) -> tuple[SampleBatch, SampleBatch]:
@@ -47,25 +50,40 @@ def split_learned(samples: SampleBatch) -> tuple[SampleBatch, SampleBatch]:
     return samples.subset(generated), samples.subset(~generated)
 
 
-def bounds_observation(run: RunView, learned: SampleBatch) -> FloatArray | None:
+def bounds_observation(
+    run: RunView,
+    samples_before: SampleBatch,
+    learned: SampleBatch,
+    *,
+    monitor_config: MonitorConfig = MonitorConfig(),
+    seed: int = 0,
+) -> FloatArray | None:
     """The observation whose bounds to draw, shape (8,).
 
-    The first sample learned because it lay outside its local data's bounds (Case 2), else the
-    first learned after a threshold violation (Case 1), else the first interfering prediction
-    of the run; None when there is none of these.
+    Candidates, in order: the samples learned because they lay outside their local data's bounds
+    (Case 2), those learned after a threshold violation (Case 1), the run's first interfering
+    prediction. The first candidate outside the bounds of its local set in the data before
+    learning is taken (that is the situation the paper's Fig. 5d shows), else the first
+    candidate; None when there is none.
     """
-    for source in ("out_of_bounds", "threshold_violation"):
-        rows = np.flatnonzero(learned.source == source)
-        if rows.size:
-            return np.asarray(learned.attributes[rows[0]], dtype=np.float64)
+    candidates = [
+        np.asarray(learned.attributes[row], dtype=np.float64)
+        for source in ("out_of_bounds", "threshold_violation")
+        for row in np.flatnonzero(learned.source == source)
+    ]
     first = run.first_interfering_decision()
-    if first is None:
-        return None
-    prediction = first.prediction_of(first.interfering_ids[0])
-    if prediction is None or "attributes" not in prediction:
-        return None
-    values = prediction["attributes"]
-    return np.array([float(values[name]) for name in ATTRIBUTE_NAMES])
+    if first is not None:
+        prediction = first.prediction_of(first.interfering_ids[0])
+        if prediction is not None and "attributes" in prediction:
+            values = prediction["attributes"]
+            candidates.append(np.array([float(values[name]) for name in ATTRIBUTE_NAMES]))
+    if not candidates or len(samples_before) == 0:
+        return candidates[0] if candidates else None
+    monitor = InterferenceMonitor.from_config(monitor_config, random_state=seed).fit(samples_before)
+    for candidate in candidates[:_MAX_BOUNDS_CANDIDATES]:
+        if monitor.out_of_bounds(candidate, monitor.predict(candidate)[0].local_set):
+            return candidate
+    return candidates[0]
 
 
 def _has_prediction_tree(run: RunView) -> bool:
@@ -88,7 +106,7 @@ def make_run_figures(
     animate: bool = False,
     samples_before: SampleBatch | None = None,
     learned: SampleBatch | None = None,
-    bounds_attributes: Sequence[str] = DEFAULT_VIEW_ATTRIBUTES,
+    bounds_attributes: Sequence[str] | None = None,
     monitor_config: MonitorConfig = MonitorConfig(),
     seed: int = 0,
 ) -> list[Path]:
@@ -104,8 +122,8 @@ def make_run_figures(
         The dataset the run started from; with a non-empty ``learned``, ``bounds.png`` is drawn.
     learned : SampleBatch, optional
         The samples the run added (online validation).
-    bounds_attributes : sequence of 3 str
-        Attributes of the bounds view.
+    bounds_attributes : sequence of 3 str, optional
+        Attributes of the bounds view (default: see :func:`~interpnav.viz.bounds.local_bounds`).
     monitor_config : MonitorConfig
         Neighbourhood parameters of the bounds view (those of the run).
     seed : int
@@ -128,7 +146,9 @@ def make_run_figures(
     if _has_correction_tree(run):
         written.append(plot_correction_tree(run, out / "correction_tree.png").path)
     if samples_before is not None and learned is not None and len(learned) and len(samples_before):
-        observation = bounds_observation(run, learned)
+        observation = bounds_observation(
+            run, samples_before, learned, monitor_config=monitor_config, seed=seed
+        )
         if observation is not None:
             before, after = local_bounds(
                 samples_before,
