@@ -12,7 +12,7 @@ from PIL import Image
 from interpnav.cli import main
 from interpnav.experiments.records import write_run
 from interpnav.experiments.run import make_planner, run_episode
-from interpnav.io import load
+from interpnav.io import DatasetMetadata, append, create, load
 from interpnav.scenarios import load_scenario
 from interpnav.types import ATTRIBUTE_INDEX, SampleBatch
 from interpnav.viz import (
@@ -102,6 +102,28 @@ def test_figures_command(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFi
     assert [Path(p).name for p in printed] == [*BASE_FIGURES, *TREE_FIGURES]
     assert main(["figures", str(tmp_path / "missing")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_figures_command_draws_bounds_from_a_grown_dataset(
+    run_dir: Path,
+    library: tuple[SampleBatch, DatasetMetadata],
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    samples, metadata = library
+    dataset = tmp_path / "grown"
+    dx = samples.attributes[:, ATTRIBUTE_INDEX["dx"]]
+    corner = dx >= np.quantile(dx, 0.97)
+    create(dataset, samples.subset(~corner), metadata)
+    moved = samples.subset(corner)
+    append(
+        dataset,
+        SampleBatch.from_attributes(moved.attributes, moved.interfering, source="out_of_bounds"),
+    )
+    run_copy = _copy_run(run_dir, tmp_path / "grown-run")
+    assert main(["figures", str(run_copy), "--dataset", str(dataset)]) == 0
+    printed = [Path(p).name for p in capsys.readouterr().out.split()]
+    assert printed == [*BASE_FIGURES, *TREE_FIGURES, "bounds.png"]
 
 
 def test_split_learned_keeps_generated_apart(samples: SampleBatch) -> None:

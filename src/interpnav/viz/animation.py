@@ -156,7 +156,10 @@ def animate_run(
         trails.append(axes.plot([], [], color=colour, lw=1.0)[0])
         bodies.append(axes.add_patch(Circle((0, 0), human_radius, fc=colour, ec="black")))
     caption = figure.text(0.02, 0.01, "", fontsize=8, family="monospace", va="bottom", ha="left")
-    axes.set_title(f"{run.run_dir.name}: robot (blue), ghost (yellow), δ_th = {run.delta_th_m:g} m")
+    axes.set_title(
+        f"{run.run_dir.name}: robot (blue) with its "
+        rf"$\delta_{{th}}$ = {run.delta_th_m:g} m circle, ghost (yellow)"
+    )
 
     def draw(frame: int) -> None:
         row = int(rows[frame])

@@ -314,8 +314,13 @@ def plot_distances(run: RunView, path: str | Path, *, title: str = "") -> Distan
     for j, human_id in enumerate(run.human_ids):
         axes.plot(run.times, distances[j], color=human_colour(j), lw=1.5, label=f"human {human_id}")
     axes.axhline(
-        run.delta_th_m, color="black", ls="--", lw=1.2, label=f"δ_th = {run.delta_th_m:g} m"
+        run.delta_th_m,
+        color="black",
+        ls="--",
+        lw=1.2,
+        label=rf"$\delta_{{th}}$ = {run.delta_th_m:g} m",
     )
+    axes.axhspan(0.0, run.delta_th_m, color="#d62728", alpha=0.07, lw=0)
     minimum = float(np.nanmin(distances)) if np.any(np.isfinite(distances)) else math.nan
     if math.isfinite(minimum):
         closest_row = int(np.unravel_index(int(np.nanargmin(distances)), distances.shape)[1])

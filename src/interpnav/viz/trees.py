@@ -34,7 +34,7 @@ _INCHES_PER_TERMINAL = 1.45
 _INCHES_PER_LEVEL = 1.05
 _FONT_SIZE_PT = 8.5
 #: Characters of 8.5 pt text that fit in one inch of caption.
-_CHARS_PER_INCH = 14
+_CHARS_PER_INCH = 16
 _LEAF = -1
 _TREE_KEYS = (
     "feature_names",
