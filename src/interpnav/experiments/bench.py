@@ -46,7 +46,7 @@ from interpnav.monitor.global_tree import GlobalTreeMonitor
 from interpnav.planners.base import Planner
 from interpnav.planners.global_tree import GlobalTreePlanner
 from interpnav.planners.monitored import MonitoredPlanner
-from interpnav.planners.orca import OrcaParameters, OrcaPlanner
+from interpnav.planners.orca import OrcaParameters, OrcaPlanner, import_pyrvo
 from interpnav.planners.social_force import SocialForceParameters, SocialForcePlanner
 from interpnav.planners.straight import StraightPlanner
 from interpnav.scenarios import Scenario, load_scenario
@@ -464,7 +464,7 @@ def _run_dask(tasks: list[TrialTask], client: Any) -> Iterator[tuple[int, TrialO
     distributed: Any = importlib.import_module("dask.distributed")
     futures = client.map(run_trial, tasks, pure=False)
     index = {f.key: i for i, f in enumerate(futures)}
-    for future in distributed.as_completed(futures):
+    for future in distributed.as_completed(futures, loop=client.loop):
         yield index[future.key], future.result()
 
 
@@ -520,6 +520,8 @@ def run_benchmark(
     spec.check(known)
     if jobs < 1:
         raise BenchError(f"--jobs must be a positive integer, got {jobs}")
+    if "orca" in spec.planners:
+        import_pyrvo()  # say it once, up front, rather than in every orca trial
     scenario = _scenario(spec.scenario)
     client = _connect(scheduler) if scheduler is not None else None
     try:
@@ -720,6 +722,9 @@ def draw_figures(result: BenchResult, out_dir: str | Path) -> list[Path]:
     )
     ax.bar(x, np.nan_to_num(rates), color="tab:blue", alpha=0.8)
     ax.errorbar(x, rates, yerr=[rates - low, high - rates], fmt="none", ecolor="black", capsize=4)
+    for i, rate in enumerate(rates):
+        label = "n/a" if np.isnan(rate) else f"{rate:.2f}"
+        ax.text(x[i] + 0.08, 0.01 if np.isnan(rate) else rate + 0.01, label, fontsize=8)
     ax.set_xticks(x, names, rotation=20)
     ax.set_ylim(0.0, 1.05)
     ax.set_ylabel("interference-free trials")
@@ -764,13 +769,24 @@ def draw_figures(result: BenchResult, out_dir: str | Path) -> list[Path]:
     p95 = np.array(
         [np.nan if s.decision_ms_p95 is None else s.decision_ms_p95 for s in result.summaries]
     )
-    ax.bar(x - 0.2, np.nan_to_num(p50), width=0.4, label="p50", color="tab:green")
-    ax.bar(x + 0.2, np.nan_to_num(p95), width=0.4, label="p95", color="tab:orange")
+    # Reactive baselines take microseconds, the monitor tens of milliseconds: log scale.
+    ax.bar(x - 0.2, p50, width=0.4, label="p50", color="tab:green")
+    ax.bar(x + 0.2, p95, width=0.4, label="p95", color="tab:orange")
+    ax.set_yscale("log")
     for i, s in enumerate(result.summaries):
         if s.decision_ms_p50 is None:
-            ax.text(x[i], 0.0, "no decisions", ha="center", va="bottom", fontsize=8, rotation=90)
+            ax.text(
+                x[i],
+                0.5,
+                "no decisions",
+                ha="center",
+                va="center",
+                fontsize=8,
+                rotation=90,
+                transform=ax.get_xaxis_transform(),
+            )
     ax.set_xticks(x, names, rotation=20)
-    ax.set_ylabel("decision time per step (ms)")
+    ax.set_ylabel("decision time per step (ms, log)")
     ax.set_title(f"{result.scenario_name}: decision time")
     ax.legend(loc="best")
     figure.tight_layout()

@@ -119,7 +119,7 @@ class OrcaPlanner:
     def __init__(
         self,
         parameters: OrcaParameters = OrcaParameters(),
-        robot: RobotConfig = RobotConfig(),  # noqa: B008 (frozen)
+        robot: RobotConfig = RobotConfig(),
     ) -> None:
         self._pyrvo = import_pyrvo()
         self.parameters = parameters

@@ -108,7 +108,7 @@ class SocialForcePlanner:
     def __init__(
         self,
         parameters: SocialForceParameters = SocialForceParameters(),
-        robot: RobotConfig = RobotConfig(),  # noqa: B008 (frozen)
+        robot: RobotConfig = RobotConfig(),
     ) -> None:
         self.parameters = parameters
         self.steering = VelocitySteering(robot)
