@@ -145,6 +145,9 @@ def test_a_real_baseline_run_gets_its_figures(dataset_dir: Path, tmp_path: Path)
     assert run.delta_th_m == scenario.delta_th_m
     np.testing.assert_allclose(run.goal, record.episode.robot_goal)
     assert len(run.decisions) == len(record.decisions)
+    assert run.monitor_config == scenario.config.monitor
+    assert run.robot_radius_m == scenario.config.robot.radius_m
+    assert run.lanes == tuple(scenario.grid.lanes)
     written = make_run_figures(out)
     names = [p.name for p in written]
     # The baseline person crosses the robot's way: the monitor predicts interference and

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 
-from interpnav.config import HumanConfig, RobotConfig
 from interpnav.types import IntArray
 from interpnav.viz.common import VizError, new_figure, wrap_text
 from interpnav.viz.run_figures import GHOST_COLOUR, ROBOT_COLOUR, human_colour
@@ -134,8 +133,8 @@ def animate_run(
     axes.grid(True, lw=0.3, alpha=0.5)
     if run.goal is not None:
         axes.plot(*run.goal, marker="*", markersize=14, color=ROBOT_COLOUR, mec="black")
-    human_radius = HumanConfig().radius_m
-    robot_radius = RobotConfig().radius_m
+    human_radius = run.human_radius_m
+    robot_radius = run.robot_radius_m
     robot_trail = axes.plot([], [], color=ROBOT_COLOUR, lw=1.0)[0]
     robot_body = axes.add_patch(Circle((0, 0), robot_radius, fc=ROBOT_COLOUR, ec="black"))
     threshold = axes.add_patch(

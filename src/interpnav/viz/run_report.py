@@ -107,7 +107,7 @@ def make_run_figures(
     samples_before: SampleBatch | None = None,
     learned: SampleBatch | None = None,
     bounds_attributes: Sequence[str] | None = None,
-    monitor_config: MonitorConfig = MonitorConfig(),
+    monitor_config: MonitorConfig | None = None,
     seed: int = 0,
 ) -> list[Path]:
     """Write every applicable figure of a run directory to ``RUN_DIR/figures/``.
@@ -124,8 +124,8 @@ def make_run_figures(
         The samples the run added (online validation).
     bounds_attributes : sequence of 3 str, optional
         Attributes of the bounds view (default: see :func:`~interpnav.viz.bounds.local_bounds`).
-    monitor_config : MonitorConfig
-        Neighbourhood parameters of the bounds view (those of the run).
+    monitor_config : MonitorConfig, optional
+        Neighbourhood parameters of the bounds view; by default the run's (``scenario.toml``).
     seed : int
         Seeds the bounds view's monitor.
 
@@ -135,6 +135,7 @@ def make_run_figures(
         The files written, in the order above.
     """
     run = read_run_view(run_dir)
+    monitor_config = run.monitor_config if monitor_config is None else monitor_config
     out = run.run_dir / FIGURES_DIR
     written = [
         plot_paths(run, out / "paths.png").path,

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from interpnav.config import WorldConfig
+from interpnav.config import HumanConfig, MonitorConfig, RobotConfig, WorldConfig, from_mapping
 from interpnav.types import BoolArray, FloatArray, IntArray, TrainingGrid
 from interpnav.viz.common import VizError
 from interpnav.viz.trees import TreeView
@@ -148,6 +148,10 @@ class RunView:
         The robot's goal, m.
     lanes : tuple of float
         Lane offsets from the start-goal line, m.
+    monitor_config : MonitorConfig
+        The run's monitor parameters (``[monitor]`` of ``scenario.toml``; defaults without).
+    robot_radius_m, human_radius_m : float
+        Body radii, m (``[robot]`` and ``[humans]`` of ``scenario.toml``; defaults without).
     """
 
     run_dir: Path
@@ -168,6 +172,9 @@ class RunView:
     delta_th_m: float
     goal: FloatArray | None
     lanes: tuple[float, ...]
+    monitor_config: MonitorConfig = MonitorConfig()
+    robot_radius_m: float = RobotConfig().radius_m
+    human_radius_m: float = HumanConfig().radius_m
 
     @property
     def start(self) -> FloatArray:
@@ -325,6 +332,14 @@ def read_run_view(run_dir: str | Path) -> RunView:
             settings["metrics"] = json.loads(metrics_path.read_text())
         except json.JSONDecodeError as exc:
             raise VizError(f"{metrics_path}: not JSON ({exc.msg})") from None
+    scenario = settings.get("scenario", {})
+    monitor_table = scenario.get("monitor")
+    monitor_config = (
+        from_mapping(MonitorConfig, monitor_table, source=str(scenario_path))
+        if isinstance(monitor_table, Mapping)
+        else MonitorConfig()
+    )
+    radius = {part: (scenario.get(part) or {}).get("radius_m") for part in ("robot", "humans")}
     delta_th = _find_key(settings, ("delta_th_m",))
     goal = _find_key(settings, ("robot_goal", "goal"))
     lanes = _find_key(settings, ("lanes_m", "lanes"))
@@ -347,4 +362,7 @@ def read_run_view(run_dir: str | Path) -> RunView:
         delta_th_m=float(delta_th) if delta_th is not None else WorldConfig().delta_th_m,
         goal=np.asarray(goal, dtype=np.float64).reshape(2) if goal is not None else None,
         lanes=tuple(float(x) for x in lanes) if lanes is not None else TrainingGrid().lanes,
+        monitor_config=monitor_config,
+        robot_radius_m=float(radius["robot"] or RobotConfig().radius_m),
+        human_radius_m=float(radius["humans"] or HumanConfig().radius_m),
     )
