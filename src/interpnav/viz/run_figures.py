@@ -33,7 +33,22 @@ __all__ = [
 
 ROBOT_COLOUR = "#1f4fbf"
 GHOST_COLOUR = "#f2b705"
-HUMAN_COLOURS = ("#d62728", "#c2185b", "#8c564b", "#e377c2", "#ff7f0e", "#9467bd", "#7f7f7f")
+#: People: red and magenta first, as in the paper, then colours distinct from the robot's blue
+#: and the ghost's yellow (12 before they repeat).
+HUMAN_COLOURS = (
+    "#d62728",
+    "#c2185b",
+    "#8c564b",
+    "#ff7f0e",
+    "#9467bd",
+    "#7f7f7f",
+    "#17becf",
+    "#2ca02c",
+    "#e377c2",
+    "#6b3d9a",
+    "#b15928",
+    "#000000",
+)
 HIGHLIGHT_COLOUR = "#ffd400"
 #: Markers drawn along each path (every k-th row so that about this many show).
 _MARKERS_PER_PATH = 40
