@@ -54,6 +54,9 @@ def ffmpeg_available() -> bool:
 def caption_at(run: RunView, row: int) -> str:
     """The caption of a recorded row: time, mode, and the latest decision's explanation.
 
+    The action when it is not nominal, then one line per person in range (interfering ones
+    first) with their prediction's explanation.
+
     Parameters
     ----------
     run : RunView
@@ -70,14 +73,16 @@ def caption_at(run: RunView, row: int) -> str:
     if latest is None:
         return head
     lines = [head]
-    for prediction in latest.predictions:
+    # Interfering people first: the animation shows the first few lines only.
+    ordered = sorted(latest.predictions, key=lambda p: not p.get("interfering"))
+    for prediction in ordered:
         text = str(prediction.get("text", "")).splitlines()
         lines.append(f"human {prediction.get('human_id')}: {text[0] if text else '?'}")
     action = latest.decision.get("action", "")
     command = latest.decision.get("command")
     if action and action != "nominal":
         target = f" -> v_r = {command[0]:g} m/s, lane = {command[1]:g} m" if command else ""
-        lines.append(f"action: {action}{target}")
+        lines.insert(1, f"action: {action}{target}")
     return "\n".join(lines)
 
 
