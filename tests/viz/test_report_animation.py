@@ -21,6 +21,7 @@ from interpnav.viz import (
     caption_at,
     ffmpeg_available,
     make_run_figures,
+    plot_paths,
     read_run_view,
     split_learned,
 )
@@ -157,3 +158,21 @@ def test_a_real_baseline_run_gets_its_figures(dataset_dir: Path, tmp_path: Path)
     gif = animate_run(run, out / "figures" / "run.gif", max_frames=12)
     with Image.open(gif.path) as image:
         assert image.n_frames == 12
+
+
+def test_a_run_without_a_monitor_gets_paths_and_distance_only(
+    run_dir: Path, tmp_path: Path
+) -> None:
+    run_copy = _copy_run(run_dir, tmp_path / "straight")
+    (run_copy / "decisions.jsonl").write_text("")
+    written = make_run_figures(run_copy)
+    assert [p.name for p in written] == ["paths.png", "distance.png"]
+    first = read_run_view(run_copy)
+    assert first.first_interfering_decision() is None
+
+
+def test_the_same_run_draws_the_same_bytes(run_dir: Path, tmp_path: Path) -> None:
+    run = read_run_view(run_dir)
+    a = plot_paths(run, tmp_path / "a.png").path.read_bytes()
+    b = plot_paths(run, tmp_path / "b.png").path.read_bytes()
+    assert a == b

@@ -488,6 +488,17 @@ def plot_timeline(run: RunView, path: str | Path, *, title: str = "") -> Timelin
                 ha="left",
                 clip_on=True,
             )
+    if not run.decisions:
+        axes.text(
+            0.5,
+            0.5,
+            "no monitor decisions recorded (planner without a monitor)",
+            transform=axes.transAxes,
+            ha="center",
+            va="center",
+            fontsize=9,
+            color="#606060",
+        )
     axes.set_yticks(range(n_rows), list(reversed(row_names)))
     axes.set_ylim(-0.6, n_rows - 0.4)
     if times.size:

@@ -1,11 +1,11 @@
 """Every applicable figure of a run directory, in one call (``interpnav figures`` and the end of
 ``interpnav run``).
 
-Always: ``paths.png``, ``distance.png``, ``timeline.png``. When a decision predicted
-interference with a fitted local tree: ``prediction_tree.png``; when one fitted a correction
-tree: ``correction_tree.png``. When the samples learned during the run are given (and the
-dataset before them): ``bounds.png``. With ``animate``: ``run.gif`` (and ``run.mp4`` where
-ffmpeg exists). Everything goes to ``RUN_DIR/figures/``.
+Always: ``paths.png``, ``distance.png``; with monitor decisions ``timeline.png``. When one
+predicted interference with a fitted local tree: ``prediction_tree.png``; when one fitted a
+correction tree: ``correction_tree.png``. When the samples learned during the run are given
+(and the dataset before them): ``bounds.png``. With ``animate``: ``run.gif`` (and ``run.mp4``
+where ffmpeg exists). Everything goes to ``RUN_DIR/figures/``.
 """
 
 from __future__ import annotations
@@ -140,8 +140,9 @@ def make_run_figures(
     written = [
         plot_paths(run, out / "paths.png").path,
         plot_distances(run, out / "distance.png").path,
-        plot_timeline(run, out / "timeline.png").path,
     ]
+    if run.decisions:
+        written.append(plot_timeline(run, out / "timeline.png").path)
     if _has_prediction_tree(run):
         written.append(plot_prediction_tree(run, out / "prediction_tree.png").path)
     if _has_correction_tree(run):
