@@ -337,7 +337,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "--planners",
         help="comma-separated planner names (default: dt, dt-laplace, straight, social-force, "
-        "orca, global-tree; also dt-whatif)",
+        "orca, global-tree; also dt-whatif, oracle)",
     )
     bench.add_argument("--jobs", type=int, default=_default_jobs(), help="worker processes")
     bench.add_argument("--dataset", help="dataset directory (default: the built-in library)")

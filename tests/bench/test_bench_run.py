@@ -171,10 +171,10 @@ class ExplodingPlanner:
         return self.inner.act(observation)
 
 
-def exploding_factory(name: str, scenario: Scenario, data: TrainingData) -> object:
+def exploding_factory(name: str, scenario: Scenario, data: TrainingData, seed: int) -> object:
     if name == "boom":
         return ExplodingPlanner()
-    return make_planner(name, scenario, data)
+    return make_planner(name, scenario, data, seed)
 
 
 def test_a_trial_that_raises_is_recorded_as_failed_and_the_rest_goes_on(
@@ -313,6 +313,7 @@ def test_infinite_distances_and_missing_times_stay_valid_json(tmp_path: Path) ->
         spec=BenchSpec("s", trials=1, planners=("straight",)),
         scenario_name="s",
         delta_th_m=1.5,
+        time_limit_s=20.0,
         dataset="",
         outcomes=(outcome,),
         summaries=(bench.summarize_planner("straight", [outcome]),),

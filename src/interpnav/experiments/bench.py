@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from interpnav.config import replace
+from interpnav.experiments.oracle import OraclePlanner, intended_paths
 from interpnav.experiments.stats import (
     PlannerSummary,
     TrialOutcome,
@@ -76,6 +77,7 @@ KNOWN_PLANNERS: tuple[str, ...] = (
     "social-force",
     "orca",
     "global-tree",
+    "oracle",
 )
 #: The planners of the issue's crowd table.
 DEFAULT_PLANNERS: tuple[str, ...] = (
@@ -172,8 +174,8 @@ class TrainingData:
         return _global_tree(self.dataset, self.scenario)
 
 
-#: ``factory(name, scenario, data) -> Planner``: a fresh, not yet reset planner per trial.
-PlannerFactory = Callable[[str, Scenario, TrainingData], Planner]
+#: ``factory(name, scenario, data, seed) -> Planner``: a fresh, not yet reset planner per trial.
+PlannerFactory = Callable[[str, Scenario, TrainingData, int], Planner]
 
 #: Monitor settings of the ``dt`` variants.
 _DT_VARIANTS: dict[str, dict[str, str]] = {
@@ -183,14 +185,16 @@ _DT_VARIANTS: dict[str, dict[str, str]] = {
 }
 
 
-def make_planner(name: str, scenario: Scenario, data: TrainingData) -> Planner:
+def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 0) -> Planner:
     """The planner ``name`` set up with the scenario's configuration.
 
     ``dt`` (criterion node-risk), ``dt-laplace`` (criterion laplace) and ``dt-whatif`` (the
     what-if correction) are the monitored planner as ``interpnav run`` builds it: it fits
     its monitor at every reset from the trial's generator, so benchmark trial ``i`` replays
     as ``interpnav run SCENARIO --seed S+i``. ``global-tree`` shares one tree fitted once per
-    process. The baselines take the scenario's robot model and nominal speed.
+    process. The baselines take the scenario's robot model and nominal speed. ``oracle`` is
+    no robot's planner: it reads the intended paths of the seed's crowd
+    (:mod:`interpnav.experiments.oracle`), so the table shows what is achievable.
 
     Parameters
     ----------
@@ -200,6 +204,8 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData) -> Planner:
         Supplies the robot model, the planner and monitor settings and the sensing range.
     data : TrainingData
         The training data; read only by the planners that learn (``dt*``, ``global-tree``).
+    seed : int
+        The trial's seed (the oracle reads that seed's crowd).
 
     Returns
     -------
@@ -228,6 +234,17 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData) -> Planner:
             neighbor_distance_m=config.world.sensing_range_m,
         )
         return OrcaPlanner(orca, config.robot)
+    if name == "oracle":
+        intended = intended_paths(
+            scenario.people(seed), world_config=scenario.world_config, human_config=config.humans
+        )
+        return OraclePlanner(
+            intended,
+            grid=scenario.grid,
+            delta_th_m=scenario.delta_th_m,
+            robot=config.robot,
+            nominal_speed_mps=config.planner.nominal_speed_mps,
+        )
     if name == "global-tree":
         return GlobalTreePlanner(
             data.global_tree(),
@@ -306,7 +323,8 @@ def run_trial(task: TrialTask) -> TrialOutcome:
     started = time.perf_counter()
     try:
         scenario = _scenario(task.scenario)
-        planner = task.factory(task.planner, scenario, TrainingData(task.dataset, task.scenario))
+        data = TrainingData(task.dataset, task.scenario)
+        planner = task.factory(task.planner, scenario, data, task.seed)
         record = run_episode(scenario, planner, seed=task.seed, record_decisions=False)
     except Exception as error:  # a failing trial is data: record it, the benchmark goes on
         return TrialOutcome(
@@ -404,6 +422,8 @@ class BenchResult:
         The scenario's name.
     delta_th_m : float
         Its interference threshold, m.
+    time_limit_s : float
+        Its episode time limit (a trial succeeds when the goal is reached before it), s.
     dataset : str
         The dataset path used.
     outcomes : tuple of TrialOutcome
@@ -419,6 +439,7 @@ class BenchResult:
     spec: BenchSpec
     scenario_name: str
     delta_th_m: float
+    time_limit_s: float
     dataset: str
     outcomes: tuple[TrialOutcome, ...]
     summaries: tuple[PlannerSummary, ...] = field(default=())
@@ -547,6 +568,7 @@ def run_benchmark(
         spec=spec,
         scenario_name=scenario.name,
         delta_th_m=scenario.delta_th_m,
+        time_limit_s=scenario.world_config.time_limit_s,
         dataset=dataset,
         outcomes=done,
         summaries=tuple(summarize_planner(p, done) for p in spec.planners),
@@ -649,6 +671,7 @@ def write_benchmark(result: BenchResult, out_dir: str | Path, *, figures: bool =
         "planners": list(spec.planners),
         "dataset": result.dataset,
         "delta_th_m": result.delta_th_m,
+        "time_limit_s": result.time_limit_s,
         "runner": result.runner,
         "wall_s": result.wall_s,
         "results": {
@@ -660,8 +683,8 @@ def write_benchmark(result: BenchResult, out_dir: str | Path, *, figures: bool =
     _write_csv(out / "summary.csv", [s.to_dict() for s in result.summaries])
     (out / "table.md").write_text(
         f"Scenario `{result.scenario_name}`, {spec.trials} trials per planner, seeds "
-        f"{spec.seed}..{spec.seed + spec.trials - 1}, delta_th = {result.delta_th_m:g} m.\n\n"
-        + markdown_table(result)
+        f"{spec.seed}..{spec.seed + spec.trials - 1}, delta_th = {result.delta_th_m:g} m, "
+        f"success = goal reached within {result.time_limit_s:.1f} s.\n\n" + markdown_table(result)
     )
     _write_csv(out / "trials.csv", [o.row() for o in result.outcomes])
     if figures:
