@@ -12,11 +12,14 @@ on. ``write_benchmark`` writes::
     trials.csv      one row per (planner, trial): status, error and every per-trial metric
     interference_free.png, min_distance.png, decision_time.png
 
-Fitting once per process: a monitor is fitted on the whole dataset once per worker process
-and planner (a memo keyed by scenario, planner and dataset path); each trial runs on its own
-copy, so no trial sees another's state and a worker's order of trials does not matter.
-Workers (joblib's processes or a Dask cluster's) read the dataset from its path, so on a
-cluster the path must be readable by every worker.
+What is done once per worker process (memos keyed by dataset path and scenario): loading the
+dataset, and fitting the global tree, which neither learns nor draws and so is shared by the
+trials. Every trial gets a freshly made planner, so no trial sees another's state and a
+worker's order of trials does not matter. The ``dt`` planners fit their monitor's
+neighbourhood index at every reset from the trial's generator, as ``interpnav run`` does, so
+benchmark trial ``i`` replays exactly as ``interpnav run SCENARIO --seed S+i``. Workers
+(joblib's processes or a Dask cluster's) read the dataset from its path, so on a cluster the
+path must be readable by every worker.
 """
 
 from __future__ import annotations
@@ -395,7 +398,7 @@ class BenchSpec:
         parse_planners(",".join(self.planners) or " ", known)
 
     def tasks(self, dataset: str, factory: PlannerFactory = make_planner) -> list[TrialTask]:
-        """Every trial, planner by planner (so a worker's fitted planner is reused)."""
+        """Every trial, planner by planner (so a worker's memos are reused while they last)."""
         return [
             TrialTask(
                 scenario=self.scenario,
