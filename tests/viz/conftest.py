@@ -53,7 +53,7 @@ def monitor(samples: SampleBatch) -> InterferenceMonitor:
     return InterferenceMonitor(random_state=0).fit(samples)
 
 
-def write_run(run_dir: Path, monitor: InterferenceMonitor) -> EpisodeRecord:
+def write_fixture_run(run_dir: Path, monitor: InterferenceMonitor) -> EpisodeRecord:
     """Simulate the fixture run and write it to ``run_dir`` in the run contract."""
     humans = [
         HumanSpec(
@@ -178,7 +178,7 @@ def recorded_run(
 ) -> tuple[Path, EpisodeRecord]:
     """The fixture run's directory and the simulator's own record of it."""
     run_dir = tmp_path_factory.mktemp("run") / "fixture-run"
-    return run_dir, write_run(run_dir, monitor)
+    return run_dir, write_fixture_run(run_dir, monitor)
 
 
 @pytest.fixture(scope="session")

@@ -76,9 +76,12 @@ def test_make_run_figures_writes_every_applicable_figure(
     run_dir: Path, samples: SampleBatch, tmp_path: Path
 ) -> None:
     run_copy = _copy_run(run_dir, tmp_path / "copy")
-    written = make_run_figures(run_copy)
-    assert [p.name for p in written] == [*BASE_FIGURES, *TREE_FIGURES]
+    written = make_run_figures(run_copy, animate=True, animation_frames=5)
+    assert [p.name for p in written][:5] == [*BASE_FIGURES, *TREE_FIGURES]
+    assert written[5].name == "run.gif"
     assert all(p.parent == run_copy / "figures" and p.stat().st_size > 10_000 for p in written)
+    with Image.open(written[5]) as gif:
+        assert gif.n_frames == 5
     # With the data the run learned, the bounds view is added.
     dx = samples.attributes[:, ATTRIBUTE_INDEX["dx"]]
     corner = dx >= np.quantile(dx, 0.97)

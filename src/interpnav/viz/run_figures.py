@@ -634,17 +634,18 @@ def plot_correction_tree(
         )
     correction: dict[str, Any] = decision.decision.get("correction") or {}
     chosen = correction.get("chosen")
-    caption = f"current command: v_r = {decision.decision.get('current_command', ['?'])[0]}"
-    if chosen is not None:
-        target = chosen.get("target")
-        caption = (
-            f"chosen counterfactual: {chosen['rule']['text']} -> target v_r = {target[0]:g} m/s, "
-            f"lane = {target[1]:g} m (score {chosen['score']:.3g})"
-            if target is not None
-            else f"chosen counterfactual: {chosen['rule']['text']}"
-        )
+    current = decision.decision.get("current_command") or []
+    now = f"current v_r = {current[0]:.2g} m/s, lane = {current[1]:g} m; " if current else ""
+    if chosen is None:
+        caption = f"{now}no non-interfering leaf; action: {decision.decision.get('action')}"
+    elif chosen.get("target") is None:
+        caption = f"{now}chosen counterfactual: {chosen['rule']['text']}"
     else:
-        caption = f"no non-interfering leaf; action: {decision.decision.get('action')}"
+        target = chosen["target"]
+        caption = (
+            f"{now}chosen counterfactual: {chosen['rule']['text']} -> target v_r = "
+            f"{target[0]:g} m/s, lane = {target[1]:g} m (score {chosen['score']:.3g})"
+        )
     names = ", ".join(tree.feature_names) or ", ".join(ROBOT_ATTRIBUTES)
     return plot_tree(
         tree,

@@ -104,6 +104,7 @@ def make_run_figures(
     run_dir: str | Path,
     *,
     animate: bool = False,
+    animation_frames: int = 150,
     samples_before: SampleBatch | None = None,
     learned: SampleBatch | None = None,
     bounds_attributes: Sequence[str] | None = None,
@@ -118,6 +119,8 @@ def make_run_figures(
         A run directory (``trajectory.csv``, ``humans.csv``, ``decisions.jsonl``, ...).
     animate : bool
         Also write ``run.gif`` (and ``run.mp4`` when ffmpeg is installed).
+    animation_frames : int
+        At most this many frames (every k-th recorded step).
     samples_before : SampleBatch, optional
         The dataset the run started from; with a non-empty ``learned``, ``bounds.png`` is drawn.
     learned : SampleBatch, optional
@@ -172,7 +175,7 @@ def make_run_figures(
     if animate:
         from interpnav.viz.animation import animate_run, ffmpeg_available
 
-        written.append(animate_run(run, out / "run.gif").path)
+        written.append(animate_run(run, out / "run.gif", max_frames=animation_frames).path)
         if ffmpeg_available():
-            written.append(animate_run(run, out / "run.mp4").path)
+            written.append(animate_run(run, out / "run.mp4", max_frames=animation_frames).path)
     return written
