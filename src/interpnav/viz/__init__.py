@@ -4,6 +4,17 @@ matplotlib is imported inside the drawing functions only, on the Agg canvas with
 importing :mod:`interpnav.viz` is cheap and leaves no global figure state. Every function writes
 one file and returns its path together with the data it drew, so that what a figure shows can be
 checked without looking at pixels.
+
+Example
+-------
+>>> from interpnav.viz import make_run_figures, read_run_view, plot_prediction_tree
+>>> paths = make_run_figures("runs/baseline-0")  # doctest: +SKIP
+>>> drawing = plot_prediction_tree(read_run_view("runs/baseline-0"), "tree.png")  # doctest: +SKIP
+>>> drawing.bold_nodes  # the observation's root-to-leaf node ids  # doctest: +SKIP
+(0, 1, 4)
+
+On the command line: ``interpnav figures RUN_DIR [--animate] [--dataset PATH]`` and
+``interpnav dataset importance PATH [--trees 100] [--seed 0] [--out FILE]``.
 """
 
 from interpnav.viz.animation import RunAnimation, animate_run, caption_at, ffmpeg_available
