@@ -20,7 +20,7 @@ from interpnav.monitor import (
     score_leaf,
 )
 from interpnav.monitor.correction import make_candidate
-from interpnav.monitor.monitor import _aggregate, _fit_tree
+from interpnav.monitor.monitor import _fit_tree
 from interpnav.types import TrainingGrid
 
 GRID = TrainingGrid()
@@ -135,6 +135,24 @@ def test_make_candidate_scores_and_measures_the_change() -> None:
     assert candidate.to_dict()["target"] == [0.6, 2.0]
 
 
+def _merge_rows(
+    x: np.ndarray, y: np.ndarray, weight: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Identical (features, label) rows merged, their weights summed and counted (rows in
+    label-fastest, last-column-slowest code order)."""
+    code = y.astype(np.int64)
+    stride = 2
+    for column in range(x.shape[1]):
+        _, inverse = np.unique(x[:, column], return_inverse=True)
+        code = code + stride * inverse.reshape(-1).astype(np.int64)
+        stride *= int(inverse.max()) + 1
+    codes, first, inverse = np.unique(code, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    merged_weight = np.bincount(inverse, weights=weight, minlength=codes.size)
+    count = np.bincount(inverse, minlength=codes.size)
+    return np.ascontiguousarray(x[first]), y[first], merged_weight, count
+
+
 @settings(max_examples=25, deadline=None, derandomize=True)
 @given(seed=st.integers(0, 100_000), n=st.integers(20, 3000), max_depth=st.integers(1, 8))
 def test_merged_rows_grow_the_same_correction_tree(seed: int, n: int, max_depth: int) -> None:
@@ -143,9 +161,12 @@ def test_merged_rows_grow_the_same_correction_tree(seed: int, n: int, max_depth:
     y = rng.random(n) < 0.2 + 0.6 * (x[:, 0] > 0.5) * (np.abs(x[:, 1]) < 1.5)
     if y.all() or not y.any():
         return
-    weight = rng.choice([1 / 7, 1 / 13, 1 / 40], n)
+    # Powers of two keep every weighted sum exact, so no rounding can break a tie between two
+    # equally good splits differently in the raw and the merged data (with 1/7, 1/13, 1/40 it
+    # can: seed 197, n 20, depth 1 splits on the other feature).
+    weight = rng.choice([1 / 8, 1 / 16, 1 / 32], n)
     raw = _fit_tree(x, y, max_depth=max_depth, min_samples_leaf=1, seed=3, sample_weight=weight)
-    mx, my, mw, count = _aggregate(x, y, weight)
+    mx, my, mw, count = _merge_rows(x, y, weight)
     assert count.sum() == n and mw.sum() == pytest.approx(weight.sum())
     merged = _fit_tree(mx, my, max_depth=max_depth, min_samples_leaf=1, seed=3, sample_weight=mw)
     # Raw sums can leave a pure node with impurity 3e-16 > eps, which scikit-learn then splits

@@ -10,6 +10,7 @@ leaf, a command absent from the correction data (exploration), and with none lef
 
 from __future__ import annotations
 
+import functools
 import math
 import time as _time
 from collections.abc import Sequence
@@ -27,9 +28,15 @@ from interpnav.monitor.correction import (
     LeafStats,
     make_candidate,
     rank_candidates,
-    weights_per_owner,
 )
-from interpnav.monitor.neighbourhood import AttributeScaler, BufferedIndex, data_driven_delta
+from interpnav.monitor.fast_cart import fit_gini_tree
+from interpnav.monitor.neighbourhood import (
+    AttributeScaler,
+    BallCache,
+    BufferedIndex,
+    data_driven_delta,
+    split_ball,
+)
 from interpnav.monitor.rules import (
     Rule,
     TreeArrays,
@@ -73,6 +80,14 @@ TARGET_LOCAL_SIZE = 300
 _DELTA_PROBES = 200
 #: More distinct values than this in 'generated' samples means there is no grid to infer.
 _MAX_GRID_VALUES = 50
+#: Kept correction-set supersets have radius ``delta * (1 + margin)``; a query within
+#: ``delta * margin`` of a kept centre reuses one (a tracked person drifts ~0.1 delta per 0.1 s).
+_BALL_CACHE_MARGIN = 0.25
+#: Supersets kept: enough for every person in range plus the what-if candidates of a few ticks.
+_BALL_CACHE_CAPACITY = 256
+#: Human-side coordinates of the full normalized embedding come first (dx, dy, theta as two, d,
+#: d_dot, v_h), so the human embedding is the full one's first seven columns.
+_N_HUMAN_COORDS = 7
 _V_R = ATTRIBUTE_INDEX["v_r"]
 _LANE = ATTRIBUTE_INDEX["lane"]
 _ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
@@ -113,7 +128,15 @@ def _fit_tree(
     seed: int,
     sample_weight: FloatArray | None = None,
 ) -> DecisionTreeClassifier:
-    """A Gini CART tree; callers guarantee both classes are present and finite input."""
+    """A Gini CART tree; callers guarantee both classes are present and finite input.
+
+    Unweighted fits are grown by the compiled kernel (node for node scikit-learn's tree);
+    weighted ones by scikit-learn.
+    """
+    if sample_weight is None:
+        return fit_gini_tree(
+            x, y, max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
+        )
     tree = DecisionTreeClassifier(
         criterion="gini", max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
     )
@@ -124,35 +147,10 @@ def _fit_tree(
     return tree
 
 
-def _aggregate(
-    x: FloatArray, y: BoolArray, weight: FloatArray
-) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
-    """Identical (features, label) rows merged: their weights summed, their count kept.
-
-    With ``min_samples_leaf == 1`` a weighted Gini tree depends on the data only through the
-    weighted class counts at each distinct feature value, so it grows the same splits on the
-    merged rows while sorting far fewer of them. One difference is rounding: summing many
-    small weights can leave a pure node with an impurity of ~1e-16, above scikit-learn's
-    threshold, and scikit-learn then splits it into leaves of the same class; merged sums
-    rarely do. The classes given to every command are the same.
-    """
-    # One integer code per row from per-column codes: far faster than a row-wise np.unique.
-    code = y.astype(np.int64)
-    stride = 2
-    for column in range(x.shape[1]):
-        _, inverse = np.unique(x[:, column], return_inverse=True)
-        code = code + stride * inverse.reshape(-1).astype(np.int64)
-        stride *= int(inverse.max()) + 1
-    codes, first, inverse = np.unique(code, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    merged_weight = np.bincount(inverse, weights=weight, minlength=codes.size)
-    counts = np.bincount(inverse, minlength=codes.size).astype(np.int64)
-    return (
-        np.ascontiguousarray(x[first]),
-        np.asarray(y[first], dtype=np.bool_),
-        np.asarray(merged_weight, dtype=np.float64),
-        counts,
-    )
+@functools.lru_cache(maxsize=4096)
+def _unit_total(n: int) -> float:
+    """``1 / n`` added up ``n`` times in order: a human's total weight in the correction tree."""
+    return float(np.cumsum(np.full(n, 1.0 / n))[-1])
 
 
 @dataclass(frozen=True, eq=False)
@@ -549,8 +547,13 @@ class InterferenceMonitor:
         self.n_samples_ = len(samples)
         self.scaler_ = AttributeScaler.fit(samples.attributes)
         full = self.scaler_.embed(samples.attributes)
+        self._points = full
         self.index_ = BufferedIndex(full)
-        self.human_index_ = BufferedIndex(self.scaler_.embed(samples.attributes, human_only=True))
+        self.human_index_ = BufferedIndex(np.ascontiguousarray(full[:, :_N_HUMAN_COORDS]))
+        self._ball_cache = BallCache(_BALL_CACHE_MARGIN, _BALL_CACHE_CAPACITY)
+        self._cell_of_pair: dict[tuple[float, float], int] = {}
+        self._cell_pairs: list[tuple[float, float]] = []
+        self._cell_code = self._cell_codes(self._attributes)
         self.delta_ = (
             float(self.delta)
             if self.delta is not None
@@ -563,6 +566,18 @@ class InterferenceMonitor:
             )
         )
         return self
+
+    def _cell_codes(self, attributes: FloatArray) -> IntArray:
+        """One integer per distinct (v_r, lane) pair, new pairs numbered as they are met."""
+        pairs, inverse = np.unique(attributes[:, _ROBOT_COLUMNS], axis=0, return_inverse=True)
+        codes = np.empty(pairs.shape[0], dtype=np.int64)
+        for k, (v, lane) in enumerate(pairs.tolist()):
+            key = (float(v), float(lane))
+            if key not in self._cell_of_pair:
+                self._cell_of_pair[key] = len(self._cell_pairs)
+                self._cell_pairs.append(key)
+            codes[k] = self._cell_of_pair[key]
+        return np.asarray(codes[inverse.reshape(-1)], dtype=np.int64)
 
     @property
     def attributes_(self) -> FloatArray:
@@ -600,12 +615,21 @@ class InterferenceMonitor:
             grown[: self.n_samples_] = self.attributes_
             labels = np.zeros(capacity, dtype=np.bool_)
             labels[: self.n_samples_] = self.interfering_
+            points = np.empty((capacity, self._points.shape[1]))
+            points[: self.n_samples_] = self._points[: self.n_samples_]
+            codes = np.zeros(capacity, dtype=np.int64)
+            codes[: self.n_samples_] = self._cell_code[: self.n_samples_]
             self._attributes, self._labels = grown, labels
+            self._points, self._cell_code = points, codes
+        embedded = self.scaler_.embed(samples.attributes)
         self._attributes[self.n_samples_ : needed] = samples.attributes
         self._labels[self.n_samples_ : needed] = samples.interfering
+        self._points[self.n_samples_ : needed] = embedded
+        self._cell_code[self.n_samples_ : needed] = self._cell_codes(samples.attributes)
         self.n_samples_ = needed
-        self.index_.add(self.scaler_.embed(samples.attributes))
-        self.human_index_.add(self.scaler_.embed(samples.attributes, human_only=True))
+        self.index_.add(embedded)
+        self.human_index_.add(np.ascontiguousarray(embedded[:, :_N_HUMAN_COORDS]))
+        self._ball_cache.clear()
 
     def record_violation(
         self, attributes: FloatArray, *, human_id: int, time: float
@@ -659,18 +683,47 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
-    def _local_indices(self, row: FloatArray) -> tuple[IntArray, bool]:
+    def _neighbourhoods(self, row: FloatArray) -> tuple[IntArray, bool, IntArray, bool]:
+        """Local set and correction set of one observation, each with its 'expanded' flag.
+
+        One KD-tree question (or none, when a kept superset covers the ball) gives both: the
+        local set is the part of the correction set within ``delta`` in the full space.
+        """
         point = self.scaler_.embed(row[None, :])[0]
-        inside = self.index_.ball(point, self.delta_)
-        if inside.size >= self.min_local_size:
-            return inside, False
-        return self.index_.nearest(point, self.min_local_size), True
+        human_point = point[:_N_HUMAN_COORDS]
+        candidates = self._ball_cache.superset(self.human_index_, human_point, self.delta_)
+        correction, local = split_ball(
+            self._points, candidates, point, _N_HUMAN_COORDS, self.delta_
+        )
+        local_expanded = local.size < self.min_local_size
+        if local_expanded:
+            local = self.index_.nearest(point, self.min_local_size)
+        correction_expanded = correction.size < self.min_local_size
+        if correction_expanded:
+            correction = self.human_index_.nearest(human_point, self.min_local_size)
+        return local, local_expanded, correction, correction_expanded
+
+    def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
+        """The local CART tree of a two-class local set (compiled; scikit-learn's tree)."""
+        return _fit_tree(
+            x,
+            y,
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            seed=self.tree_seed_,
+        )
 
     def _predict_row(
         self, row: FloatArray, human_id: int | None, timings: dict[str, float] | None = None
     ) -> Prediction:
+        return self._predict_with_sets(row, human_id, timings)[0]
+
+    def _predict_with_sets(
+        self, row: FloatArray, human_id: int | None, timings: dict[str, float] | None = None
+    ) -> tuple[Prediction, IntArray]:
+        """The prediction for one row and the dataset indices of its correction set."""
         started = _time.perf_counter()
-        indices, expanded = self._local_indices(row)
+        indices, expanded, correction_indices, _ = self._neighbourhoods(row)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
         x = self.attributes_[indices]
@@ -679,7 +732,7 @@ class InterferenceMonitor:
         n_interfering = int(np.count_nonzero(y))
         if n_interfering in (0, y.size):
             interfering = n_interfering > 0
-            return Prediction(
+            one_class = Prediction(
                 human_id=human_id,
                 attributes=attributes,
                 interfering=interfering,
@@ -701,13 +754,8 @@ class InterferenceMonitor:
                 local_labels=y,
                 local_indices=indices,
             )
-        tree = _fit_tree(
-            x,
-            y,
-            max_depth=self.max_depth,
-            min_samples_leaf=self.min_samples_leaf,
-            seed=self.tree_seed_,
-        )
+            return one_class, correction_indices
+        tree = self._fit_local_tree(x, y)
         arrays = TreeArrays.from_estimator(tree)
         path = leaf_path(arrays, row)
         leaf = path[-1]
@@ -725,7 +773,7 @@ class InterferenceMonitor:
             for node, p in leaves_of(arrays).items()
             if bool(arrays.interfering[node]) != interfering
         )
-        return Prediction(
+        prediction = Prediction(
             human_id=human_id,
             attributes=attributes,
             interfering=interfering,
@@ -742,6 +790,7 @@ class InterferenceMonitor:
             local_labels=y,
             local_indices=indices,
         )
+        return prediction, correction_indices
 
     def predict(self, attributes: FloatArray) -> list[Prediction]:
         """Local-tree predictions for attribute rows.
@@ -814,34 +863,84 @@ class InterferenceMonitor:
         x = self.attributes_[indices][:, _ROBOT_COLUMNS]
         return np.ascontiguousarray(x), self.interfering_[indices], weight, owner
 
+    def _pooled_cells(
+        self, sets: Sequence[IntArray]
+    ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
+        """The pooled correction sets as merged ``(v_r, lane, label)`` rows.
+
+        A row's weight is ``sum_i count_i / |S_c,i|`` over the humans in order (``count_i`` of
+        human i's samples in that cell with that label), its count the pooled samples in it.
+        Rows are in ascending ``(v_r, lane, label)`` order.
+
+        Returns
+        -------
+        x : array of shape (r, 2)
+            ``(v_r, lane)`` of each row.
+        y : bool array of shape (r,)
+            Label of each row.
+        weight : array of shape (r,)
+            Summed sample weight of each row.
+        count : int array of shape (r,)
+            Pooled samples in each row.
+        """
+        n_codes = 2 * len(self._cell_pairs)
+        weights = np.zeros(n_codes)
+        counts = np.zeros(n_codes, dtype=np.int64)
+        codes = self._cell_code
+        labels = self._labels
+        for members in sets:
+            per_cell = np.bincount(2 * codes[members] + labels[members], minlength=n_codes)
+            weights += per_cell / members.size
+            counts += per_cell
+        rows = np.flatnonzero(counts)
+        pairs = np.asarray(self._cell_pairs, dtype=np.float64)[rows // 2]
+        row_labels = (rows % 2).astype(np.bool_)
+        order = np.lexsort((row_labels, pairs[:, 1], pairs[:, 0]))
+        return (
+            np.ascontiguousarray(pairs[order]),
+            row_labels[order],
+            weights[rows][order],
+            counts[rows][order],
+        )
+
     def _correction_tree(
         self,
         predictions: Sequence[Prediction],
+        sets: Sequence[IntArray],
         current: tuple[float, float],
     ) -> tuple[Correction, FloatArray]:
-        observations = np.array([p.attributes for p in predictions])
-        x, y, weight, owner = self.correction_training_set(observations)
-        total = float(weight.sum())
+        """The correction tree over the pooled correction sets ``sets`` (one per prediction).
+
+        With ``min_samples_leaf == 1`` the tree is fitted on the merged ``(v_r, lane, label)``
+        rows (see :meth:`_pooled_cells`): a weighted Gini tree without a leaf-size limit depends
+        on the data only through the weighted class counts at each distinct feature value, so it
+        is the tree of the pooled samples, grown from a few dozen rows instead of thousands.
+        A leaf-size limit counts samples, so then the pooled samples themselves are used.
+        """
+        fit_x, fit_y, fit_weight, fit_count = self._pooled_cells(sets)
+        n_pooled = int(fit_count.sum())
+        if self.min_samples_leaf != 1:
+            indices = np.concatenate(list(sets))
+            fit_x = np.ascontiguousarray(self.attributes_[indices][:, _ROBOT_COLUMNS])
+            fit_y = self.interfering_[indices]
+            fit_weight = np.concatenate([np.full(m.size, 1.0 / m.size) for m in sets])
+            fit_count = np.ones(indices.size, dtype=np.int64)
+        total = float(np.sum(fit_weight))
         robot_names = tuple(ROBOT_ATTRIBUTES)
         tree: DecisionTreeClassifier | None = None
-        n_interfering = int(np.count_nonzero(y))
-        if n_interfering in (0, y.size):
+        n_interfering = int(fit_count[fit_y].sum())
+        if n_interfering in (0, n_pooled):
             interfering = n_interfering > 0
             rule = Rule(
                 conditions=(),
                 interfering=interfering,
                 leaf_id=0,
-                n_samples=int(y.size),
-                note=f"all {y.size} correction samples are {class_label(interfering).lower()}",
+                n_samples=n_pooled,
+                note=f"all {n_pooled} correction samples are {class_label(interfering).lower()}",
             )
-            stats = LeafStats(total, total if interfering else 0.0, total, int(y.size))
+            stats = LeafStats(total, total if interfering else 0.0, total, n_pooled)
             leaves = [] if interfering else [(rule, stats, [0])]
         else:
-            if self.min_samples_leaf == 1:
-                fit_x, fit_y, fit_weight, fit_count = _aggregate(x, y, weight)
-            else:  # a leaf-size limit counts samples, so merged rows would change the tree
-                fit_x, fit_y, fit_weight = x, y, weight
-                fit_count = np.ones(y.size, dtype=np.int64)
             tree = _fit_tree(
                 fit_x,
                 fit_y,
@@ -862,9 +961,7 @@ class InterferenceMonitor:
             for node, path in leaves_of(arrays).items():
                 if arrays.interfering[node]:
                     continue
-                stats = LeafStats(
-                    float(leaf_weight[node]), float(leaf_int[node]), total, int(y.size)
-                )
+                stats = LeafStats(float(leaf_weight[node]), float(leaf_int[node]), total, n_pooled)
                 rule = replace(
                     leaf_rule(arrays, path, robot_names), n_samples=int(leaf_count[node])
                 )
@@ -879,20 +976,17 @@ class InterferenceMonitor:
         chosen_path: tuple[int, ...] = ()
         if chosen is not None:
             chosen_path = tuple(next(p for c, p in scored if c is chosen))
-        per_human = weights_per_owner(owner, weight, len(predictions))
         correction = Correction(
             criterion=self.criterion,
             human_ids=tuple(p.human_id if p.human_id is not None else -1 for p in predictions),
-            correction_set_sizes=tuple(
-                int(n) for n in np.bincount(owner, minlength=len(predictions))
-            ),
-            human_weights=tuple(float(w) for w in per_human),
+            correction_set_sizes=tuple(int(m.size) for m in sets),
+            human_weights=tuple(_unit_total(int(m.size)) for m in sets),
             candidates=tuple(ranked + without_target),
             chosen=chosen,
             decision_path=chosen_path,
             tree=tree,
         )
-        return correction, x
+        return correction, fit_x
 
     def _unexplored_commands(self, x: FloatArray) -> list[tuple[float, float]]:
         """Grid commands no pooled sample is nearest to, velocity-major order."""
@@ -1031,9 +1125,12 @@ class InterferenceMonitor:
         ]
         timings = {"neighbourhood": 0.0, "local_trees": 0.0, "correction": 0.0}
         predictions: list[Prediction] = []
+        correction_sets: list[IntArray] = []
         for human in in_range:
             row = compute_attributes(robot, human, self.grid_.lanes, frame)
-            predictions.append(self._predict_row(row, int(human.human_id), timings))
+            prediction, correction_set = self._predict_with_sets(row, int(human.human_id), timings)
+            predictions.append(prediction)
+            correction_sets.append(correction_set)
         # The local-tree stage is everything per human but the neighbourhood queries.
         local_stage_ms = (_time.perf_counter() - start) * 1e3
         timings["local_trees"] = local_stage_ms - timings["neighbourhood"]
@@ -1081,7 +1178,7 @@ class InterferenceMonitor:
                 "no grid command is predicted non-interfering for every human",
                 whatif=options,
             )
-        correction, pooled = self._correction_tree(predictions, current)
+        correction, pooled = self._correction_tree(predictions, correction_sets, current)
         if correction.chosen is not None and correction.chosen.target is not None:
             return finish(
                 "correct",

@@ -14,6 +14,14 @@ radius in the human space: ``S_h`` is contained in ``S_c`` (paper Sec. IV-C).
 Samples added at run time go to a small buffer searched by brute force; the KD tree is rebuilt
 only when the buffer outgrows ``max(1024, 1 %`` of the indexed samples), so one addition never
 costs a rebuild.
+
+The fast path asks the KD tree one question per human: the correction set (the ball in the
+human space). The local set is the part of it within ``delta`` in the full space: the full
+squared distance is the human one plus the ``v_r`` and ``lane`` terms, so one pass over the
+correction set (:func:`split_ball`) gives both. :class:`BallCache` keeps, for recent query
+points, the ball of a slightly larger radius ``delta * (1 + margin)``; a later query point within
+``delta * margin`` of a kept one has its whole ball inside that superset (triangle inequality),
+so :func:`split_ball` on the superset gives exactly the sets a fresh query would.
 """
 
 from __future__ import annotations
@@ -24,12 +32,21 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from interpnav.types import ATTRIBUTE_INDEX, HUMAN_ATTRIBUTES, N_ATTRIBUTES, FloatArray, IntArray
+from interpnav.types import (
+    ATTRIBUTE_INDEX,
+    HUMAN_ATTRIBUTES,
+    N_ATTRIBUTES,
+    FloatArray,
+    IntArray,
+    InterpnavError,
+)
 
 __all__ = [
     "AttributeScaler",
+    "BallCache",
     "BufferedIndex",
     "data_driven_delta",
+    "split_ball",
 ]
 
 _THETA = ATTRIBUTE_INDEX["theta"]
@@ -185,3 +202,115 @@ def data_driven_delta(
     probes = points[rng.choice(n, size=min(n_probes, n), replace=False)]
     radius = float(np.median(index.kth_distance(probes, target_size)))
     return max(radius, 1e-6)
+
+
+def split_ball(
+    points: FloatArray,
+    candidates: IntArray,
+    query: FloatArray,
+    n_human: int,
+    radius: float,
+    *,
+    compiled: bool = True,
+) -> tuple[IntArray, IntArray]:
+    """The candidates within ``radius`` of ``query`` in the first ``n_human`` coordinates, and
+    those of them within ``radius`` in all coordinates.
+
+    Squared distances are summed coordinate by coordinate in column order in both the numba and
+    the numpy form, so both give the same sets.
+
+    Parameters
+    ----------
+    points : array of shape (n, k)
+        Full normalized coordinates of every sample; the first ``n_human`` are the human ones.
+    candidates : int array of shape (m,)
+        Rows of ``points`` to test, ascending.
+    query : array of shape (k,)
+        The query point.
+    n_human : int
+        Number of leading (human-side) coordinates.
+    radius : float
+        Ball radius, dimensionless.
+    compiled : bool
+        Use the numba kernel when numba is installed.
+
+    Returns
+    -------
+    human_ball : int array
+        Candidates within ``radius`` in the human coordinates, ascending.
+    full_ball : int array
+        Those also within ``radius`` in all coordinates, ascending.
+    """
+    from interpnav.monitor.fast_cart import compiled_cart_available
+
+    radius_sq = radius * radius
+    if compiled and compiled_cart_available():
+        from interpnav.monitor import _kernels
+
+        human, full = _kernels.split_ball(points, candidates, query, n_human, radius_sq)
+        return np.asarray(human, dtype=np.int64), np.asarray(full, dtype=np.int64)
+    rows = points[candidates]
+    total = np.zeros(candidates.size)
+    for j in range(n_human):
+        total += (rows[:, j] - query[j]) ** 2
+    inside_human = total <= radius_sq
+    for j in range(n_human, points.shape[1]):
+        total += (rows[:, j] - query[j]) ** 2
+    return candidates[inside_human], candidates[inside_human & (total <= radius_sq)]
+
+
+class BallCache:
+    """Supersets of recent human-space balls, reused while a query point stays near one.
+
+    Parameters
+    ----------
+    margin : float
+        The kept balls have radius ``radius * (1 + margin)``; a query within ``radius * margin``
+        of a kept centre reuses it (dimensionless, > 0).
+    capacity : int
+        Balls kept (the oldest is dropped first).
+    """
+
+    def __init__(self, margin: float, capacity: int) -> None:
+        if not (margin > 0 and capacity >= 1):
+            raise InterpnavError(
+                f"BallCache: need margin > 0 and capacity >= 1, got {margin} and {capacity}"
+            )
+        self.margin = margin
+        self.capacity = capacity
+        self._centres: FloatArray | None = None
+        self._members: list[IntArray] = []
+        self._next = 0
+        self.hits = 0
+        self.misses = 0
+
+    def clear(self) -> None:
+        """Forget every kept ball (the indexed samples changed)."""
+        self._centres = None
+        self._members = []
+        self._next = 0
+
+    def superset(self, index: BufferedIndex, point: FloatArray, radius: float) -> IntArray:
+        """Ascending indices of a superset of the ball of ``radius`` around ``point``."""
+        reach = radius * self.margin
+        if self._centres is not None:
+            diff = self._centres[: len(self._members)] - point
+            distance_sq = np.einsum("ij,ij->i", diff, diff)
+            best = int(np.argmin(distance_sq))
+            # A small safety factor keeps rounding in these distances from ever admitting a
+            # centre that is a hair too far.
+            if distance_sq[best] <= (reach * (1.0 - 1e-9)) ** 2:
+                self.hits += 1
+                return self._members[best]
+        self.misses += 1
+        members = index.ball(point, radius * (1.0 + self.margin))
+        if self._centres is None:
+            self._centres = np.empty((self.capacity, point.size))
+        slot = self._next % self.capacity
+        self._centres[slot] = point
+        if slot < len(self._members):
+            self._members[slot] = members
+        else:
+            self._members.append(members)
+        self._next += 1
+        return members

@@ -1,0 +1,293 @@
+"""numba kernels of the monitor's fast path (imported lazily: this module imports numba).
+
+``grow`` follows scikit-learn 1.9's ``DepthFirstTreeBuilder`` + ``BestSplitter`` + ``Gini`` line by
+line for unit sample weights; see :mod:`interpnav.monitor.fast_cart` for what is reproduced.
+``split_ball`` filters candidate samples into the correction set and the local set in one pass
+(see :func:`interpnav.monitor.neighbourhood.split_ball`, whose numpy form it equals).
+"""
+
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+_FEATURE_THRESHOLD = np.float32(1e-7)
+_EPSILON = np.finfo(np.float64).eps
+_MASK = 0xFFFFFFFF
+_RAND_R_MAX = 2147483647
+
+
+@njit(cache=True, nogil=True)
+def _gini(c0: float, c1: float, w: float) -> float:
+    sq = 0.0
+    sq += c0 * c0
+    sq += c1 * c1
+    return 1.0 - sq / (w * w)
+
+
+@njit(cache=True, nogil=True)
+def grow(
+    x: np.ndarray, y: np.ndarray, max_depth: int, min_samples_leaf: int, rand_state: int
+) -> tuple[Any, ...]:
+    n, n_features = x.shape
+    capacity = 2 * n + 1
+    left = np.full(capacity, -1, dtype=np.int64)
+    right = np.full(capacity, -1, dtype=np.int64)
+    feature = np.full(capacity, -2, dtype=np.int64)
+    threshold = np.full(capacity, -2.0, dtype=np.float64)
+    impurity = np.zeros(capacity, dtype=np.float64)
+    n_node = np.zeros(capacity, dtype=np.int64)
+    counts = np.zeros((capacity, 2), dtype=np.float64)
+    go_left = np.zeros(capacity, dtype=np.uint8)
+
+    # Every feature's sample order is sorted once; a split partitions each of them stably, so
+    # every node's samples sit at [start, end) of every row, sorted by that row's feature.
+    order = np.empty((n_features, n), dtype=np.int64)
+    for f in range(n_features):
+        order[f] = np.argsort(x[:, f])
+    scratch = np.empty(n, dtype=np.int64)
+    values = np.empty(n, dtype=np.float32)
+    goes_left = np.zeros(n, dtype=np.bool_)
+    features = np.arange(n_features)
+    constant_features = np.empty(n_features, dtype=np.int64)
+
+    st_start = np.empty(capacity, dtype=np.int64)
+    st_end = np.empty(capacity, dtype=np.int64)
+    st_depth = np.empty(capacity, dtype=np.int64)
+    st_parent = np.empty(capacity, dtype=np.int64)
+    st_is_left = np.empty(capacity, dtype=np.bool_)
+    st_impurity = np.empty(capacity, dtype=np.float64)
+    st_n_const = np.empty(capacity, dtype=np.int64)
+    top = 0
+    st_start[0] = 0
+    st_end[0] = n
+    st_depth[0] = 0
+    st_parent[0] = -1
+    st_is_left[0] = False
+    st_impurity[0] = np.inf
+    st_n_const[0] = 0
+    top = 1
+
+    state = rand_state
+    node_count = 0
+    max_depth_seen = 0
+    first = True
+    while top > 0:
+        top -= 1
+        start = st_start[top]
+        end = st_end[top]
+        depth = st_depth[top]
+        parent = st_parent[top]
+        is_left = st_is_left[top]
+        node_impurity = st_impurity[top]
+        n_known_constants = st_n_const[top]
+        n_samples = end - start
+
+        c0 = 0.0
+        c1 = 0.0
+        for p in range(start, end):
+            if y[order[0, p]]:
+                c1 += 1.0
+            else:
+                c0 += 1.0
+        w = c0 + c1
+        is_leaf = depth >= max_depth or n_samples < 2 or n_samples < 2 * min_samples_leaf
+        if first:
+            node_impurity = _gini(c0, c1, w)
+            first = False
+        is_leaf = is_leaf or node_impurity <= _EPSILON
+
+        best_pos = end
+        best_feature = 0
+        best_threshold = 0.0
+        best_go_left = False
+        impurity_left = np.inf
+        impurity_right = np.inf
+        n_total_constants = n_known_constants
+        if not is_leaf:
+            best_proxy = -np.inf
+            f_i = n_features
+            n_visited = 0
+            n_found_constants = 0
+            n_drawn_constants = 0
+            while f_i > n_total_constants and (
+                n_visited < n_features or n_visited <= n_found_constants + n_drawn_constants
+            ):
+                n_visited += 1
+                if state == 0:
+                    state = 1
+                state ^= (state << 13) & _MASK
+                state ^= state >> 17
+                state ^= (state << 5) & _MASK
+                draw = state % (_RAND_R_MAX + 1)
+                f_j = n_drawn_constants + draw % (f_i - n_found_constants - n_drawn_constants)
+                if f_j < n_known_constants:
+                    tmp = features[n_drawn_constants]
+                    features[n_drawn_constants] = features[f_j]
+                    features[f_j] = tmp
+                    n_drawn_constants += 1
+                    continue
+                f_j += n_found_constants
+                current = features[f_j]
+                for p in range(start, end):
+                    values[p] = x[order[current, p], current]
+                if values[end - 1] <= values[start] + _FEATURE_THRESHOLD:
+                    tmp = features[f_j]
+                    features[f_j] = features[n_total_constants]
+                    features[n_total_constants] = tmp
+                    n_found_constants += 1
+                    n_total_constants += 1
+                    continue
+                f_i -= 1
+                tmp = features[f_i]
+                features[f_i] = features[f_j]
+                features[f_j] = tmp
+
+                l0 = 0.0
+                l1 = 0.0
+                p = start
+                moved = start
+                while p < end:
+                    p += 1
+                    while p < end and values[p] <= values[p - 1] + _FEATURE_THRESHOLD:
+                        p += 1
+                    p_prev = p - 1
+                    if p == end:
+                        continue
+                    n_left = p - start
+                    n_right = end - p
+                    if n_left < min_samples_leaf or n_right < min_samples_leaf:
+                        continue
+                    while moved < p:
+                        if y[order[current, moved]]:
+                            l1 += 1.0
+                        else:
+                            l0 += 1.0
+                        moved += 1
+                    wl = l0 + l1
+                    r0 = c0 - l0
+                    r1 = c1 - l1
+                    wr = w - wl
+                    proxy = -wr * _gini(r0, r1, wr) - wl * _gini(l0, l1, wl)
+                    if proxy > best_proxy:
+                        best_proxy = proxy
+                        best_threshold = (
+                            np.float64(values[p_prev]) / 2.0 + np.float64(values[p]) / 2.0
+                        )
+                        best_go_left = n_left > n_right
+                        best_pos = p
+                        best_feature = current
+
+            if best_pos < end:
+                # Left: value <= threshold, in float64 like scikit-learn's partitioner.
+                l0 = 0.0
+                l1 = 0.0
+                for p in range(start, end):
+                    s = order[0, p]
+                    left_side = np.float64(x[s, best_feature]) <= best_threshold
+                    goes_left[s] = left_side
+                    if left_side:
+                        if y[s]:
+                            l1 += 1.0
+                        else:
+                            l0 += 1.0
+                for f in range(n_features):
+                    k_left = start
+                    k_right = 0
+                    for p in range(start, end):
+                        s = order[f, p]
+                        if goes_left[s]:
+                            order[f, k_left] = s
+                            k_left += 1
+                        else:
+                            scratch[k_right] = s
+                            k_right += 1
+                    for k in range(k_right):
+                        order[f, k_left + k] = scratch[k]
+                wl = l0 + l1
+                wr = w - wl
+                impurity_left = _gini(l0, l1, wl)
+                impurity_right = _gini(c0 - l0, c1 - l1, wr)
+                improvement = (w / n) * (
+                    node_impurity - wr / w * impurity_right - wl / w * impurity_left
+                )
+            else:
+                improvement = -np.inf
+            for k in range(n_known_constants):
+                features[k] = constant_features[k]
+            for k in range(n_known_constants, n_total_constants):
+                constant_features[k] = features[k]
+            is_leaf = best_pos >= end or improvement + _EPSILON < 0.0
+
+        node = node_count
+        node_count += 1
+        impurity[node] = node_impurity
+        n_node[node] = n_samples
+        counts[node, 0] = c0
+        counts[node, 1] = c1
+        if parent >= 0:
+            if is_left:
+                left[parent] = node
+            else:
+                right[parent] = node
+        if not is_leaf:
+            feature[node] = best_feature
+            threshold[node] = best_threshold
+            go_left[node] = best_go_left
+            st_start[top] = best_pos
+            st_end[top] = end
+            st_depth[top] = depth + 1
+            st_parent[top] = node
+            st_is_left[top] = False
+            st_impurity[top] = impurity_right
+            st_n_const[top] = n_total_constants
+            top += 1
+            st_start[top] = start
+            st_end[top] = best_pos
+            st_depth[top] = depth + 1
+            st_parent[top] = node
+            st_is_left[top] = True
+            st_impurity[top] = impurity_left
+            st_n_const[top] = n_total_constants
+            top += 1
+        if depth > max_depth_seen:
+            max_depth_seen = depth
+    return (
+        node_count,
+        max_depth_seen,
+        left[:node_count].copy(),
+        right[:node_count].copy(),
+        feature[:node_count].copy(),
+        threshold[:node_count].copy(),
+        impurity[:node_count].copy(),
+        n_node[:node_count].copy(),
+        counts[:node_count].copy(),
+        go_left[:node_count].copy(),
+    )
+
+
+@njit(cache=True, nogil=True)
+def split_ball(
+    points: np.ndarray, candidates: np.ndarray, query: np.ndarray, n_human: int, radius_sq: float
+) -> tuple[np.ndarray, np.ndarray]:
+    n_out_c = 0
+    n_out_h = 0
+    out_c = np.empty(candidates.size, dtype=np.int64)
+    out_h = np.empty(candidates.size, dtype=np.int64)
+    n_dim = points.shape[1]
+    for k in range(candidates.size):
+        i = candidates[k]
+        total = 0.0
+        for j in range(n_human):
+            diff = points[i, j] - query[j]
+            total += diff * diff
+        if total <= radius_sq:
+            out_c[n_out_c] = i
+            n_out_c += 1
+            for j in range(n_human, n_dim):
+                diff = points[i, j] - query[j]
+                total += diff * diff
+            if total <= radius_sq:
+                out_h[n_out_h] = i
+                n_out_h += 1
+    return out_c[:n_out_c].copy(), out_h[:n_out_h].copy()

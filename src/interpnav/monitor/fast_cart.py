@@ -1,0 +1,196 @@
+"""A compiled Gini CART that grows exactly scikit-learn's tree on unweighted data.
+
+scikit-learn (1.9) spends most of a small fit on input validation and Python overhead: a local
+set of ~300 samples costs it ~1-4 ms, the tree itself well under 0.1 ms. This module grows the
+same tree with numba and hands back a real :class:`~sklearn.tree.DecisionTreeClassifier`
+holding it, so every caller (``predict``, ``apply``, figures, ``feature_importances_``) sees
+scikit-learn's object.
+
+What "the same" rests on (scikit-learn's ``BestSplitter`` + ``DepthFirstTreeBuilder``, read from
+its Cython source):
+
+- features are visited in the order of a Fisher-Yates draw from scikit-learn's xorshift
+  generator ``our_rand_r``, seeded with ``RandomState(random_state).randint(0, 2**31 - 1)``; the
+  ``features`` permutation and the constant-feature bookkeeping carry over from node to node in
+  depth-first, left-first order. Both are reproduced step by step, so ties between equally good
+  splits on different features go to the same feature;
+- a split position lies between consecutive sorted float32 values more than ``1e-7`` apart
+  (float32 arithmetic), the threshold is ``v_prev / 2 + v / 2`` in float64, the first strictly
+  better proxy ``-w_r g_r - w_l g_l`` wins;
+- a node is a leaf at ``max_depth``, below ``max(2, 2 * min_samples_leaf)`` samples, when its
+  Gini impurity is at most machine epsilon, or when no feature is non-constant.
+
+With unit weights every class count is an exact integer in float64, so the order in which
+samples with equal values are sorted cannot change any sum: the tree depends only on which
+samples each node holds. That is why the claim is restricted to **unweighted** fits;
+weighted fits (the correction tree) stay with scikit-learn. A test compares whole trees (structure,
+features, thresholds, impurities, counts, values) with scikit-learn's on many random data sets,
+ties and constant features included.
+
+numba is imported lazily, on the first compiled fit, and its machine code is cached on disk
+(``cache=True``), so importing interpnav never pays for JIT compilation. Without numba,
+:func:`fit_gini_tree` falls back to scikit-learn itself.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import sklearn
+from sklearn.tree import DecisionTreeClassifier
+from sklearn.tree._tree import Tree
+
+from interpnav.types import BoolArray, FloatArray
+
+__all__ = ["compiled_cart_available", "fit_gini_tree", "sklearn_rand_r_seed"]
+
+#: scikit-learn's ``RAND_R_MAX`` (``sklearn/tree/_utils.pxd``).
+_RAND_R_MAX = 2147483647
+#: scikit-learn's depth for ``max_depth=None``.
+_UNLIMITED_DEPTH = 2**31 - 1
+
+
+def sklearn_rand_r_seed(random_state: int) -> int:
+    """The splitter seed scikit-learn draws for ``random_state`` (one ``randint`` per fit)."""
+    return int(np.random.RandomState(random_state).randint(0, _RAND_R_MAX))
+
+
+@functools.cache
+def compiled_cart_available() -> bool:
+    """Whether numba can be imported (the compiled path is used only then)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+@functools.cache
+def _kernel() -> Callable[..., Any]:
+    """The numba kernel, compiled (or loaded from numba's disk cache) on first use."""
+    # Imported here, not at module level, so that importing interpnav never imports numba.
+    from interpnav.monitor import _kernels
+
+    return _kernels.grow
+
+
+def _node_array(
+    left: np.ndarray,
+    right: np.ndarray,
+    feature: np.ndarray,
+    threshold: np.ndarray,
+    impurity: np.ndarray,
+    n_node: np.ndarray,
+    counts: np.ndarray,
+    go_left: np.ndarray,
+) -> np.ndarray:
+    nodes = np.zeros(left.size, dtype=_NODE_DTYPE)
+    nodes["left_child"] = left
+    nodes["right_child"] = right
+    nodes["feature"] = feature
+    nodes["threshold"] = threshold
+    nodes["impurity"] = impurity
+    nodes["n_node_samples"] = n_node
+    nodes["weighted_n_node_samples"] = counts[:, 0] + counts[:, 1]
+    nodes["missing_go_to_left"] = go_left
+    return nodes
+
+
+def _node_dtype() -> np.dtype[Any]:
+    probe = DecisionTreeClassifier(max_depth=1).fit(np.array([[0.0], [1.0]]), [0, 1])
+    dtype: np.dtype[Any] = probe.tree_.__getstate__()["nodes"].dtype
+    return dtype
+
+
+_NODE_DTYPE = _node_dtype()
+_BOOL_CLASSES = np.array([False, True])
+
+
+def fit_gini_tree(
+    x: FloatArray,
+    y: BoolArray,
+    *,
+    max_depth: int | None,
+    min_samples_leaf: int,
+    random_state: int,
+    compiled: bool = True,
+) -> DecisionTreeClassifier:
+    """A fitted Gini ``DecisionTreeClassifier``, grown by the compiled kernel when possible.
+
+    Parameters
+    ----------
+    x : array of shape (n, n_features)
+        Finite features (validated by the caller).
+    y : bool array of shape (n,)
+        Labels; both classes must be present.
+    max_depth : int or None
+        Depth limit (None: unlimited).
+    min_samples_leaf : int
+        Minimum samples per leaf, >= 1.
+    random_state : int
+        scikit-learn's ``random_state`` (fixes the order features are visited in).
+    compiled : bool
+        Use the numba kernel when numba is installed; False always fits with scikit-learn.
+
+    Returns
+    -------
+    DecisionTreeClassifier
+        Equal, node for node, to
+        ``DecisionTreeClassifier(criterion="gini", max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf, random_state=random_state).fit(x, y)``.
+    """
+    estimator = DecisionTreeClassifier(
+        criterion="gini",
+        max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf,
+        random_state=random_state,
+    )
+    if not (compiled and compiled_cart_available()):
+        # The input is validated on entry to the monitor; scikit-learn's own checks cost about
+        # a tenth of a small fit.
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            estimator.fit(x, y)
+        return estimator
+    x32 = np.ascontiguousarray(x, dtype=np.float32)
+    labels = np.ascontiguousarray(y, dtype=np.bool_)
+    depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
+    (
+        node_count,
+        depth_seen,
+        left,
+        right,
+        feature,
+        threshold,
+        impurity,
+        n_node,
+        counts,
+        go_left,
+    ) = _kernel()(
+        x32, labels, depth_limit, int(min_samples_leaf), sklearn_rand_r_seed_cached(random_state)
+    )
+    n_features = x32.shape[1]
+    tree = Tree(n_features, np.array([2], dtype=np.intp), 1)
+    values = (counts / (counts[:, 0] + counts[:, 1])[:, None]).reshape(node_count, 1, 2)
+    tree.__setstate__(
+        {
+            "max_depth": int(depth_seen),
+            "node_count": int(node_count),
+            "nodes": _node_array(
+                left, right, feature, threshold, impurity, n_node, counts, go_left
+            ),
+            "values": np.ascontiguousarray(values),
+        }
+    )
+    estimator.n_features_in_ = n_features
+    estimator.n_outputs_ = 1
+    estimator.classes_ = _BOOL_CLASSES.copy()
+    estimator.n_classes_ = np.int64(2)
+    estimator.max_features_ = n_features
+    estimator.tree_ = tree
+    return estimator
+
+
+@functools.lru_cache(maxsize=64)
+def sklearn_rand_r_seed_cached(random_state: int) -> int:
+    """:func:`sklearn_rand_r_seed`, memoized (a ``RandomState`` costs ~50 us to make)."""
+    return sklearn_rand_r_seed(random_state)

@@ -1,0 +1,81 @@
+"""The plain reference pipeline: the monitor's method with no fast path, as the yardstick.
+
+:class:`ReferenceMonitor` is an :class:`~interpnav.monitor.InterferenceMonitor` whose three fast
+parts are replaced by the obvious code:
+
+- neighbourhoods: two KD-tree ball queries per observation (scipy ``cKDTree``: the local set in
+  the full space, the correction set in the human space), no reuse between decisions;
+- local trees: ``sklearn.tree.DecisionTreeClassifier(criterion="gini")`` fitted on each local set;
+- the correction tree: the pooled correction sets gathered sample by sample, merged into
+  ``(v_r, lane, label)`` rows with ``numpy.unique`` human by human (a row's weight is
+  ``sum_i count_i / |S_c,i|``, the humans in order), and fitted with scikit-learn.
+
+The method is the same: decisions of the two must be identical (prediction, explanation,
+counterfactuals, correction), which a test checks on recorded observations; the benchmark
+``benchmarks/decision_latency.py`` times both in the same run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import sklearn
+from sklearn.tree import DecisionTreeClassifier
+
+from interpnav.monitor.monitor import InterferenceMonitor
+from interpnav.types import ATTRIBUTE_INDEX, ROBOT_ATTRIBUTES, BoolArray, FloatArray, IntArray
+
+__all__ = ["ReferenceMonitor"]
+
+_ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
+
+
+class ReferenceMonitor(InterferenceMonitor):
+    """The monitor computed the plain way (same parameters, same decisions, slower)."""
+
+    def _neighbourhoods(self, row: FloatArray) -> tuple[IntArray, bool, IntArray, bool]:
+        full_point = self.scaler_.embed(row[None, :])[0]
+        human_point = self.scaler_.embed(row[None, :], human_only=True)[0]
+        local = self.index_.ball(full_point, self.delta_)
+        local_expanded = local.size < self.min_local_size
+        if local_expanded:
+            local = self.index_.nearest(full_point, self.min_local_size)
+        correction = self.human_index_.ball(human_point, self.delta_)
+        correction_expanded = correction.size < self.min_local_size
+        if correction_expanded:
+            correction = self.human_index_.nearest(human_point, self.min_local_size)
+        return local, local_expanded, correction, correction_expanded
+
+    def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
+        tree = DecisionTreeClassifier(
+            criterion="gini",
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            random_state=self.tree_seed_,
+        )
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            tree.fit(x, y)
+        return tree
+
+    def _pooled_cells(
+        self, sets: Sequence[IntArray]
+    ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
+        weight: dict[tuple[float, float, bool], float] = {}
+        count: dict[tuple[float, float, bool], int] = {}
+        for members in sets:
+            x = self.attributes_[members][:, _ROBOT_COLUMNS]
+            y = self.interfering_[members]
+            rows = np.column_stack([x, y.astype(np.float64)])
+            unique, counts = np.unique(rows, axis=0, return_counts=True)
+            for (v, lane, label), n in zip(unique.tolist(), counts.tolist(), strict=True):
+                key = (float(v), float(lane), bool(label))
+                weight[key] = weight.get(key, 0.0) + n / members.size
+                count[key] = count.get(key, 0) + int(n)
+        keys = sorted(weight)
+        return (
+            np.array([[v, lane] for v, lane, _ in keys], dtype=np.float64).reshape(-1, 2),
+            np.array([label for _, _, label in keys], dtype=np.bool_),
+            np.array([weight[k] for k in keys], dtype=np.float64),
+            np.array([count[k] for k in keys], dtype=np.int64),
+        )
