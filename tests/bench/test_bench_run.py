@@ -31,7 +31,7 @@ from interpnav.experiments.stats import TIMING_COLUMNS, TrialOutcome
 from interpnav.planners.base import PlannerOutput
 from interpnav.planners.straight import StraightPlanner
 from interpnav.scenarios import Scenario, load_scenario
-from interpnav.types import InterpnavError, Observation
+from interpnav.types import InterpnavError, Observation, RobotState, TrackedHuman
 
 FAST_PLANNERS = ("straight", "social-force", "orca")
 
@@ -98,6 +98,27 @@ def test_the_variants_differ_in_the_monitor_settings_they_were_made_with(
     settings = [(p.monitor_config.criterion, p.monitor_config.correction) for p in (dt, laplace)]  # type: ignore[attr-defined]
     assert settings == [("node-risk", "tree"), ("laplace", "tree")]
     assert whatif.monitor_config.correction == "whatif"  # type: ignore[attr-defined]
+
+
+def test_the_reactive_baselines_keep_delta_th_plus_the_margin(tiny_scenario: str) -> None:
+    scenario = load_scenario(tiny_scenario)
+    data = TrainingData("", tiny_scenario)
+    clearance = scenario.delta_th_m + bench.REACTIVE_MARGIN_M
+    orca = make_planner("orca", scenario, data).parameters  # type: ignore[attr-defined]
+    assert orca.robot_radius_m + orca.safety_margin_m + orca.human_radius_m == pytest.approx(
+        clearance
+    )
+    social = make_planner("social-force", scenario, data)
+    ahead = social.desired_velocity(  # type: ignore[attr-defined]
+        Observation(
+            time=0.0,
+            robot=RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([0.6, 0.0])),
+            humans=(TrackedHuman(1, position=np.array([clearance, 0.0]), velocity=np.zeros(2)),),
+            start=np.zeros(2),
+            goal=np.array([6.0, 0.0]),
+        )
+    )
+    np.testing.assert_allclose(ahead, [0.0, 0.0], atol=1e-12)
 
 
 def test_the_global_tree_is_fitted_once_per_process(tiny_scenario: str, tiny_dataset: str) -> None:

@@ -138,6 +138,18 @@ def test_social_force_keeps_farther_from_a_head_on_person_than_driving_straight(
     assert reactive.min_robot_human_distance_m > straight_min_distance_m(HEAD_ON) + 0.1
 
 
+def test_stopping_at_halts_the_robot_at_that_distance_from_a_person_ahead() -> None:
+    params = SocialForceParameters.stopping_at(1.7, repulsion_range_m=0.8)
+    planner = SocialForcePlanner(params)
+    at_stop = planner.desired_velocity(observation((person(1, (1.7, 0.0)),)))
+    np.testing.assert_allclose(at_stop, [0.0, 0.0], atol=1e-12)
+    nearer = planner.desired_velocity(observation((person(1, (1.5, 0.0)),)))
+    farther = planner.desired_velocity(observation((person(1, (2.0, 0.0)),)))
+    assert nearer[0] < 0.0 < farther[0] < 0.6
+    with pytest.raises(InterpnavError, match="stop distance"):
+        SocialForceParameters.stopping_at(0.0)
+
+
 def test_social_force_parameters_are_checked() -> None:
     with pytest.raises(InterpnavError, match="tau_s"):
         SocialForceParameters(tau_s=0.0)

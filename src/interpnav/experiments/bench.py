@@ -93,6 +93,9 @@ DEFAULT_PLANNERS: tuple[str, ...] = (
 )
 #: Planners that learn from the dataset (the others never read it).
 _DATASET_PLANNERS = frozenset({"dt", "dt-laplace", "dt-whatif", "global-tree"})
+#: The reactive baselines keep people this far beyond ``delta_th``, m (the oracle's margin):
+#: ORCA's discs touch at ``delta_th + margin``, the social force halts a person ahead there.
+REACTIVE_MARGIN_M = 0.2
 #: Seconds to wait for a Dask scheduler before giving up.
 SCHEDULER_TIMEOUT_S = 5.0
 
@@ -195,7 +198,8 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 
     what-if correction) are the monitored planner as ``interpnav run`` builds it: it fits
     its monitor at every reset from the trial's generator, so benchmark trial ``i`` replays
     as ``interpnav run SCENARIO --seed S+i``. ``global-tree`` shares one tree fitted once per
-    process. The baselines take the scenario's robot model and nominal speed. ``oracle`` is
+    process. The baselines take the scenario's robot model, radii and nominal speed, and aim
+    to keep people :data:`REACTIVE_MARGIN_M` beyond ``delta_th``. ``oracle`` is
     no robot's planner: it reads the intended paths of the seed's crowd
     (:mod:`interpnav.experiments.oracle`), so the table shows what is achievable.
 
@@ -224,9 +228,15 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 
     model = config.robot.model
     if name == "straight":
         return StraightPlanner(config.planner, robot_model=model)
+    # The reactive baselines are told the interference threshold, as the dt planner's data
+    # are: they aim to keep people beyond it.
+    clearance_m = scenario.delta_th_m + REACTIVE_MARGIN_M
     if name == "social-force":
-        parameters = SocialForceParameters(
+        parameters = SocialForceParameters.stopping_at(
+            clearance_m,
             nominal_speed_mps=config.planner.nominal_speed_mps,
+            robot_radius_m=config.robot.radius_m,
+            human_radius_m=config.humans.radius_m,
             influence_range_m=config.world.sensing_range_m,
         )
         return SocialForcePlanner(parameters, config.robot)
@@ -235,6 +245,9 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 
             nominal_speed_mps=config.planner.nominal_speed_mps,
             time_step_s=config.world.dt_s,
             neighbor_distance_m=config.world.sensing_range_m,
+            robot_radius_m=config.robot.radius_m,
+            human_radius_m=config.humans.radius_m,
+            safety_margin_m=max(0.0, clearance_m - config.robot.radius_m - config.humans.radius_m),
         )
         return OrcaPlanner(orca, config.robot)
     if name == "oracle":

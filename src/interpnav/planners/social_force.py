@@ -91,6 +91,31 @@ class SocialForceParameters:
                 f"social-force anisotropy must be in [0, 1], got {self.anisotropy}"
             )
 
+    @classmethod
+    def stopping_at(cls, stop_distance_m: float, **changes: float) -> SocialForceParameters:
+        """Parameters whose repulsion halts the robot at ``stop_distance_m`` from a person ahead.
+
+        The strength is solved from ``tau A exp((r_r + r_h - d_stop) / B) = v_nominal`` (a
+        standing person straight ahead, ``w = 1``), the other parameters as given.
+
+        Parameters
+        ----------
+        stop_distance_m : float
+            Centre-to-centre distance at which the push cancels the goal speed, m.
+        **changes : float
+            Any other field of :class:`SocialForceParameters`.
+        """
+        base = cls(**changes)
+        if not (math.isfinite(stop_distance_m) and stop_distance_m > 0):
+            raise InterpnavError(f"social-force stop distance must be > 0, got {stop_distance_m}")
+        contact_m = base.robot_radius_m + base.human_radius_m
+        strength = (
+            base.nominal_speed_mps
+            / base.tau_s
+            * math.exp((stop_distance_m - contact_m) / base.repulsion_range_m)
+        )
+        return cls(**{**changes, "repulsion_strength_mps2": strength})
+
 
 class SocialForcePlanner:
     """The robot as a social-force agent repelled by the people it tracks.
