@@ -1,0 +1,105 @@
+"""The compiled CART grows scikit-learn's tree, node for node, on unweighted data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.tree import DecisionTreeClassifier
+
+from interpnav.monitor.fast_cart import compiled_cart_available, fit_gini_tree
+
+pytestmark = pytest.mark.skipif(not compiled_cart_available(), reason="numba is not installed")
+
+TREE_ARRAYS = (
+    "children_left",
+    "children_right",
+    "feature",
+    "threshold",
+    "impurity",
+    "n_node_samples",
+    "weighted_n_node_samples",
+    "value",
+)
+
+
+def _assert_same_tree(expected: DecisionTreeClassifier, actual: DecisionTreeClassifier) -> None:
+    assert actual.tree_.node_count == expected.tree_.node_count
+    assert actual.tree_.max_depth == expected.tree_.max_depth
+    for name in TREE_ARRAYS:
+        np.testing.assert_array_equal(
+            getattr(actual.tree_, name), getattr(expected.tree_, name), err_msg=name
+        )
+    np.testing.assert_array_equal(actual.classes_, expected.classes_)
+
+
+def _features(kind: int, n: int, f: int, rng: np.random.Generator) -> np.ndarray:
+    """Continuous, few-valued (many ties), one constant column, or values 1e-8 apart."""
+    if kind == 0:
+        return rng.normal(size=(n, f))
+    if kind == 1:
+        return rng.integers(0, 3, size=(n, f)).astype(np.float64)
+    if kind == 2:
+        x = rng.normal(size=(n, f))
+        x[:, int(rng.integers(f))] = 1.0
+        x[:, : f // 2] = np.round(x[:, : f // 2], 1)
+        return x
+    # Differences below float32 resolution / scikit-learn's 1e-7 feature threshold.
+    return rng.integers(0, 2, size=(n, f)) * 0.5 + rng.normal(size=(n, f)) * 1e-8
+
+
+@pytest.mark.parametrize("kind", [0, 1, 2, 3])
+def test_compiled_tree_equals_sklearn_tree(kind: int) -> None:
+    rng = np.random.default_rng(kind)
+    checked = 0
+    for _ in range(70):
+        n = int(rng.integers(2, 400))
+        f = int(rng.integers(1, 9))
+        x = _features(kind, n, f, rng)
+        if rng.random() < 0.7:
+            y = x[:, 0] + rng.normal(0.0, 1.0, n) > 0.0
+        else:
+            y = rng.random(n) < 0.5
+        if y.all() or not y.any():
+            continue
+        max_depth = [None, 1, 3, 6][int(rng.integers(4))]
+        min_samples_leaf = int(rng.choice([1, 1, 2, 5]))
+        seed = int(rng.integers(0, 2**31 - 1))
+        expected = DecisionTreeClassifier(
+            criterion="gini",
+            max_depth=max_depth,
+            min_samples_leaf=min_samples_leaf,
+            random_state=seed,
+        ).fit(x, y)
+        actual = fit_gini_tree(
+            x, y, max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
+        )
+        _assert_same_tree(expected, actual)
+        np.testing.assert_array_equal(actual.predict(x), expected.predict(x))
+        np.testing.assert_array_equal(actual.apply(x), expected.apply(x))
+        checked += 1
+    assert checked > 45
+
+
+def test_exact_ties_between_features_go_where_sklearn_sends_them() -> None:
+    # Two identical columns: every split on one is tied with the same split on the other, so
+    # only scikit-learn's random feature order decides; each seed must pick the same column.
+    rng = np.random.default_rng(5)
+    column = rng.normal(size=200)
+    x = np.column_stack([column, column, rng.normal(size=200)])
+    y = column + rng.normal(0.0, 0.5, 200) > 0.0
+    roots = set()
+    for seed in range(40):
+        expected = DecisionTreeClassifier(max_depth=4, random_state=seed).fit(x, y)
+        actual = fit_gini_tree(x, y, max_depth=4, min_samples_leaf=1, random_state=seed)
+        _assert_same_tree(expected, actual)
+        roots.add(int(actual.tree_.feature[0]))
+    assert roots == {0, 1}  # the tie really is broken both ways across seeds
+
+
+def test_fallback_without_compilation_is_sklearn() -> None:
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(120, 4))
+    y = x[:, 1] > 0.2
+    expected = DecisionTreeClassifier(max_depth=3, random_state=7).fit(x, y)
+    actual = fit_gini_tree(x, y, max_depth=3, min_samples_leaf=1, random_state=7, compiled=False)
+    _assert_same_tree(expected, actual)
