@@ -81,11 +81,15 @@ def library_path(delta_th_m: float) -> Path:
     """Where the built-in library for ``delta_th_m`` is cached.
 
     The default threshold's library is :func:`interpnav.io.default_dataset_path`; another
-    threshold's is ``<cache>/datasets/default-dth<delta_th>-v<schema>``.
+    threshold's is ``<cache>/datasets/default-dth<delta_th>-v<schema>``
+    (``default-dth1.0-v1`` for 1 m).
     """
     if math.isclose(delta_th_m, _DEFAULT_DELTA_TH_M, abs_tol=1e-9):
         return default_dataset_path()
-    return default_cache_dir() / "datasets" / f"default-dth{delta_th_m:g}-v{SCHEMA_VERSION}"
+    text = f"{delta_th_m:g}"
+    if "." not in text and "e" not in text:
+        text += ".0"
+    return default_cache_dir() / "datasets" / f"default-dth{text}-v{SCHEMA_VERSION}"
 
 
 def scenario_dataset(

@@ -66,6 +66,10 @@ _GOAL_CREEP_MPS = 0.1
 #: this many metres per metre of lateral offset (a lane change needs room).
 _FINAL_APPROACH_M = 1.0
 _FINAL_APPROACH_PER_OFFSET = 1.5
+#: The nominal command must be predicted clear this long before the robot returns to it, s:
+#: predictions made from nearly the same state can differ (the local sets differ), and
+#: returning on one clear prediction flaps between the correction and nominal every step.
+_RETURN_AFTER_CLEAR_S = 1.0
 #: The fail-safe's reactive avoidance pushes away from people closer than this many delta_th.
 _AVOID_RANGE_FACTOR = 2.0
 
@@ -179,6 +183,7 @@ class MonitoredPlanner:
         self._mode: Mode = "nominal"
         self._steps = 0
         self._last_time = 0.0
+        self._clear_since: float | None = None
 
     # ------------------------------------------------------------------ episode
 
@@ -208,6 +213,7 @@ class MonitoredPlanner:
         self._mode = "nominal"
         self._steps = 0
         self._last_time = observation.time
+        self._clear_since = None
 
     def finish(self, observation: Observation) -> SampleBatch:
         """End the episode: label what is still pending (Case 2); returns the samples added."""
@@ -276,9 +282,19 @@ class MonitoredPlanner:
             self._target = (self.monitor.failsafe_speed_mps, self._target[1])
         elif self._target != self._nominal or self._mode == "failsafe":
             clear, return_check = self._nominal_clear(robot, observation.humans)
-            if clear:
+            if not clear:
+                self._clear_since = None
+            elif self._clear_since is None:
+                self._clear_since = observation.time
+            if (
+                self._clear_since is not None
+                and observation.time - self._clear_since >= _RETURN_AFTER_CLEAR_S - 1e-9
+            ):
                 self._place_ghost(robot, self._nominal)
                 self._mode = "correct"
+                self._clear_since = None
+        if decision.any_interfering:
+            self._clear_since = None
         if self._validator is not None and not query_is_ghost:
             self._validator.consider(observation.time, decision.predictions)
         return decision, return_check, query_is_ghost

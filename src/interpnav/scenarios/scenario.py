@@ -214,17 +214,25 @@ class ExcludeBand:
         One of :data:`~interpnav.types.ATTRIBUTE_NAMES`.
     low, high : float
         The band, in the attribute's unit.
+    label : {"any", "interfering", "not_interfering"}
+        Leave out the band's samples of this class only (``any``: all of them).
     """
 
     attribute: str = ""
     low: float = -math.inf
     high: float = math.inf
+    label: Literal["any", "interfering", "not_interfering"] = "any"
 
     def __post_init__(self) -> None:
         if self.attribute not in ATTRIBUTE_NAMES:
             raise ConfigError(
                 f"training.exclude: attribute must be one of {list(ATTRIBUTE_NAMES)}, "
                 f"got {self.attribute!r}"
+            )
+        if self.label not in ("any", "interfering", "not_interfering"):
+            raise ConfigError(
+                "training.exclude: label must be 'any', 'interfering' or 'not_interfering', "
+                f"got {self.label!r}"
             )
         if not self.low <= self.high:
             raise ConfigError(
@@ -266,7 +274,10 @@ class TrainingConfig:
         keep = np.ones(len(samples), dtype=bool)
         for band in self.exclude:
             column = samples.attributes[:, ATTRIBUTE_NAMES.index(band.attribute)]
-            keep &= ~((column >= band.low) & (column <= band.high))
+            inside = (column >= band.low) & (column <= band.high)
+            if band.label != "any":
+                inside &= samples.interfering == (band.label == "interfering")
+            keep &= ~inside
         return samples.subset(keep)
 
 
