@@ -139,3 +139,26 @@ def test_explanations_and_counterfactuals_are_the_tree_boxes(
     for p in monitor.predict(observations):
         _check_prediction(p, rng)
         assert p.local_set_size >= min(monitor.min_local_size, n)
+
+
+def test_leaf_rules_and_apply_rows_equal_the_per_path_forms() -> None:
+    from sklearn.tree import DecisionTreeClassifier
+
+    from interpnav.monitor.rules import TreeArrays, apply_rows, leaf_rule, leaf_rules, leaves_of
+
+    rng = np.random.default_rng(0)
+    names = tuple("abcdefgh")
+    for trial in range(60):
+        n = int(rng.integers(5, 300))
+        x = np.round(rng.normal(size=(n, 8)), int(rng.integers(0, 3)))
+        y = x[:, 0] + rng.normal(size=n) > 0
+        if y.all() or not y.any():
+            continue
+        depth = int(rng.choice([1, 3, 6, 12]))
+        estimator = DecisionTreeClassifier(max_depth=depth, random_state=trial).fit(x, y)
+        arrays = TreeArrays.from_estimator(estimator)
+        fast = leaf_rules(arrays, names)
+        slow = {leaf: leaf_rule(arrays, path, names) for leaf, path in leaves_of(arrays).items()}
+        assert list(fast) == list(slow)
+        assert all(fast[leaf] == slow[leaf] for leaf in slow)
+        np.testing.assert_array_equal(apply_rows(arrays, x), estimator.apply(x))

@@ -43,8 +43,21 @@ def grow(
     # Every feature's sample order is sorted once; a split partitions each of them stably, so
     # every node's samples sit at [start, end) of every row, sorted by that row's feature.
     order = np.empty((n_features, n), dtype=np.int64)
+    # Sorting (order-preserving bits of the float32 value, sample) keys is about twice as fast
+    # as an argsort; which of two equal values comes first cannot matter (see fast_cart).
+    bits = x.view(np.uint32)
+    keys = np.empty(n, dtype=np.uint64)
     for f in range(n_features):
-        order[f] = np.argsort(x[:, f])
+        for i in range(n):
+            b = np.uint64(bits[i, f])
+            if b & np.uint64(0x80000000):
+                b = b ^ np.uint64(0xFFFFFFFF)
+            else:
+                b = b | np.uint64(0x80000000)
+            keys[i] = (b << np.uint64(32)) | np.uint64(i)
+        keys.sort()
+        for i in range(n):
+            order[f, i] = np.int64(keys[i] & np.uint64(0xFFFFFFFF))
     scratch = np.empty(n, dtype=np.int64)
     values = np.empty(n, dtype=np.float32)
     goes_left = np.zeros(n, dtype=np.bool_)

@@ -24,13 +24,14 @@ same.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 
-from interpnav.monitor.rules import Condition, Rule
+from interpnav.monitor.rules import Rule
 from interpnav.types import FloatArray, TrainingGrid
 
 __all__ = [
@@ -100,9 +101,12 @@ def command_change(a: tuple[float, float], b: tuple[float, float], grid: Trainin
     return abs(a[0] - b[0]) / v_span + abs(a[1] - b[1]) / lane_span
 
 
-def _box_contains(conditions: tuple[Condition, ...], velocity: float, lane: float) -> bool:
-    values = {"v_r": velocity, "lane": lane}
-    return all(c.contains(values[c.attribute]) for c in conditions)
+@functools.lru_cache(maxsize=64)
+def _grid_commands(grid: TrainingGrid) -> FloatArray:
+    """The grid's commands as an array of shape (n_commands, 2), velocity-major."""
+    commands = np.array(grid.commands(), dtype=np.float64).reshape(-1, 2)
+    commands.setflags(write=False)
+    return commands
 
 
 def grid_target(
@@ -112,7 +116,14 @@ def grid_target(
 
     Ties in distance go to the higher velocity, then to the lower lane.
     """
-    inside = [(v, lane) for v, lane in grid.commands() if _box_contains(rule.conditions, v, lane)]
+    commands = _grid_commands(grid)
+    inside_mask = np.ones(len(commands), dtype=np.bool_)
+    values = {"v_r": commands[:, 0], "lane": commands[:, 1]}
+    for c in rule.conditions:
+        column = values[c.attribute]
+        inside_mask &= column >= c.lower if c.lower_inclusive else column > c.lower
+        inside_mask &= column <= c.upper if c.upper_inclusive else column < c.upper
+    inside = [(float(v), float(lane)) for v, lane in commands[inside_mask].tolist()]
     if not inside:
         return None
     return min(inside, key=lambda c: (command_change(c, current, grid), -c[0], c[1]))

@@ -22,7 +22,7 @@ import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.config import MonitorConfig
-from interpnav.monitor.attributes import attributes_batch, compute_attributes, nearest_lane
+from interpnav.monitor.attributes import attributes_batch, nearest_lane
 from interpnav.monitor.correction import (
     CandidateLeaf,
     LeafStats,
@@ -40,9 +40,10 @@ from interpnav.monitor.neighbourhood import (
 from interpnav.monitor.rules import (
     Rule,
     TreeArrays,
+    apply_rows,
     class_label,
     leaf_path,
-    leaf_rule,
+    leaf_rules,
     leaves_of,
     render_disjunction,
 )
@@ -88,6 +89,8 @@ _BALL_CACHE_CAPACITY = 256
 #: Human-side coordinates of the full normalized embedding come first (dx, dy, theta as two, d,
 #: d_dot, v_h), so the human embedding is the full one's first seven columns.
 _N_HUMAN_COORDS = 7
+#: Tracks whose last query point is remembered (beyond this all are forgotten at once).
+_MAX_TRACKS = 4096
 _V_R = ATTRIBUTE_INDEX["v_r"]
 _LANE = ATTRIBUTE_INDEX["lane"]
 _ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
@@ -551,6 +554,7 @@ class InterferenceMonitor:
         self.index_ = BufferedIndex(full)
         self.human_index_ = BufferedIndex(np.ascontiguousarray(full[:, :_N_HUMAN_COORDS]))
         self._ball_cache = BallCache(_BALL_CACHE_MARGIN, _BALL_CACHE_CAPACITY)
+        self._track_points: dict[int, FloatArray] = {}
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
         self._cell_code = self._cell_codes(self._attributes)
@@ -683,15 +687,25 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
-    def _neighbourhoods(self, row: FloatArray) -> tuple[IntArray, bool, IntArray, bool]:
+    def _neighbourhoods(
+        self, row: FloatArray, track: int | None = None
+    ) -> tuple[IntArray, bool, IntArray, bool]:
         """Local set and correction set of one observation, each with its 'expanded' flag.
 
         One KD-tree question (or none, when a kept superset covers the ball) gives both: the
         local set is the part of the correction set within ``delta`` in the full space.
+        ``track`` (a human id seen by :meth:`decide`) lets a new superset lead the track.
         """
         point = self.scaler_.embed(row[None, :])[0]
         human_point = point[:_N_HUMAN_COORDS]
-        candidates = self._ball_cache.superset(self.human_index_, human_point, self.delta_)
+        previous = self._track_points.get(track) if track is not None else None
+        candidates = self._ball_cache.superset(
+            self.human_index_, human_point, self.delta_, previous
+        )
+        if track is not None:
+            if len(self._track_points) > _MAX_TRACKS:
+                self._track_points.clear()  # long runs see many ids; forgetting only costs reuse
+            self._track_points[track] = human_point
         correction, local = split_ball(
             self._points, candidates, point, _N_HUMAN_COORDS, self.delta_
         )
@@ -719,11 +733,15 @@ class InterferenceMonitor:
         return self._predict_with_sets(row, human_id, timings)[0]
 
     def _predict_with_sets(
-        self, row: FloatArray, human_id: int | None, timings: dict[str, float] | None = None
+        self,
+        row: FloatArray,
+        human_id: int | None,
+        timings: dict[str, float] | None = None,
+        track: int | None = None,
     ) -> tuple[Prediction, IntArray]:
         """The prediction for one row and the dataset indices of its correction set."""
         started = _time.perf_counter()
-        indices, expanded, correction_indices, _ = self._neighbourhoods(row)
+        indices, expanded, correction_indices, _ = self._neighbourhoods(row, track)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
         x = self.attributes_[indices]
@@ -759,7 +777,8 @@ class InterferenceMonitor:
         arrays = TreeArrays.from_estimator(tree)
         path = leaf_path(arrays, row)
         leaf = path[-1]
-        explanation = leaf_rule(arrays, path, ATTRIBUTE_NAMES)
+        rules = leaf_rules(arrays, ATTRIBUTE_NAMES)
+        explanation = rules[leaf]
         if not explanation.conditions:
             explanation = replace(
                 explanation,
@@ -768,11 +787,7 @@ class InterferenceMonitor:
         interfering = explanation.interfering
         true_column = int(np.flatnonzero(tree.classes_)[0])
         value = tree.tree_.value[leaf, 0, :]
-        counterfactuals = tuple(
-            leaf_rule(arrays, p, ATTRIBUTE_NAMES)
-            for node, p in leaves_of(arrays).items()
-            if bool(arrays.interfering[node]) != interfering
-        )
+        counterfactuals = tuple(rule for rule in rules.values() if rule.interfering != interfering)
         prediction = Prediction(
             human_id=human_id,
             attributes=attributes,
@@ -950,7 +965,7 @@ class InterferenceMonitor:
                 sample_weight=fit_weight,
             )
             arrays = TreeArrays.from_estimator(tree)
-            leaf_of_row = tree.apply(fit_x)
+            leaf_of_row = apply_rows(arrays, fit_x)
             n_nodes = arrays.children_left.size
             leaf_weight = np.bincount(leaf_of_row, weights=fit_weight, minlength=n_nodes)
             leaf_int = np.bincount(
@@ -958,13 +973,12 @@ class InterferenceMonitor:
             )
             leaf_count = np.bincount(leaf_of_row, weights=fit_count, minlength=n_nodes)
             leaves = []
+            correction_rules = leaf_rules(arrays, robot_names)
             for node, path in leaves_of(arrays).items():
                 if arrays.interfering[node]:
                     continue
                 stats = LeafStats(float(leaf_weight[node]), float(leaf_int[node]), total, n_pooled)
-                rule = replace(
-                    leaf_rule(arrays, path, robot_names), n_samples=int(leaf_count[node])
-                )
+                rule = replace(correction_rules[node], n_samples=int(leaf_count[node]))
                 leaves.append((rule, stats, path))
         scored = [
             (make_candidate(rule, stats, self.criterion, self.grid_, current), path)
@@ -1126,9 +1140,22 @@ class InterferenceMonitor:
         timings = {"neighbourhood": 0.0, "local_trees": 0.0, "correction": 0.0}
         predictions: list[Prediction] = []
         correction_sets: list[IntArray] = []
-        for human in in_range:
-            row = compute_attributes(robot, human, self.grid_.lanes, frame)
-            prediction, correction_set = self._predict_with_sets(row, int(human.human_id), timings)
+        rows = (
+            attributes_batch(
+                np.repeat(robot.position[None, :], len(in_range), axis=0),
+                np.repeat(robot.velocity[None, :], len(in_range), axis=0),
+                np.full(len(in_range), robot.motion_heading),
+                np.array([h.position for h in in_range]),
+                np.array([h.velocity for h in in_range]),
+                self.grid_.lanes,
+                frame,
+            )
+            if in_range
+            else np.zeros((0, N_ATTRIBUTES))
+        )
+        for row, human in zip(rows, in_range, strict=True):
+            human_id = int(human.human_id)
+            prediction, correction_set = self._predict_with_sets(row, human_id, timings, human_id)
             predictions.append(prediction)
             correction_sets.append(correction_set)
         # The local-tree stage is everything per human but the neighbourhood queries.

@@ -50,6 +50,8 @@ __all__ = [
 ]
 
 _THETA = ATTRIBUTE_INDEX["theta"]
+#: A superset for a moving track is centred this fraction of the reach ahead of the query.
+_LEAD_FRACTION = 0.8
 #: Below this the data are taken as not varying in an attribute (unit of the attribute).
 _MIN_SCALE = 1e-9
 
@@ -290,8 +292,19 @@ class BallCache:
         self._members = []
         self._next = 0
 
-    def superset(self, index: BufferedIndex, point: FloatArray, radius: float) -> IntArray:
-        """Ascending indices of a superset of the ball of ``radius`` around ``point``."""
+    def superset(
+        self,
+        index: BufferedIndex,
+        point: FloatArray,
+        radius: float,
+        previous: FloatArray | None = None,
+    ) -> IntArray:
+        """Ascending indices of a superset of the ball of ``radius`` around ``point``.
+
+        ``previous`` is where the same track's query point was at the last decision: a new
+        superset is then centred ahead of ``point`` along that motion (still within reach of
+        ``point``), so it keeps covering the track for about twice as many decisions.
+        """
         reach = radius * self.margin
         if self._centres is not None:
             diff = self._centres[: len(self._members)] - point
@@ -303,11 +316,17 @@ class BallCache:
                 self.hits += 1
                 return self._members[best]
         self.misses += 1
-        members = index.ball(point, radius * (1.0 + self.margin))
+        centre = point
+        if previous is not None:
+            step = point - previous
+            length = float(np.sqrt(np.dot(step, step)))
+            if 0.0 < length < reach:
+                centre = point + step * (_LEAD_FRACTION * reach / length)
+        members = index.ball(centre, radius * (1.0 + self.margin))
         if self._centres is None:
             self._centres = np.empty((self.capacity, point.size))
         slot = self._next % self.capacity
-        self._centres[slot] = point
+        self._centres[slot] = centre
         if slot < len(self._members):
             self._members[slot] = members
         else:

@@ -34,7 +34,9 @@ _ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
 class ReferenceMonitor(InterferenceMonitor):
     """The monitor computed the plain way (same parameters, same decisions, slower)."""
 
-    def _neighbourhoods(self, row: FloatArray) -> tuple[IntArray, bool, IntArray, bool]:
+    def _neighbourhoods(
+        self, row: FloatArray, track: int | None = None
+    ) -> tuple[IntArray, bool, IntArray, bool]:
         full_point = self.scaler_.embed(row[None, :])[0]
         human_point = self.scaler_.embed(row[None, :], human_only=True)[0]
         local = self.index_.ball(full_point, self.delta_)

@@ -262,3 +262,65 @@ def leaf_rule(tree: TreeArrays, path: list[int], feature_names: tuple[str, ...])
         leaf_id=int(leaf),
         n_samples=int(tree.n_samples[leaf]),
     )
+
+
+def leaf_rules(tree: TreeArrays, feature_names: tuple[str, ...]) -> dict[int, Rule]:
+    """Every leaf's :func:`leaf_rule`, in the order of :func:`leaves_of`, from one traversal.
+
+    Equal, leaf for leaf, to ``leaf_rule(tree, path, feature_names)`` for each path of
+    ``leaves_of(tree)``; one pass shares the work of common path prefixes.
+    """
+    left = tree.children_left.tolist()
+    right = tree.children_right.tolist()
+    feature = tree.feature.tolist()
+    threshold = tree.threshold.tolist()
+    rules: dict[int, Rule] = {}
+    # (node, bounds per column as (lower, upper), columns in order of first test)
+    Bounds = dict[int, tuple[float, float]]
+    stack: list[tuple[int, Bounds, tuple[int, ...]]] = [(0, {}, ())]
+    while stack:
+        node, bounds, order = stack.pop()
+        if left[node] == -1:
+            rules[node] = Rule(
+                conditions=tuple(
+                    Condition(
+                        attribute=feature_names[column],
+                        lower=bounds[column][0],
+                        upper=bounds[column][1],
+                        lower_inclusive=False,
+                        upper_inclusive=math.isfinite(bounds[column][1]),
+                    )
+                    for column in order
+                ),
+                interfering=bool(tree.interfering[node]),
+                leaf_id=int(node),
+                n_samples=int(tree.n_samples[node]),
+            )
+            continue
+        column = feature[node]
+        cut = threshold[node]
+        lower, upper = bounds.get(column, (-math.inf, math.inf))
+        child_order = order if column in bounds else (*order, column)
+        right_bounds = dict(bounds)
+        right_bounds[column] = (max(lower, cut), upper)
+        left_bounds = dict(bounds)
+        left_bounds[column] = (lower, min(upper, cut))
+        stack.append((right[node], right_bounds, child_order))
+        stack.append((left[node], left_bounds, child_order))
+    return rules
+
+
+def apply_rows(tree: TreeArrays, rows: FloatArray) -> np.ndarray:
+    """Leaf id of every row of ``rows`` (shape (m, n_features)), as ``estimator.apply`` gives.
+
+    Rows are rounded to float32 first, as scikit-learn's trees do with their input.
+    """
+    points = np.asarray(rows, dtype=np.float32).astype(np.float64)
+    node = np.zeros(points.shape[0], dtype=np.int64)
+    active = np.flatnonzero(tree.children_left[node] != -1)
+    while active.size:
+        at = node[active]
+        goes_left = points[active, tree.feature[at]] <= tree.threshold[at]
+        node[active] = np.where(goes_left, tree.children_left[at], tree.children_right[at])
+        active = active[tree.children_left[node[active]] != -1]
+    return node
