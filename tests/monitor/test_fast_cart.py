@@ -103,3 +103,32 @@ def test_fallback_without_compilation_is_sklearn() -> None:
     expected = DecisionTreeClassifier(max_depth=3, random_state=7).fit(x, y)
     actual = fit_gini_tree(x, y, max_depth=3, min_samples_leaf=1, random_state=7, compiled=False)
     _assert_same_tree(expected, actual)
+
+
+def test_split_ball_kernel_equals_numpy_form_and_brute_force() -> None:
+    from interpnav.monitor.neighbourhood import split_ball
+
+    rng = np.random.default_rng(2)
+    points = rng.normal(size=(3000, 9))
+    candidates = np.sort(rng.choice(3000, size=1500, replace=False))
+    query = rng.normal(size=9) * 0.3
+    human, full = split_ball(points, candidates, query, 7, 2.5)
+    human_np, full_np = split_ball(points, candidates, query, 7, 2.5, compiled=False)
+    np.testing.assert_array_equal(human, human_np)
+    np.testing.assert_array_equal(full, full_np)
+    d_human = np.linalg.norm(points[candidates, :7] - query[:7], axis=1)
+    d_full = np.linalg.norm(points[candidates] - query, axis=1)
+    np.testing.assert_array_equal(human, candidates[d_human <= 2.5])
+    np.testing.assert_array_equal(full, candidates[d_full <= 2.5])
+    assert 0 < full.size < human.size < candidates.size
+
+
+def test_importing_the_package_does_not_import_numba() -> None:
+    import subprocess
+    import sys
+
+    code = "import sys, interpnav.monitor, interpnav.cli; print('numba' in sys.modules)"
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    )
+    assert result.stdout.strip() == "False"

@@ -777,7 +777,10 @@ class InterferenceMonitor:
         arrays = TreeArrays.from_estimator(tree)
         path = leaf_path(arrays, row)
         leaf = path[-1]
-        rules = leaf_rules(arrays, ATTRIBUTE_NAMES)
+        # The explanation's leaf and the leaves of the other class: the only rules reported.
+        wanted = arrays.interfering != arrays.interfering[leaf]
+        wanted[leaf] = True
+        rules = leaf_rules(arrays, ATTRIBUTE_NAMES, wanted)
         explanation = rules[leaf]
         if not explanation.conditions:
             explanation = replace(

@@ -264,11 +264,14 @@ def leaf_rule(tree: TreeArrays, path: list[int], feature_names: tuple[str, ...])
     )
 
 
-def leaf_rules(tree: TreeArrays, feature_names: tuple[str, ...]) -> dict[int, Rule]:
+def leaf_rules(
+    tree: TreeArrays, feature_names: tuple[str, ...], wanted: np.ndarray | None = None
+) -> dict[int, Rule]:
     """Every leaf's :func:`leaf_rule`, in the order of :func:`leaves_of`, from one traversal.
 
     Equal, leaf for leaf, to ``leaf_rule(tree, path, feature_names)`` for each path of
-    ``leaves_of(tree)``; one pass shares the work of common path prefixes.
+    ``leaves_of(tree)``; one pass shares the work of common path prefixes. ``wanted`` (a bool
+    array over nodes) limits the result to the leaves it marks.
     """
     left = tree.children_left.tolist()
     right = tree.children_right.tolist()
@@ -281,6 +284,8 @@ def leaf_rules(tree: TreeArrays, feature_names: tuple[str, ...]) -> dict[int, Ru
     while stack:
         node, bounds, order = stack.pop()
         if left[node] == -1:
+            if wanted is not None and not wanted[node]:
+                continue
             rules[node] = Rule(
                 conditions=tuple(
                     Condition(
