@@ -67,8 +67,9 @@ __all__ = [
 LearningMode = Literal["off", "memory", "disk"]
 #: Planners :func:`make_planner` builds by name.
 PLANNER_NAMES: Final[tuple[str, ...]] = ("dt", "straight")
-#: Learned samples are appended to the dataset on disk once this many are pending (an append
-#: re-reads the manifest and rewrites nothing old, but costs a few fsyncs), samples.
+#: Learned samples are appended to the dataset on disk at every violation (Case 1) and
+#: otherwise once this many are pending (an append re-reads the whole dataset and costs a few
+#: fsyncs, so not every step), samples.
 APPEND_BATCH_SAMPLES: Final[int] = 64
 #: The default library's threshold: its cache keeps the historical name, m.
 _DEFAULT_DELTA_TH_M = WorldConfig().delta_th_m
@@ -342,7 +343,8 @@ def run_episode(
         if len(output.learned):
             samples_added += len(output.learned)
             pending.append(output.learned)
-            if sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
+            violation = bool(np.any(output.learned.source == "threshold_violation"))
+            if violation or sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
                 flush()
         if output.decision is not None and (record_decisions or on_decision is not None):
             record = decision_record(step, observation.time, output, observation.robot, frame)

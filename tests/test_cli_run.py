@@ -1,0 +1,111 @@
+"""``interpnav run``: the run directory and summary, and one-line errors for bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from interpnav.cli import main
+from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
+from interpnav.experiments.library import build_dataset
+from interpnav.io import create
+
+
+def _library(path: Path, **changes: object) -> Path:
+    dataset = DatasetConfig(runs_per_command=1, encounter_duration_s=8.0)
+    world = WorldConfig()
+    if "lanes_m" in changes:
+        dataset = replace(dataset, lanes_m=changes["lanes_m"])
+    if "delta_th_m" in changes:
+        world = replace(world, delta_th_m=changes["delta_th_m"])
+    samples, metadata = build_dataset(
+        LibraryConfig(dataset=dataset, world=world), seed=0, progress=False
+    )
+    create(path, samples, metadata)
+    return path
+
+
+@pytest.fixture(scope="module")
+def tiny_library(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return _library(tmp_path_factory.mktemp("data") / "tiny")
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str]) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("interpnav: error: ")
+    return lines[0]
+
+
+def test_unknown_scenario_lists_the_known_ones(capsys: pytest.CaptureFixture[str]) -> None:
+    line = _one_line_error(capsys, ["run", "nowhere"])
+    for name in ("baseline", "online-learning", "crowd", "lab-1", "lab-2"):
+        assert name in line
+
+
+def test_a_scenario_file_with_a_bad_key(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = tmp_path / "scene.toml"
+    path.write_text("[scenario]\nrobot_goal = [6.0, 0.0]\n\n[planner]\nnominal_speed = 0.6\n")
+    line = _one_line_error(capsys, ["run", str(path), "--no-figures"])
+    assert "planner.nominal_speed" in line and str(path) in line
+
+
+def test_a_dataset_whose_threshold_disagrees(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    library = _library(tmp_path / "dth1", delta_th_m=1.0)
+    line = _one_line_error(capsys, ["run", "baseline", "--dataset", str(library)])
+    assert "delta_th" in line and "1.0" in line and "1.5" in line
+
+
+def test_a_dataset_whose_lane_set_disagrees(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    library = _library(tmp_path / "lanes", lanes_m=(-1.0, 0.0, 1.0))
+    line = _one_line_error(capsys, ["run", "baseline", "--dataset", str(library)])
+    assert "lane set" in line
+
+
+def test_a_missing_dataset(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    line = _one_line_error(capsys, ["run", "baseline", "--dataset", str(tmp_path / "none")])
+    assert str(tmp_path / "none") in line
+
+
+def test_run_writes_the_directory_and_prints_the_summary(
+    capsys: pytest.CaptureFixture[str], tiny_library: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "run"
+    argv = ["run", "baseline", "--dataset", str(tiny_library), "--seed", "3"]
+    assert main([*argv, "--out", str(out), "--no-figures", "--robot", "omni"]) == 0
+    printed = capsys.readouterr().out
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["seed"] == 3 and metrics["planner"] == "dt"
+    assert metrics["robot_model"] == "omni"
+    assert "interference-free" in printed and "min distance" in printed
+    assert f"{metrics['min_distance_m']:.2f} m" in printed
+    if metrics["interfering_predictions"]:
+        assert "first interfering prediction" in printed
+        assert "Interfering because: {" in printed
+    for name in ("decisions.jsonl", "trajectory.csv", "humans.csv", "scenario.toml"):
+        assert (out / name).is_file()
+
+
+def test_straight_needs_no_dataset_and_whatif_is_recorded(
+    capsys: pytest.CaptureFixture[str], tiny_library: Path, tmp_path: Path
+) -> None:
+    assert (
+        main(
+            ["run", "lab-1", "--planner", "straight", "--out", str(tmp_path / "s"), "--no-figures"]
+        )
+        == 0
+    )
+    assert json.loads((tmp_path / "s" / "metrics.json").read_text())["planner"] == "straight"
+    out = tmp_path / "w"
+    argv = ["run", "baseline", "--dataset", str(tiny_library), "--correction", "whatif"]
+    assert main([*argv, "--out", str(out), "--no-figures"]) == 0
+    assert json.loads((out / "metrics.json").read_text())["correction"] == "whatif"
+    capsys.readouterr()
