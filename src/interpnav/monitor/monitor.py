@@ -550,9 +550,15 @@ class InterferenceMonitor:
         self.n_samples_ = len(samples)
         self.scaler_ = AttributeScaler.fit(samples.attributes)
         full = self.scaler_.embed(samples.attributes)
-        self._points = full
         self.index_ = BufferedIndex(full)
         self.human_index_ = BufferedIndex(np.ascontiguousarray(full[:, :_N_HUMAN_COORDS]))
+        # split_ball reads the candidates' coordinates: stored in the KD tree's leaf order, a
+        # ball's members sit in a few contiguous runs instead of all over memory. Ranks are
+        # positions in that order; added samples get the next ranks.
+        self._by_rank = self.human_index_.tree_order()
+        self._rank = np.empty_like(self._by_rank)
+        self._rank[self._by_rank] = np.arange(self._by_rank.size)
+        self._points = np.ascontiguousarray(full[self._by_rank])
         self._ball_cache = BallCache(_BALL_CACHE_MARGIN, _BALL_CACHE_CAPACITY)
         self._track_points: dict[int, FloatArray] = {}
         self._cell_of_pair: dict[tuple[float, float], int] = {}
@@ -623,12 +629,19 @@ class InterferenceMonitor:
             points[: self.n_samples_] = self._points[: self.n_samples_]
             codes = np.zeros(capacity, dtype=np.int64)
             codes[: self.n_samples_] = self._cell_code[: self.n_samples_]
+            by_rank = np.zeros(capacity, dtype=np.int64)
+            by_rank[: self.n_samples_] = self._by_rank[: self.n_samples_]
+            rank = np.zeros(capacity, dtype=np.int64)
+            rank[: self.n_samples_] = self._rank[: self.n_samples_]
             self._attributes, self._labels = grown, labels
             self._points, self._cell_code = points, codes
+            self._by_rank, self._rank = by_rank, rank
         embedded = self.scaler_.embed(samples.attributes)
         self._attributes[self.n_samples_ : needed] = samples.attributes
         self._labels[self.n_samples_ : needed] = samples.interfering
         self._points[self.n_samples_ : needed] = embedded
+        self._by_rank[self.n_samples_ : needed] = np.arange(self.n_samples_, needed)
+        self._rank[self.n_samples_ : needed] = np.arange(self.n_samples_, needed)
         self._cell_code[self.n_samples_ : needed] = self._cell_codes(samples.attributes)
         self.n_samples_ = needed
         self.index_.add(embedded)
@@ -687,6 +700,10 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
+    def _ranked_ball(self, centre: FloatArray, radius: float) -> IntArray:
+        """Ascending ranks of the samples within ``radius`` of ``centre`` in the human space."""
+        return np.sort(self._rank[self.human_index_.ball(centre, radius)])
+
     def _neighbourhoods(
         self, row: FloatArray, track: int | None = None
     ) -> tuple[IntArray, bool, IntArray, bool]:
@@ -699,16 +716,19 @@ class InterferenceMonitor:
         point = self.scaler_.embed(row[None, :])[0]
         human_point = point[:_N_HUMAN_COORDS]
         previous = self._track_points.get(track) if track is not None else None
-        candidates = self._ball_cache.superset(
-            self.human_index_, human_point, self.delta_, previous
-        )
+        cache = self._ball_cache
+        candidates = cache.superset(self._ranked_ball, human_point, self.delta_, previous)
         if track is not None:
             if len(self._track_points) > _MAX_TRACKS:
                 self._track_points.clear()  # long runs see many ids; forgetting only costs reuse
             self._track_points[track] = human_point
-        correction, local = split_ball(
+        correction_ranks, local_ranks = split_ball(
             self._points, candidates, point, _N_HUMAN_COORDS, self.delta_
         )
+        # Dataset indices: the local set ascending (as documented), the correction set in rank
+        # order (only its per-cell counts and its size are used; sorted where order matters).
+        local = np.sort(self._by_rank[local_ranks])
+        correction = self._by_rank[correction_ranks]
         local_expanded = local.size < self.min_local_size
         if local_expanded:
             local = self.index_.nearest(point, self.min_local_size)
@@ -938,7 +958,7 @@ class InterferenceMonitor:
         fit_x, fit_y, fit_weight, fit_count = self._pooled_cells(sets)
         n_pooled = int(fit_count.sum())
         if self.min_samples_leaf != 1:
-            indices = np.concatenate(list(sets))
+            indices = np.concatenate([np.sort(m) for m in sets])
             fit_x = np.ascontiguousarray(self.attributes_[indices][:, _ROBOT_COLUMNS])
             fit_y = self.interfering_[indices]
             fit_weight = np.concatenate([np.full(m.size, 1.0 / m.size) for m in sets])

@@ -27,6 +27,7 @@ so :func:`split_ball` on the superset gives exactly the sets a fresh query would
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -175,6 +176,10 @@ class BufferedIndex:
             index = index[order]
         return np.sort(index[:k])
 
+    def tree_order(self) -> IntArray:
+        """The KD tree's leaf order of its samples (spatially close samples are close in it)."""
+        return np.asarray(self._tree.indices, dtype=np.int64).copy()
+
     def kth_distance(self, points: FloatArray, k: int) -> FloatArray:
         """Distance from each of ``points`` (shape (m, k_dim)) to its ``k``-th nearest sample."""
         k = min(k, self._tree_points.shape[0])
@@ -294,12 +299,14 @@ class BallCache:
 
     def superset(
         self,
-        index: BufferedIndex,
+        query: Callable[[FloatArray, float], IntArray],
         point: FloatArray,
         radius: float,
         previous: FloatArray | None = None,
     ) -> IntArray:
-        """Ascending indices of a superset of the ball of ``radius`` around ``point``.
+        """What ``query(centre, r)`` returned for a ball of radius ``r >= radius * (1 + margin)``
+        around a centre within ``radius * margin`` of ``point``: a superset of the ball of
+        ``radius`` around ``point``.
 
         ``previous`` is where the same track's query point was at the last decision: a new
         superset is then centred ahead of ``point`` along that motion (still within reach of
@@ -322,7 +329,7 @@ class BallCache:
             length = float(np.sqrt(np.dot(step, step)))
             if 0.0 < length < reach:
                 centre = point + step * (_LEAD_FRACTION * reach / length)
-        members = index.ball(centre, radius * (1.0 + self.margin))
+        members = query(centre, radius * (1.0 + self.margin))
         if self._centres is None:
             self._centres = np.empty((self.capacity, point.size))
         slot = self._next % self.capacity
