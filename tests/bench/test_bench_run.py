@@ -368,7 +368,9 @@ def test_cli_bench_writes_the_table_and_files(
         ]
     )
     assert status == 0
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
+    assert "trials:" not in captured.err  # no progress bar when stderr is not a terminal
     assert all(f"| {name} | 2 |" in printed for name in FAST_PLANNERS)
     assert {p.name for p in out.iterdir()} >= {
         "summary.json",
@@ -405,3 +407,11 @@ def test_cli_bad_input_is_one_line_and_status_2(
     assert main(["bench", tiny_scenario, *arguments]) == 2
     error = capsys.readouterr().err
     assert error.count("\n") == 1 and message in error
+
+
+def test_the_progress_bar_counts_trials_when_asked_for(
+    tiny_scenario: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run_benchmark(BenchSpec(tiny_scenario, trials=2, planners=("straight",)), progress=True)
+    err = capsys.readouterr().err
+    assert "trials: 100%" in err and "2/2" in err
