@@ -44,7 +44,6 @@ from interpnav.planners.pursuit import (
 from interpnav.planners.validation import OnlineValidator
 from interpnav.types import (
     Command,
-    FloatArray,
     InterpnavError,
     LaneFrame,
     Observation,
@@ -319,15 +318,13 @@ class MonitoredPlanner:
         assert self.monitor is not None
         return pursue_point(robot, point, self.monitor.failsafe_speed_mps, self.robot_model)
 
-    def _drive(self, robot: RobotState) -> tuple[Command, FloatArray | None]:
+    def _drive(self, robot: RobotState) -> Command:
         """Pure pursuit of the ghost (or of the target lane once caught), then the goal."""
         along = float(self._frame.to_frame(robot.position)[0])
         speed, lane = self._target
-        ghost_position: FloatArray | None = None
         if self._ghost is not None:
             gap = self._ghost.along_m - along
             speed = self._ghost.speed_mps + _GAP_GAIN_PER_S * gap
-            ghost_position = self._ghost.state(self._frame).position
             lane = self._ghost.lane_m
         lookahead = lookahead_distance(self.config, robot.speed)
         remaining = self._goal_along - along
@@ -340,7 +337,7 @@ class MonitoredPlanner:
             point = self._goal
         else:
             point = lane_point(self._frame, robot, lane, lookahead)
-        return pursue_point(robot, point, speed, self.robot_model), ghost_position
+        return pursue_point(robot, point, speed, self.robot_model)
 
     def act(self, observation: Observation) -> PlannerOutput:
         """One control step: decide (every ``decision_every_steps``), learn, pursue."""
@@ -364,15 +361,16 @@ class MonitoredPlanner:
             decision, return_check, query_is_ghost = self._decide(observation)
             decision_ms = (time.perf_counter() - started) * 1e3
         self._steps += 1
-        if self._ghost is not None:
-            error = float(math.dist(self._ghost.state(self._frame).position, robot.position))
+        # The ghost of this step is reported even when the robot catches it now.
+        ghost_position = None if self._ghost is None else self._ghost.state(self._frame).position
+        if ghost_position is not None:
+            error = float(math.dist(ghost_position, robot.position))
             if error < self.config.tracking_tolerance_m:
                 self._ghost = None  # caught: predict with the robot's own state again
         if self._mode == "failsafe":
             command = self._failsafe_command(observation)
-            ghost_position = None
         else:
-            command, ghost_position = self._drive(robot)
+            command = self._drive(robot)
             if self._ghost is None and self._target == self._nominal:
                 self._mode = "nominal"
         batch = SampleBatch.concatenate([b for b in learned if len(b)])
