@@ -173,6 +173,10 @@ class CrowdConfig:
         Range of the distance walked before and after the crossing point, m.
     timing_jitter_s : float
         The meeting is off by up to this much either way, s.
+    crossing_angle_deg : tuple of 2 floats
+        Range of the angle between a person's direction and the robot's line, deg, within
+        [0, 180]; either side is equally likely. (0, 180) allows any direction, including
+        walking along the line; the default keeps people crossing it.
     """
 
     count: int = 0
@@ -181,8 +185,14 @@ class CrowdConfig:
     lateral_spread_m: float = 1.0
     approach_distance_m: tuple[float, float] = (4.0, 8.0)
     timing_jitter_s: float = 3.0
+    crossing_angle_deg: tuple[float, float] = (30.0, 150.0)
 
     def __post_init__(self) -> None:
+        low, high = self.crossing_angle_deg
+        if not 0 <= low <= high <= 180:
+            raise ConfigError(
+                f"crowd.crossing_angle_deg must be a range 0 <= low <= high <= 180, got {low, high}"
+            )
         if self.count < 0:
             raise ConfigError(f"crowd.count must be >= 0, got {self.count}")
         low, high = self.speed_mps
@@ -336,7 +346,10 @@ def _crowd(
         fraction = rng.uniform(*crowd.crossing_fraction)
         lateral = rng.uniform(-crowd.lateral_spread_m, crowd.lateral_spread_m)
         meet = start + fraction * length * along + lateral * normal
-        heading = rng.uniform(-math.pi, math.pi)
+        crossing = math.radians(rng.uniform(*crowd.crossing_angle_deg))
+        side = 1.0 if rng.uniform() < 0.5 else -1.0
+        line_angle = math.atan2(along[1], along[0])
+        heading = line_angle + side * crossing
         direction = np.array([math.cos(heading), math.sin(heading)])
         speed = rng.uniform(*crowd.speed_mps)
         before_m = rng.uniform(*crowd.approach_distance_m)
