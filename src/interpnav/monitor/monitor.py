@@ -6,6 +6,19 @@ set of each (samples within ``delta`` in normalized space, or the nearest ``min_
 prediction is interfering, the correction tree on ``(v_r, lane)`` over the weighted union of the
 humans' correction sets picks the best non-interfering leaf and its grid command; with no such
 leaf, a command absent from the correction data (exploration), and with none left, a fail-safe.
+
+Fast path (same decisions as :class:`interpnav.monitor.reference.ReferenceMonitor`, the plain
+cKDTree + scikit-learn pipeline; a test checks the identity on recorded crowd observations):
+
+- one KD-tree question per human, the correction set (the human-space ball); the local set is
+  the part of it within ``delta`` in the full space (:func:`~interpnav.monitor.neighbourhood.
+  split_ball`), and a superset of radius ``delta * 1.25`` is kept for reuse while the track's
+  query point stays within ``delta * 0.25`` of its centre (:class:`~interpnav.monitor.
+  neighbourhood.BallCache`; cleared whenever samples are added);
+- local trees grown by a numba kernel equal, node for node, to scikit-learn's
+  (:mod:`interpnav.monitor.fast_cart`), returned as real ``DecisionTreeClassifier`` objects;
+- the correction tree fitted (by scikit-learn, it is weighted) on the pooled correction sets'
+  per-cell ``(v_r, lane, label)`` counts, a few dozen rows, weights ``sum_i count_i / |S_c,i|``.
 """
 
 from __future__ import annotations
@@ -13,7 +26,7 @@ from __future__ import annotations
 import functools
 import math
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Self
 
@@ -89,6 +102,9 @@ _BALL_CACHE_CAPACITY = 256
 #: Human-side coordinates of the full normalized embedding come first (dx, dy, theta as two, d,
 #: d_dot, v_h), so the human embedding is the full one's first seven columns.
 _N_HUMAN_COORDS = 7
+#: Full-space supersets kept (each ~1/25 the size of a human-space one): the what-if candidates
+#: of every person in range for several decisions.
+_LOCAL_CACHE_CAPACITY = 2048
 #: Tracks whose last query point is remembered (beyond this all are forgotten at once).
 _MAX_TRACKS = 4096
 _V_R = ATTRIBUTE_INDEX["v_r"]
@@ -560,7 +576,10 @@ class InterferenceMonitor:
         self._rank[self._by_rank] = np.arange(self._by_rank.size)
         self._points = np.ascontiguousarray(full[self._by_rank])
         self._ball_cache = BallCache(_BALL_CACHE_MARGIN, _BALL_CACHE_CAPACITY)
-        self._track_points: dict[int, FloatArray] = {}
+        # Full-space supersets for predictions that need no correction set (what-if, predict):
+        # a full-space ball holds ~1/25 of the samples of a human-space one.
+        self._local_cache = BallCache(_BALL_CACHE_MARGIN, _LOCAL_CACHE_CAPACITY)
+        self._track_points: dict[Hashable, FloatArray] = {}
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
         self._cell_code = self._cell_codes(self._attributes)
@@ -647,6 +666,7 @@ class InterferenceMonitor:
         self.index_.add(embedded)
         self.human_index_.add(np.ascontiguousarray(embedded[:, :_N_HUMAN_COORDS]))
         self._ball_cache.clear()
+        self._local_cache.clear()
 
     def record_violation(
         self, attributes: FloatArray, *, human_id: int, time: float
@@ -700,12 +720,40 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
+    def _remember(self, track: Hashable, point: FloatArray) -> FloatArray | None:
+        """Where ``track``'s query point was last time (None if unknown); remember ``point``."""
+        if track is None:
+            return None
+        previous = self._track_points.get(track)
+        if previous is not None and previous.size != point.size:
+            previous = None
+        if len(self._track_points) > _MAX_TRACKS:
+            self._track_points.clear()  # long runs see many ids; forgetting only costs reuse
+        self._track_points[track] = point
+        return previous
+
     def _ranked_ball(self, centre: FloatArray, radius: float) -> IntArray:
         """Ascending ranks of the samples within ``radius`` of ``centre`` in the human space."""
         return np.sort(self._rank[self.human_index_.ball(centre, radius)])
 
+    def _ranked_full_ball(self, centre: FloatArray, radius: float) -> IntArray:
+        """Ascending ranks of the samples within ``radius`` of ``centre`` in the full space."""
+        return np.sort(self._rank[self.index_.ball(centre, radius)])
+
+    def _local_set(self, row: FloatArray, track: Hashable = None) -> tuple[IntArray, bool]:
+        """The local set alone (ascending dataset indices) and its 'expanded' flag."""
+        point = self.scaler_.embed(row[None, :])[0]
+        previous = self._remember(track, point)
+        candidates = self._local_cache.superset(
+            self._ranked_full_ball, point, self.delta_, previous
+        )
+        _, local_ranks = split_ball(self._points, candidates, point, point.size, self.delta_)
+        if local_ranks.size < self.min_local_size:
+            return self.index_.nearest(point, self.min_local_size), True
+        return np.sort(self._by_rank[local_ranks]), False
+
     def _neighbourhoods(
-        self, row: FloatArray, track: int | None = None
+        self, row: FloatArray, track: Hashable = None
     ) -> tuple[IntArray, bool, IntArray, bool]:
         """Local set and correction set of one observation, each with its 'expanded' flag.
 
@@ -715,13 +763,9 @@ class InterferenceMonitor:
         """
         point = self.scaler_.embed(row[None, :])[0]
         human_point = point[:_N_HUMAN_COORDS]
-        previous = self._track_points.get(track) if track is not None else None
+        previous = self._remember(track, human_point)
         cache = self._ball_cache
         candidates = cache.superset(self._ranked_ball, human_point, self.delta_, previous)
-        if track is not None:
-            if len(self._track_points) > _MAX_TRACKS:
-                self._track_points.clear()  # long runs see many ids; forgetting only costs reuse
-            self._track_points[track] = human_point
         correction_ranks, local_ranks = split_ball(
             self._points, candidates, point, _N_HUMAN_COORDS, self.delta_
         )
@@ -748,20 +792,31 @@ class InterferenceMonitor:
         )
 
     def _predict_row(
-        self, row: FloatArray, human_id: int | None, timings: dict[str, float] | None = None
+        self,
+        row: FloatArray,
+        human_id: int | None,
+        timings: dict[str, float] | None = None,
+        track: Hashable = None,
     ) -> Prediction:
-        return self._predict_with_sets(row, human_id, timings)[0]
+        return self._predict_with_sets(row, human_id, timings, track, correction_set=False)[0]
 
     def _predict_with_sets(
         self,
         row: FloatArray,
         human_id: int | None,
         timings: dict[str, float] | None = None,
-        track: int | None = None,
+        track: Hashable = None,
+        *,
+        correction_set: bool = True,
     ) -> tuple[Prediction, IntArray]:
-        """The prediction for one row and the dataset indices of its correction set."""
+        """The prediction for one row and the dataset indices of its correction set (empty
+        when ``correction_set`` is False: then only the local set is looked up)."""
         started = _time.perf_counter()
-        indices, expanded, correction_indices, _ = self._neighbourhoods(row, track)
+        if correction_set:
+            indices, expanded, correction_indices, _ = self._neighbourhoods(row, track)
+        else:
+            indices, expanded = self._local_set(row, track)
+            correction_indices = np.zeros(0, dtype=np.int64)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
         x = self.attributes_[indices]
@@ -1089,7 +1144,9 @@ class InterferenceMonitor:
             )
             predictions: list[Prediction] = []
             for row, human in zip(rows, humans, strict=True):
-                predictions.append(self._predict_row(row, int(human.human_id)))
+                # A (person, command) pair recurs from one decision to the next.
+                track = ("what-if", int(human.human_id), v, lane)
+                predictions.append(self._predict_row(row, int(human.human_id), track=track))
                 if predictions[-1].interfering:
                     break
             admissible = not predictions[-1].interfering

@@ -17,7 +17,7 @@ counterfactuals, correction), which a test checks on recorded observations; the 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Hashable, Sequence
 
 import numpy as np
 import sklearn
@@ -35,7 +35,7 @@ class ReferenceMonitor(InterferenceMonitor):
     """The monitor computed the plain way (same parameters, same decisions, slower)."""
 
     def _neighbourhoods(
-        self, row: FloatArray, track: int | None = None
+        self, row: FloatArray, track: Hashable = None
     ) -> tuple[IntArray, bool, IntArray, bool]:
         full_point = self.scaler_.embed(row[None, :])[0]
         human_point = self.scaler_.embed(row[None, :], human_only=True)[0]
@@ -48,6 +48,9 @@ class ReferenceMonitor(InterferenceMonitor):
         if correction_expanded:
             correction = self.human_index_.nearest(human_point, self.min_local_size)
         return local, local_expanded, correction, correction_expanded
+
+    def _local_set(self, row: FloatArray, track: Hashable = None) -> tuple[IntArray, bool]:
+        return self._neighbourhoods(row)[:2]
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
         tree = DecisionTreeClassifier(
