@@ -1,0 +1,222 @@
+"""The ``eth-ucy`` scenario family: the robot crosses a recorded ETH/UCY scene.
+
+A scene file, a time window and a robot start and goal make a scene: the people recorded in
+the window walk toward their recorded future positions (their intended path is the
+recording, see :mod:`interpnav.experiments.recorded`) and react to the robot within
+``delta_th`` like simulated people, so interference and path deviation are measured as in
+every other scenario. Unless given, the window's start time and the robot's line -- across
+the scene's main flow, through where people walk -- are drawn from the run's seed, so trial
+``i`` of a benchmark (seed ``S + i``) takes the ``i``-th window.
+
+The built-in ``eth-ucy.toml`` holds the family's world, planner and time-limit settings; this
+module adds the recording on top of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from interpnav.config import replace
+from interpnav.experiments.recorded import load_scene, recorded_humans
+from interpnav.io.ethucy import Recording, crossing_line
+from interpnav.scenarios import Scenario, ScenarioError, Scene, load_scenario
+from interpnav.sim import World
+from interpnav.types import FloatArray, InterpnavError
+
+__all__ = ["FAMILY", "RecordedScenario", "RecordingWindow", "recorded_scenario"]
+
+#: The scenario name that stands for the family (its base settings are ``eth-ucy.toml``).
+FAMILY = "eth-ucy"
+#: Fewest people present at a drawn window start: an empty window tests nothing.
+_MIN_PEOPLE_AT_START = 2
+
+
+@dataclass(frozen=True)
+class RecordingWindow:
+    """Which part of a recording a scene uses, and where the robot drives.
+
+    Attributes
+    ----------
+    scene : Path
+        The ETH/UCY recording file.
+    start_time_s : float or None
+        Recording time that becomes time 0, s; ``None``: drawn from the seed.
+    robot_start, robot_goal : tuple of 2 floats or None
+        The robot's start and goal in the scene's frame, m; ``None``: a line of
+        ``crossing_length_m`` across the main flow, drawn from the seed.
+    crossing_length_m : float
+        Length of a drawn crossing line, m.
+    """
+
+    scene: Path
+    start_time_s: float | None = None
+    robot_start: tuple[float, float] | None = None
+    robot_goal: tuple[float, float] | None = None
+    crossing_length_m: float = 10.0
+
+    def __post_init__(self) -> None:
+        if (self.robot_start is None) != (self.robot_goal is None):
+            raise ScenarioError("give both --robot-start and --robot-goal, or neither")
+        if not (math.isfinite(self.crossing_length_m) and self.crossing_length_m > 0):
+            raise ScenarioError(
+                f"crossing_length_m must be a positive number, got {self.crossing_length_m}"
+            )
+
+
+class RecordedScenario(Scenario):
+    """A scenario whose people are the pedestrians of a recorded scene.
+
+    Parameters
+    ----------
+    base : Scenario
+        World, robot, planner and monitor settings (``eth-ucy.toml`` by default).
+    window : RecordingWindow
+        The recording, the window and the robot's line.
+    """
+
+    def __init__(self, base: Scenario, window: RecordingWindow) -> None:
+        super().__init__(base.config, base.source)
+        self.window = window
+        self.recording: Recording = load_scene(window.scene)
+        self.config = replace(
+            base.config,
+            scenario=replace(base.config.scenario, name=f"{FAMILY}:{window.scene.stem}"),
+        )
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the recording window: the longest a run can last, s."""
+        s = self.config.scenario
+        factor = s.time_limit_factor
+        if factor > 0:
+            length = (
+                self.window.crossing_length_m
+                if self.window.robot_start is None or self.window.robot_goal is None
+                else math.dist(self.window.robot_start, self.window.robot_goal)
+            )
+            return factor * length / self.config.planner.nominal_speed_mps
+        return self.config.world.time_limit_s
+
+    def resolve(self, seed: int) -> tuple[float, FloatArray, FloatArray]:
+        """The window start (s) and the robot's start and goal (m) of one seed."""
+        if seed < 0:
+            raise ScenarioError(f"the seed must be non-negative, got {seed}")
+        rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[0])
+        recording = self.recording
+        duration = self.duration_s
+        if self.window.start_time_s is None:
+            times = recording.step_times()
+            t_last = recording.time_range()[1]
+            candidates = times[
+                (times <= t_last - duration)
+                & (recording.count_present(times) >= _MIN_PEOPLE_AT_START)
+            ]
+            if candidates.size == 0:
+                raise ScenarioError(
+                    f"{self.window.scene}: no {duration:.0f} s window starts with "
+                    f"{_MIN_PEOPLE_AT_START} or more people present"
+                )
+            t0 = float(candidates[int(rng.integers(candidates.size))])
+        else:
+            t0 = float(self.window.start_time_s)
+        if self.window.robot_start is not None and self.window.robot_goal is not None:
+            start = np.array(self.window.robot_start, dtype=np.float64)
+            goal = np.array(self.window.robot_goal, dtype=np.float64)
+        else:
+            try:
+                start, goal = crossing_line(
+                    recording, t0, duration, rng, self.window.crossing_length_m
+                )
+            except InterpnavError as error:
+                raise ScenarioError(f"{self.window.scene}: {error}") from None
+        return t0, start, goal
+
+    def build(self, seed: int) -> Scene:
+        """The scene of one seed: the recorded people of its window, the robot's line."""
+        t0, start, goal = self.resolve(seed)
+        _, world_seq, planner_seq = np.random.SeedSequence(seed).spawn(3)
+        humans = recorded_humans(self.recording, t0, self.duration_s)
+        s = self.config.scenario
+        resolved = replace(
+            self.config,
+            scenario=replace(
+                s,
+                robot_start=(float(start[0]), float(start[1])),
+                robot_goal=(float(goal[0]), float(goal[1])),
+            ),
+        )
+        world_config = Scenario(resolved, self.source).world_config
+        try:
+            world = World(
+                humans,
+                robot_start=start,
+                robot_goal=goal,
+                robot_initial_speed_mps=s.robot_initial_speed_mps,
+                world=world_config,
+                human_config=self.config.humans,
+                robot_config=self.config.robot,
+                shadow=True,
+                record=True,
+                tracking_noise_m=s.tracking_noise_m,
+            )
+        except InterpnavError as error:
+            raise ScenarioError(f"{self.window.scene}: {error}") from None
+        return Scene(
+            world=world,
+            world_seed=int(world_seq.generate_state(1)[0]),
+            planner_seed=int(planner_seq.generate_state(1)[0]),
+            humans=tuple(humans),
+        )
+
+    def with_changes(self, **tables: object) -> RecordedScenario:
+        """A copy with whole tables replaced (see :meth:`Scenario.with_changes`)."""
+        return RecordedScenario(Scenario(replace(self.config, **tables), self.source), self.window)
+
+    def to_toml(self) -> str:
+        """The base settings plus the recording window (as comments: it is not a TOML table
+        of the scenario format)."""
+        w = self.window
+        lines = [
+            super().to_toml().rstrip("\n"),
+            "",
+            f"# recording: {w.scene}",
+            f"# start_time_s: {w.start_time_s if w.start_time_s is not None else 'from the seed'}",
+            f"# robot_start: {list(w.robot_start) if w.robot_start else 'from the seed'}",
+            f"# robot_goal: {list(w.robot_goal) if w.robot_goal else 'from the seed'}",
+            f"# crossing_length_m: {w.crossing_length_m}",
+        ]
+        return "\n".join(lines) + "\n"
+
+
+def recorded_scenario(
+    scene: str | Path,
+    *,
+    start_time_s: float | None = None,
+    robot_start: tuple[float, float] | None = None,
+    robot_goal: tuple[float, float] | None = None,
+    base: Scenario | None = None,
+) -> RecordedScenario:
+    """The ``eth-ucy`` scenario for one recorded scene.
+
+    Parameters
+    ----------
+    scene : path
+        An ETH/UCY recording file.
+    start_time_s : float or None
+        Window start in recording time, s; ``None``: drawn from each run's seed.
+    robot_start, robot_goal : tuple of 2 floats or None
+        The robot's line, m; ``None``: drawn across the main flow from each run's seed.
+    base : Scenario or None
+        Settings to use instead of the built-in ``eth-ucy.toml``.
+    """
+    window = RecordingWindow(
+        scene=Path(scene),
+        start_time_s=start_time_s,
+        robot_start=robot_start,
+        robot_goal=robot_goal,
+    )
+    return RecordedScenario(base if base is not None else load_scenario(FAMILY), window)
