@@ -60,7 +60,9 @@ def test_every_planner_runs_every_trial_with_seed_s_plus_i(every_planner: BenchR
     assert [s.planner for s in every_planner.summaries] == list(KNOWN_PLANNERS)
     monitored = [o for o in outcomes if o.planner in ("dt", "dt-laplace", "global-tree")]
     assert all(o.decision_ms for o in monitored)
-    assert not any(o.decision_ms for o in outcomes if o.planner == "straight")
+    straight = [o for o in outcomes if o.planner == "straight"]
+    assert not any(o.decision_ms for o in straight)
+    assert all((o.corrections, o.explorations, o.failsafe_steps) == (0, 0, 0) for o in straight)
 
 
 def test_a_dt_trial_replays_as_interpnav_run(
@@ -74,6 +76,8 @@ def test_a_dt_trial_replays_as_interpnav_run(
         assert outcome.interference_events == record.metrics.interference_events
         assert outcome.time_to_goal_s == record.metrics.time_to_goal_s
         assert outcome.path_length_m == record.metrics.path_length_m
+        assert outcome.corrections == record.metrics.corrections
+        assert outcome.failsafe_steps == record.metrics.failsafe_steps
 
 
 def test_straight_trials_are_the_same_crowds_as_a_direct_run(

@@ -370,6 +370,9 @@ def run_trial(task: TrialTask) -> TrialOutcome:
         success=bool(metrics.reached_goal),
         time_to_goal_s=metrics.time_to_goal_s,
         path_length_m=float(metrics.path_length_m),
+        corrections=int(metrics.corrections),
+        explorations=int(metrics.explorations),
+        failsafe_steps=int(metrics.failsafe_steps),
         decision_ms=tuple(float(v) for v in decision_ms[np.isfinite(decision_ms)]),
         wall_s=time.perf_counter() - started,
     )

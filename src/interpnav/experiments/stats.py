@@ -103,6 +103,10 @@ class TrialOutcome:
         When the robot reached its goal, s (None when it did not).
     path_length_m : float or None
         Length of the robot's path, m.
+    corrections, explorations : int or None
+        Monitor decisions that corrected / explored (0 for planners without a monitor).
+    failsafe_steps : int or None
+        Control steps driven in fail-safe mode.
     decision_ms : tuple of float
         Wall time of every decision of the trial, ms (timing: not reproducible bit for bit).
     wall_s : float
@@ -123,6 +127,9 @@ class TrialOutcome:
     success: bool | None = None
     time_to_goal_s: float | None = None
     path_length_m: float | None = None
+    corrections: int | None = None
+    explorations: int | None = None
+    failsafe_steps: int | None = None
     decision_ms: tuple[float, ...] = field(default=(), repr=False)
     wall_s: float = 0.0
 
@@ -144,6 +151,9 @@ class TrialOutcome:
             "success": self.success,
             "time_to_goal_s": self.time_to_goal_s,
             "path_length_m": self.path_length_m,
+            "corrections": self.corrections,
+            "explorations": self.explorations,
+            "failsafe_steps": self.failsafe_steps,
             "decisions": int(times.size),
             "decision_ms_p50": float(np.percentile(times, 50)) if times.size else None,
             "decision_ms_p95": float(np.percentile(times, 95)) if times.size else None,
