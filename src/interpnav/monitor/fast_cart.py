@@ -46,7 +46,13 @@ from sklearn.tree._tree import Tree
 
 from interpnav.types import BoolArray, FloatArray
 
-__all__ = ["compiled_cart_available", "fit_gini_tree", "sklearn_rand_r_seed"]
+__all__ = [
+    "VERIFIED_SKLEARN_VERSIONS",
+    "compiled_cart_available",
+    "fit_gini_tree",
+    "numba_available",
+    "sklearn_rand_r_seed",
+]
 
 #: scikit-learn's ``RAND_R_MAX`` (``sklearn/tree/_utils.pxd``).
 _RAND_R_MAX = 2147483647
@@ -59,10 +65,23 @@ def sklearn_rand_r_seed(random_state: int) -> int:
     return int(np.random.RandomState(random_state).randint(0, _RAND_R_MAX))
 
 
+#: scikit-learn versions (major, minor) whose tree builder the kernel was checked against; on
+#: any other version the monitor fits with scikit-learn itself, which is always right.
+VERIFIED_SKLEARN_VERSIONS = ((1, 9),)
+
+
+@functools.cache
+def numba_available() -> bool:
+    """Whether numba can be imported."""
+    return importlib.util.find_spec("numba") is not None
+
+
 @functools.cache
 def compiled_cart_available() -> bool:
-    """Whether numba can be imported (the compiled path is used only then)."""
-    return importlib.util.find_spec("numba") is not None
+    """Whether the compiled CART is used: numba is installed and scikit-learn is a version
+    whose trees the kernel reproduces (:data:`VERIFIED_SKLEARN_VERSIONS`)."""
+    major, minor = (int(part) for part in sklearn.__version__.split(".")[:2])
+    return numba_available() and (major, minor) in VERIFIED_SKLEARN_VERSIONS
 
 
 @functools.cache
@@ -130,7 +149,8 @@ def fit_gini_tree(
     random_state : int
         scikit-learn's ``random_state`` (fixes the order features are visited in).
     compiled : bool
-        Use the numba kernel when numba is installed; False always fits with scikit-learn.
+        Use the numba kernel when :func:`compiled_cart_available`; False always fits with
+        scikit-learn.
 
     Returns
     -------

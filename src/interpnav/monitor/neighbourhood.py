@@ -248,10 +248,10 @@ def split_ball(
     full_ball : int array
         Those also within ``radius`` in all coordinates, ascending.
     """
-    from interpnav.monitor.fast_cart import compiled_cart_available
+    from interpnav.monitor.fast_cart import numba_available
 
     radius_sq = radius * radius
-    if compiled and compiled_cart_available():
+    if compiled and numba_available():
         from interpnav.monitor import _kernels
 
         human, full = _kernels.split_ball(points, candidates, query, n_human, radius_sq)
