@@ -236,3 +236,12 @@ def test_act_before_reset_is_an_error() -> None:
     with pytest.raises(InterpnavError, match="reset"):
         planner.act(world.reset(seed=0))
     assert Command(speed=0.0).speed == 0.0
+
+
+def test_both_planners_follow_the_planner_protocol() -> None:
+    from interpnav.planners.base import Planner
+
+    monitored = _planner(ScriptedSource(lambda i, r, c: _decision("nominal", None)))
+    assert isinstance(monitored, Planner) and monitored.name == "dt"
+    straight = StraightPlanner()
+    assert isinstance(straight, Planner) and straight.name == "straight"
