@@ -734,11 +734,11 @@ class InterferenceMonitor:
 
     def _ranked_ball(self, centre: FloatArray, radius: float) -> IntArray:
         """Ascending ranks of the samples within ``radius`` of ``centre`` in the human space."""
-        return np.sort(self._rank[self.human_index_.ball(centre, radius)])
+        return np.sort(self._rank[self.human_index_.ball(centre, radius, ordered=False)])
 
     def _ranked_full_ball(self, centre: FloatArray, radius: float) -> IntArray:
         """Ascending ranks of the samples within ``radius`` of ``centre`` in the full space."""
-        return np.sort(self._rank[self.index_.ball(centre, radius)])
+        return np.sort(self._rank[self.index_.ball(centre, radius, ordered=False)])
 
     def _local_set(self, row: FloatArray, track: Hashable = None) -> tuple[IntArray, bool]:
         """The local set alone (ascending dataset indices) and its 'expanded' flag."""

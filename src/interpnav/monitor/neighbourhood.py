@@ -52,7 +52,7 @@ __all__ = [
 
 _THETA = ATTRIBUTE_INDEX["theta"]
 #: A superset for a moving track is centred this fraction of the reach ahead of the query.
-_LEAD_FRACTION = 0.8
+_LEAD_FRACTION = 0.9
 #: Below this the data are taken as not varying in an attribute (unit of the attribute).
 _MIN_SCALE = 1e-9
 
@@ -153,13 +153,16 @@ class BufferedIndex:
         diff = self._buffer_points - point
         return np.asarray(np.sqrt(np.einsum("ij,ij->i", diff, diff)), dtype=np.float64)
 
-    def ball(self, point: FloatArray, radius: float) -> IntArray:
-        """Indices of every sample within ``radius`` of ``point`` (shape (k,))."""
-        inside = np.asarray(self._tree.query_ball_point(point, radius), dtype=np.int64)
+    def ball(self, point: FloatArray, radius: float, *, ordered: bool = True) -> IntArray:
+        """Indices of every sample within ``radius`` of ``point`` (shape (k,)), ascending unless
+        ``ordered`` is False (then in no particular order, which saves two sorts)."""
+        inside = np.asarray(
+            self._tree.query_ball_point(point, radius, return_sorted=ordered), dtype=np.int64
+        )
         if self.n_buffered:
             extra = np.flatnonzero(self._buffer_distances(point) <= radius)
             inside = np.concatenate([inside, extra + self._tree_points.shape[0]])
-        return np.sort(inside)
+        return np.sort(inside) if ordered else inside
 
     def nearest(self, point: FloatArray, k: int) -> IntArray:
         """Indices of the ``k`` samples nearest ``point`` (fewer if the index is smaller)."""
