@@ -106,3 +106,15 @@ def test_equal_after_samples_are_added_and_with_a_leaf_size_limit(
     fast.add_samples(extra)
     reference.add_samples(extra)
     _assert_same_decisions(fast, reference, snapshots[30:60])
+
+
+def test_equal_without_numba(snapshots: list[Snapshot], monkeypatch: pytest.MonkeyPatch) -> None:
+    from interpnav.monitor import fast_cart
+
+    # The package must work, with the same decisions, where numba is not installed.
+    monkeypatch.setattr(fast_cart, "numba_available", lambda: False)
+    monkeypatch.setattr(fast_cart, "compiled_cart_available", lambda: False)
+    samples = synthetic_samples(4_000, seed=8)
+    fast = InterferenceMonitor(random_state=2).fit(samples)
+    reference = ReferenceMonitor(random_state=2).fit(samples)
+    assert _assert_same_decisions(fast, reference, snapshots[:40]) > 0
