@@ -14,7 +14,7 @@ from pathlib import Path
 
 from interpnav import __version__
 from interpnav.config import LibraryConfig, load_toml
-from interpnav.types import InterpnavError
+from interpnav.types import InterpnavError, SampleBatch
 
 EXIT_USAGE = 2
 
@@ -67,13 +67,17 @@ def _cmd_dataset_info(args: argparse.Namespace) -> int:
 # ------------------------------------------------------------------------------ run and demo
 
 
-def _make_figures(out_dir: Path, samples_before: object, learned: object) -> list[Path]:
-    """The one place where ``interpnav run`` draws its figures (into ``out_dir/figures``)."""
-    from interpnav.types import SampleBatch
+def _make_figures(
+    out_dir: Path, samples_before: SampleBatch | None, learned: SampleBatch | None
+) -> list[Path]:
+    """The one place where ``interpnav run`` draws its figures (into ``out_dir/figures``).
+
+    With samples learned during the run, the bounds figure shows the data before and after.
+    """
     from interpnav.viz import make_run_figures
 
-    added = learned if isinstance(learned, SampleBatch) and len(learned) else None
-    before = samples_before if isinstance(samples_before, SampleBatch) and added else None
+    added = learned if learned is not None and len(learned) else None
+    before = samples_before if added is not None else None
     return make_run_figures(out_dir, samples_before=before, learned=added)
 
 
