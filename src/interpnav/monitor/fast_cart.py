@@ -169,7 +169,7 @@ def fit_gini_tree(
         # The input is validated on entry to the monitor; scikit-learn's own checks cost about
         # a tenth of a small fit.
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-            estimator.fit(x, y)
+            estimator.fit(np.ascontiguousarray(x, dtype=np.float32), y, check_input=False)
         return estimator
     x32 = np.ascontiguousarray(x, dtype=np.float32)
     labels = np.ascontiguousarray(y, dtype=np.bool_)

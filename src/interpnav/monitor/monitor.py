@@ -159,10 +159,15 @@ def _fit_tree(
     tree = DecisionTreeClassifier(
         criterion="gini", max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
     )
-    # The input is validated on entry to the monitor; scikit-learn's own checks cost about a
-    # tenth of a small fit.
+    # The input is validated on entry to the monitor; scikit-learn's own checks cost more than
+    # a fit of a few dozen rows. Without them it needs the float32 C array it would make itself.
     with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-        tree.fit(x, y, sample_weight=sample_weight)
+        tree.fit(
+            np.ascontiguousarray(x, dtype=np.float32),
+            y,
+            sample_weight=np.ascontiguousarray(sample_weight, dtype=np.float64),
+            check_input=False,
+        )
     return tree
 
 
