@@ -76,6 +76,8 @@ def test_compiled_tree_equals_sklearn_tree(kind: int) -> None:
         _assert_same_tree(expected, actual)
         np.testing.assert_array_equal(actual.predict(x), expected.predict(x))
         np.testing.assert_array_equal(actual.apply(x), expected.apply(x))
+        np.testing.assert_array_equal(actual.predict_proba(x), expected.predict_proba(x))
+        np.testing.assert_array_equal(actual.feature_importances_, expected.feature_importances_)
         checked += 1
     assert checked > 45
 
