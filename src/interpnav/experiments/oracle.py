@@ -37,6 +37,8 @@ from interpnav.types import (
 
 __all__ = ["IntendedPaths", "OraclePlanner", "intended_paths"]
 
+#: Partial schedules ending within one cell of this size are the same state, m.
+_STATE_CELL_M = 0.25
 #: Where the robot stands while the shadow world is computed: far from everyone, m.
 _FAR_AWAY_M = 1.0e6
 
@@ -138,7 +140,7 @@ class OraclePlanner:
         segment_s: float = 1.0,
         horizon_s: float = 8.0,
         replan_s: float = 1.0,
-        beam_width: int = 48,
+        beam_width: int = 128,
         lookahead_m: float = 1.5,
     ) -> None:
         if horizon_s < segment_s or segment_s <= 0 or replan_s <= 0:
@@ -233,7 +235,12 @@ class OraclePlanner:
             progress = np.round(progress, 6)  # equal progress ties go to the least effort
             # Safe first, then progress, then the least effort.
             order = np.lexsort((cand_effort, -progress, -np.minimum(cand_worst, clearance)))
-            keep = order[: self.beam_width]
+            # Diversity: of partial schedules ending in the same place (to a cell of
+            # ``_STATE_CELL_M``) only the best is kept, so the beam is not filled by one
+            # greedy family that the next segments find blocked.
+            cells = np.round(paths[order, -1] / _STATE_CELL_M).astype(np.int64)
+            _, first_of_cell = np.unique(cells, axis=0, return_index=True)
+            keep = order[np.sort(first_of_cell)][: self.beam_width]
             states = paths[keep, -1]
             first = cand_first[keep]
             worst = cand_worst[keep]
