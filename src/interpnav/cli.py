@@ -29,6 +29,15 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _point(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    try:
+        x, y = (float(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    return x, y
+
+
 def _default_jobs() -> int:
     return max(1, min(2, os.cpu_count() or 1))
 
@@ -92,9 +101,14 @@ def _run_scenario(
     learn: str | None,
     robot: str | None,
     figures: bool,
+    scene: str | None = None,
+    start_time_s: float | None = None,
+    robot_start: tuple[float, float] | None = None,
+    robot_goal: tuple[float, float] | None = None,
 ) -> Path:
     """``interpnav run``: one episode, its run directory and its summary on stdout."""
     from interpnav.config import replace
+    from interpnav.experiments.ethucy import resolve_scenario, scenario_spec
     from interpnav.experiments.records import write_run
     from interpnav.experiments.run import (
         LearningMode,
@@ -107,9 +121,13 @@ def _run_scenario(
         scenario_dataset,
     )
     from interpnav.planners.monitored import MonitoredPlanner
-    from interpnav.scenarios import load_scenario
 
-    scenario = load_scenario(scenario_name)
+    scenario = resolve_scenario(
+        scenario_spec(scenario_name, scene),
+        start_time_s=start_time_s,
+        robot_start=robot_start,
+        robot_goal=robot_goal,
+    )
     config = scenario.config
     if robot is not None:
         scenario = scenario.with_changes(robot=replace(config.robot, model=robot))
@@ -164,6 +182,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         learn=args.learn,
         robot=args.robot,
         figures=not args.no_figures,
+        scene=args.scene,
+        start_time_s=args.start_time,
+        robot_start=args.robot_start,
+        robot_goal=args.robot_goal,
     )
     print(f"\nwrote {out_dir}/")
     return 0
@@ -230,9 +252,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         run_benchmark,
         write_benchmark,
     )
+    from interpnav.experiments.ethucy import scenario_spec
 
     spec = BenchSpec(
-        scenario=args.scenario,
+        scenario=scenario_spec(args.scenario, args.scene),
         trials=args.trials,
         seed=args.seed,
         planners=DEFAULT_PLANNERS if args.planners is None else parse_planners(args.planners),
@@ -266,6 +289,21 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="built-in scenario name or scenario TOML file")
     run.add_argument("--dataset", help="dataset directory (default: the built-in library)")
     run.add_argument("--seed", type=int, help="run seed (default: the scenario's)")
+    run.add_argument("--scene", help="eth-ucy: the ETH/UCY recording the robot crosses")
+    run.add_argument(
+        "--start-time",
+        type=float,
+        help="eth-ucy: recording time that becomes time 0, s (default: drawn from the seed)",
+    )
+    run.add_argument(
+        "--robot-start",
+        type=_point,
+        metavar="X,Y",
+        help="eth-ucy: the robot's start, m (default: across the main flow, from the seed)",
+    )
+    run.add_argument(
+        "--robot-goal", type=_point, metavar="X,Y", help="eth-ucy: the robot's goal, m"
+    )
     run.add_argument("--planner", choices=("dt", "straight"), default="dt", help="default dt")
     run.add_argument("--correction", choices=("tree", "whatif"), help="the dt's correction")
     run.add_argument("--out", help="run directory (default runs/SCENARIO-SEED)")
@@ -336,6 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
         "bench", help="benchmark planners on a scenario: same seeds, one table, figures"
     )
     bench.add_argument("scenario", help="built-in scenario name or scenario TOML file")
+    bench.add_argument(
+        "--scene", help="eth-ucy: the ETH/UCY recording (trial i takes the i-th seeded window)"
+    )
     bench.add_argument("--trials", type=int, required=True, help="trials per planner")
     bench.add_argument("--seed", type=int, default=0, help="trial i uses seed SEED + i (default 0)")
     bench.add_argument(

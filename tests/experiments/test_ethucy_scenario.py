@@ -64,3 +64,39 @@ def test_scene_people_are_the_recorded_ones(tmp_path: Path) -> None:
 def test_half_a_robot_line_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match="both --robot-start and --robot-goal"):
         recorded_scenario(_scene(tmp_path / "s.txt"), robot_start=(0.0, 0.0))
+
+
+def test_cli_runs_and_benches_a_recorded_scene(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from interpnav.cli import main
+
+    scene = _scene(tmp_path / "streams.txt")
+    out = tmp_path / "run"
+    argv = ["run", "eth-ucy", "--scene", str(scene), "--planner", "straight"]
+    status = main([*argv, "--start-time", "4", "--out", str(out), "--no-figures"])
+    assert status == 0
+    assert (out / "metrics.json").exists()
+    assert "eth-ucy:streams" in (out / "metrics.json").read_text()
+    bench = tmp_path / "bench"
+    status = main(
+        [
+            "bench",
+            "eth-ucy",
+            "--scene",
+            str(scene),
+            "--trials",
+            "2",
+            "--planners",
+            "straight",
+            "--jobs",
+            "1",
+            "--out",
+            str(bench),
+        ]
+    )
+    assert status == 0
+    trials = (bench / "trials.csv").read_text().splitlines()
+    assert len(trials) == 3  # header + 2 trials
+    assert main(["run", "eth-ucy"]) == 2
+    assert "needs --scene" in capsys.readouterr().err

@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from interpnav.config import replace
+from interpnav.experiments.ethucy import resolve_scenario
 from interpnav.experiments.oracle import OraclePlanner, intended_paths
 from interpnav.experiments.stats import (
     PlannerSummary,
@@ -53,7 +54,7 @@ from interpnav.planners.monitored import MonitoredPlanner
 from interpnav.planners.orca import OrcaParameters, OrcaPlanner, import_pyrvo
 from interpnav.planners.social_force import SocialForceParameters, SocialForcePlanner
 from interpnav.planners.straight import StraightPlanner
-from interpnav.scenarios import Scenario, load_scenario
+from interpnav.scenarios import Scenario
 from interpnav.types import InterpnavError, SampleBatch
 
 __all__ = [
@@ -129,7 +130,8 @@ def parse_planners(text: str, known: Sequence[str] = KNOWN_PLANNERS) -> tuple[st
 
 @functools.lru_cache(maxsize=8)
 def _scenario(name_or_path: str) -> Scenario:
-    return load_scenario(name_or_path)
+    # Also the eth-ucy family's "eth-ucy:<scene>" form, so workers rebuild recorded scenes.
+    return resolve_scenario(name_or_path)
 
 
 @functools.lru_cache(maxsize=2)

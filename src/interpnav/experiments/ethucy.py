@@ -27,7 +27,14 @@ from interpnav.scenarios import Scenario, ScenarioError, Scene, load_scenario
 from interpnav.sim import World
 from interpnav.types import FloatArray, InterpnavError
 
-__all__ = ["FAMILY", "RecordedScenario", "RecordingWindow", "recorded_scenario"]
+__all__ = [
+    "FAMILY",
+    "RecordedScenario",
+    "RecordingWindow",
+    "recorded_scenario",
+    "resolve_scenario",
+    "scenario_spec",
+]
 
 #: The scenario name that stands for the family (its base settings are ``eth-ucy.toml``).
 FAMILY = "eth-ucy"
@@ -220,3 +227,55 @@ def recorded_scenario(
         robot_goal=robot_goal,
     )
     return RecordedScenario(base if base is not None else load_scenario(FAMILY), window)
+
+
+def scenario_spec(name_or_path: str, scene: str | Path | None = None) -> str:
+    """The one-string form of a scenario that :func:`resolve_scenario` reads back.
+
+    ``eth-ucy`` with a scene becomes ``eth-ucy:<absolute scene path>`` (benchmark workers load
+    scenarios from such strings); anything else stays as it is.
+
+    Raises
+    ------
+    ScenarioError
+        ``eth-ucy`` without a scene, or a scene with another scenario.
+    """
+    if name_or_path == FAMILY:
+        if scene is None:
+            raise ScenarioError(f"the {FAMILY} scenario needs --scene FILE (an ETH/UCY recording)")
+        return f"{FAMILY}:{Path(scene).resolve()}"
+    if scene is not None:
+        raise ScenarioError(f"--scene is for the {FAMILY} scenario, not {name_or_path!r}")
+    return name_or_path
+
+
+def resolve_scenario(
+    spec: str,
+    *,
+    start_time_s: float | None = None,
+    robot_start: tuple[float, float] | None = None,
+    robot_goal: tuple[float, float] | None = None,
+) -> Scenario:
+    """A scenario from its name, TOML path or ``eth-ucy:<scene>`` form (:func:`scenario_spec`).
+
+    Parameters
+    ----------
+    spec : str
+        Built-in name, TOML file, or ``eth-ucy:<scene file>``.
+    start_time_s, robot_start, robot_goal
+        For a recorded scene: a fixed window start (s) and robot line (m), see
+        :func:`recorded_scenario`.
+    """
+    prefix = f"{FAMILY}:"
+    if spec.startswith(prefix):
+        return recorded_scenario(
+            spec[len(prefix) :],
+            start_time_s=start_time_s,
+            robot_start=robot_start,
+            robot_goal=robot_goal,
+        )
+    if start_time_s is not None or robot_start is not None or robot_goal is not None:
+        raise ScenarioError(
+            f"--start-time, --robot-start and --robot-goal are for the {FAMILY} scenario"
+        )
+    return load_scenario(spec)
