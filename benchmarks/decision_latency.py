@@ -5,7 +5,7 @@ Usage::
     python benchmarks/decision_latency.py [--quick]
 
 For datasets of 10k, 100k and 1M samples (drawn from the default library,
-``interpnav.experiments.defaults.default_dataset()``: subsampled without replacement up to its
+``interpnav.experiments.run.builtin_library(1.5)``: subsampled without replacement up to its
 size, beyond it resampled with replacement and a small jitter on the continuous human-side
 attributes) and for 1, 5, 10 and 20 humans, it times ``InterferenceMonitor.decide`` over
 realistic observations: simulated crowd runs (random crossing crowds, a straight robot at
@@ -43,7 +43,7 @@ from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-from interpnav.experiments.defaults import default_dataset  # noqa: E402
+from interpnav.experiments.run import builtin_library  # noqa: E402
 from interpnav.monitor import Decision, InterferenceMonitor  # noqa: E402
 from interpnav.monitor.reference import ReferenceMonitor  # noqa: E402
 from interpnav.sim import HumanSpec, World  # noqa: E402
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     whatif_humans = [10] if quick else [1, 10, 20]
 
     started_all = time.perf_counter()
-    base = default_dataset().samples
+    base = builtin_library(1.5).samples
     rng = np.random.default_rng(0)
     snapshots = {n: observations(n, n_obs, seed=100 + n) for n in human_counts}
     results: dict[str, Any] = {

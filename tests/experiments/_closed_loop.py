@@ -9,33 +9,48 @@ that do not need the real data.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
-from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
+from interpnav.config import DatasetConfig, LibraryConfig
 from interpnav.experiments.library import build_dataset
-from interpnav.io import SCHEMA_VERSION, Dataset, create, load
+from interpnav.experiments.run import builtin_library, library_path
+from interpnav.io import Dataset, create, load
 
 JOBS = max(1, min(2, os.cpu_count() or 1))
+
+
+@contextlib.contextmanager
+def _cache_at(root: Path) -> Iterator[None]:
+    previous = os.environ.get("INTERPNAV_CACHE")
+    os.environ["INTERPNAV_CACHE"] = str(root)
+    try:
+        yield
+    finally:
+        if previous is None:
+            del os.environ["INTERPNAV_CACHE"]
+        else:
+            os.environ["INTERPNAV_CACHE"] = previous
 
 
 @functools.cache
 def built_in_cache() -> Path:
     """A cache directory holding the built-in libraries for delta_th 1.5 m and 1.0 m."""
     root = Path(tempfile.mkdtemp(prefix="interpnav-cache-"))
-    for delta_th_m, name in ((1.5, "default"), (1.0, "default-dth1.0")):
-        config = LibraryConfig(world=replace(WorldConfig(), delta_th_m=delta_th_m))
-        samples, metadata = build_dataset(config, seed=0, jobs=JOBS, progress=False)
-        create(root / "datasets" / f"{name}-v{SCHEMA_VERSION}", samples, metadata)
+    with _cache_at(root):
+        for delta_th_m in (1.5, 1.0):
+            builtin_library(delta_th_m)
     return root
 
 
 def built_in_dataset(delta_th_m: float) -> Dataset:
     """The built-in library for ``delta_th_m`` (1.5 or 1.0 m)."""
-    name = "default" if delta_th_m == 1.5 else "default-dth1.0"
-    return load(built_in_cache() / "datasets" / f"{name}-v{SCHEMA_VERSION}")
+    with _cache_at(built_in_cache()):
+        return load(library_path(delta_th_m))
 
 
 @functools.cache

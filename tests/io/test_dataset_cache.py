@@ -19,7 +19,6 @@ from interpnav.io import (
     DatasetError,
     DatasetMetadata,
     default_cache_dir,
-    default_dataset_path,
     load,
     load_or_create,
 )
@@ -44,11 +43,8 @@ def test_cache_dir_comes_from_the_environment_or_the_platform(
 ) -> None:
     monkeypatch.setenv("INTERPNAV_CACHE", str(tmp_path / "cache"))
     assert default_cache_dir() == tmp_path / "cache"
-    assert default_dataset_path().is_relative_to(tmp_path / "cache")
-    assert default_dataset_path() != tmp_path / "cache"
     monkeypatch.delenv("INTERPNAV_CACHE")
     assert default_cache_dir() == Path(platformdirs.user_cache_dir("interpnav"))
-    assert default_dataset_path().is_relative_to(default_cache_dir())
 
 
 def test_built_once_then_reused(tmp_path: Path) -> None:

@@ -13,9 +13,11 @@ builds the planner a run asks for by name.
 
 from __future__ import annotations
 
-import math
+import hashlib
+import json
 import os
 from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any, Final, Literal
 
@@ -34,7 +36,6 @@ from interpnav.io import (
     Dataset,
     append,
     default_cache_dir,
-    default_dataset_path,
     load,
     load_or_create,
 )
@@ -57,6 +58,8 @@ from interpnav.types import (
 __all__ = [
     "PLANNER_NAMES",
     "LearningMode",
+    "builtin_library",
+    "builtin_library_config",
     "decision_record",
     "library_path",
     "make_planner",
@@ -71,26 +74,62 @@ PLANNER_NAMES: Final[tuple[str, ...]] = ("dt", "straight")
 #: otherwise once this many are pending (an append re-reads the whole dataset and costs a few
 #: fsyncs, so not every step), samples.
 APPEND_BATCH_SAMPLES: Final[int] = 64
-#: The default library's threshold: its cache keeps the historical name, m.
-_DEFAULT_DELTA_TH_M = WorldConfig().delta_th_m
+#: Seed of the built-in libraries.
+LIBRARY_SEED: Final[int] = 0
+#: Bump when the generator's output changes in a way its configuration does not show (a
+#: change of the simulation, the labels or the attributes), so that cached libraries made by
+#: older code are rebuilt.
+LIBRARY_REVISION: Final[int] = 1
 
 
 # ------------------------------------------------------------------------------ data
 
 
+def builtin_library_config(delta_th_m: float) -> LibraryConfig:
+    """The configuration of the built-in library for a threshold: the defaults but ``delta_th``."""
+    return LibraryConfig(world=replace(WorldConfig(), delta_th_m=delta_th_m))
+
+
 def library_path(delta_th_m: float) -> Path:
     """Where the built-in library for ``delta_th_m`` is cached.
 
-    The default threshold's library is :func:`interpnav.io.default_dataset_path`; another
-    threshold's is ``<cache>/datasets/default-dth<delta_th>-v<schema>``
-    (``default-dth1.0-v1`` for 1 m).
+    ``<cache>/datasets/library-dth<delta_th>-<digest>-v<schema>``, the digest being that of the
+    generator's configuration, seed and :data:`LIBRARY_REVISION`: a library cached by code
+    that generated it differently is never mistaken for the current one (it is rebuilt).
     """
-    if math.isclose(delta_th_m, _DEFAULT_DELTA_TH_M, abs_tol=1e-9):
-        return default_dataset_path()
     text = f"{delta_th_m:g}"
     if "." not in text and "e" not in text:
         text += ".0"
-    return default_cache_dir() / "datasets" / f"default-dth{text}-v{SCHEMA_VERSION}"
+    recipe = {
+        "revision": LIBRARY_REVISION,
+        "seed": LIBRARY_SEED,
+        "config": asdict(builtin_library_config(delta_th_m)),
+    }
+    digest = hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()[:12]
+    return default_cache_dir() / "datasets" / f"library-dth{text}-{digest}-v{SCHEMA_VERSION}"
+
+
+def builtin_library(
+    delta_th_m: float, *, on_rebuild: Callable[[str], None] | None = None
+) -> Dataset:
+    """The built-in library for ``delta_th_m``: from the cache, or generated into it.
+
+    Parameters
+    ----------
+    delta_th_m : float
+        The interference threshold the labels are computed with, m.
+    on_rebuild : callable, optional
+        Told in one line why the cache is being (re)built (missing, corrupt, ...).
+    """
+    config = builtin_library_config(delta_th_m)
+    jobs = max(1, min(2, os.cpu_count() or 1))
+    return load_or_create(
+        library_path(delta_th_m),
+        lambda: build_dataset(config, seed=LIBRARY_SEED, jobs=jobs),
+        expect_delta_th_m=delta_th_m,
+        expect_grid=config.dataset.grid,
+        on_rebuild=on_rebuild,
+    )
 
 
 def scenario_dataset(
@@ -131,15 +170,7 @@ def scenario_dataset(
             f"{list(defaults.velocities_mps)} m/s and lane set {list(defaults.lanes_m)} m; "
             "this scenario expects another grid, so give it a dataset (--dataset)"
         )
-    config = LibraryConfig(world=replace(WorldConfig(), delta_th_m=scenario.delta_th_m))
-    jobs = max(1, min(2, os.cpu_count() or 1))
-    return load_or_create(
-        library_path(scenario.delta_th_m),
-        lambda: build_dataset(config, seed=0, jobs=jobs),
-        expect_delta_th_m=scenario.delta_th_m,
-        expect_grid=grid,
-        on_rebuild=on_rebuild,
-    )
+    return builtin_library(scenario.delta_th_m, on_rebuild=on_rebuild)
 
 
 def make_planner(

@@ -3,7 +3,7 @@
 See :mod:`interpnav.io.dataset` for the on-disk layout and the crash-safety design.
 """
 
-from interpnav.io.cache import default_cache_dir, default_dataset_path, load_or_create
+from interpnav.io.cache import default_cache_dir, load_or_create
 from interpnav.io.dataset import (
     SCHEMA_VERSION,
     Dataset,
@@ -26,7 +26,6 @@ __all__ = [
     "append",
     "create",
     "default_cache_dir",
-    "default_dataset_path",
     "load",
     "load_or_create",
     "summarize",

@@ -12,7 +12,6 @@ from typing import Final
 import platformdirs
 
 from interpnav.io.dataset import (
-    SCHEMA_VERSION,
     Dataset,
     DatasetError,
     DatasetMetadata,
@@ -38,11 +37,6 @@ def default_cache_dir() -> Path:
     if override:
         return Path(override).expanduser()
     return Path(platformdirs.user_cache_dir("interpnav"))
-
-
-def default_dataset_path() -> Path:
-    """Where the default dataset is cached: ``<cache dir>/datasets/default-v<schema>``."""
-    return default_cache_dir() / "datasets" / f"default-v{SCHEMA_VERSION}"
 
 
 @contextlib.contextmanager
