@@ -24,7 +24,6 @@ from interpnav.config import replace
 from interpnav.experiments.recorded import load_scene, recorded_humans
 from interpnav.io.ethucy import Recording, crossing_line
 from interpnav.scenarios import Scenario, ScenarioError, Scene, load_scenario
-from interpnav.sim import World
 from interpnav.types import FloatArray, InterpnavError
 
 __all__ = [
@@ -145,39 +144,11 @@ class RecordedScenario(Scenario):
     def build(self, seed: int) -> Scene:
         """The scene of one seed: the recorded people of its window, the robot's line."""
         t0, start, goal = self.resolve(seed)
-        _, world_seq, planner_seq = np.random.SeedSequence(seed).spawn(3)
         humans = recorded_humans(self.recording, t0, self.duration_s)
-        s = self.config.scenario
-        resolved = replace(
-            self.config,
-            scenario=replace(
-                s,
-                robot_start=(float(start[0]), float(start[1])),
-                robot_goal=(float(goal[0]), float(goal[1])),
-            ),
-        )
-        world_config = Scenario(resolved, self.source).world_config
         try:
-            world = World(
-                humans,
-                robot_start=start,
-                robot_goal=goal,
-                robot_initial_speed_mps=s.robot_initial_speed_mps,
-                world=world_config,
-                human_config=self.config.humans,
-                robot_config=self.config.robot,
-                shadow=True,
-                record=True,
-                tracking_noise_m=s.tracking_noise_m,
-            )
-        except InterpnavError as error:
+            return self.make_scene(humans, start=start, goal=goal, seed=seed)
+        except ScenarioError as error:
             raise ScenarioError(f"{self.window.scene}: {error}") from None
-        return Scene(
-            world=world,
-            world_seed=int(world_seq.generate_state(1)[0]),
-            planner_seed=int(planner_seq.generate_state(1)[0]),
-            humans=tuple(humans),
-        )
 
     def with_changes(self, **tables: object) -> RecordedScenario:
         """A copy with whole tables replaced (see :meth:`Scenario.with_changes`)."""

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from importlib import resources
 from pathlib import Path
@@ -46,7 +46,13 @@ from interpnav.config import (
     replace,
 )
 from interpnav.sim import HumanSpec, World
-from interpnav.types import ATTRIBUTE_NAMES, InterpnavError, SampleBatch, TrainingGrid
+from interpnav.types import (
+    ATTRIBUTE_NAMES,
+    FloatArray,
+    InterpnavError,
+    SampleBatch,
+    TrainingGrid,
+)
 
 __all__ = [
     "CrowdConfig",
@@ -449,13 +455,14 @@ class Scenario:
     @property
     def world_config(self) -> WorldConfig:
         """The world configuration with the time limit resolved."""
+        s = self.config.scenario
+        return self._world_config(s.robot_start, s.robot_goal)
+
+    def _world_config(self, start: Sequence[float], goal: Sequence[float]) -> WorldConfig:
         world = self.config.world
         factor = self.config.scenario.time_limit_factor
         if factor > 0:
-            s = self.config.scenario
-            travel_s = (
-                math.dist(s.robot_start, s.robot_goal) / self.config.planner.nominal_speed_mps
-            )
+            travel_s = math.dist(start, goal) / self.config.planner.nominal_speed_mps
             world = replace(world, time_limit_s=factor * travel_s)
         return world
 
@@ -481,7 +488,7 @@ class Scenario:
         """
         if seed < 0:
             raise ScenarioError(f"the seed must be non-negative, got {seed}")
-        crowd_seq, world_seq, planner_seq = np.random.SeedSequence(seed).spawn(3)
+        crowd_seq = np.random.SeedSequence(seed).spawn(3)[0]
         s = self.config.scenario
         start = np.array(s.robot_start, dtype=np.float64)
         goal = np.array(s.robot_goal, dtype=np.float64)
@@ -518,13 +525,37 @@ class Scenario:
                 np.random.default_rng(crowd_seq),
             )
         )
+        return self.make_scene(humans, start=start, goal=goal, seed=seed)
+
+    def make_scene(
+        self,
+        humans: Sequence[HumanSpec],
+        *,
+        start: FloatArray,
+        goal: FloatArray,
+        seed: int,
+    ) -> Scene:
+        """A scene of these people with this scenario's settings (world, robot, forces).
+
+        Parameters
+        ----------
+        humans : sequence of HumanSpec
+            The people.
+        start, goal : array of shape (2,)
+            The robot's start and goal, m (the time limit follows from their distance when
+            ``time_limit_factor`` is set).
+        seed : int
+            The run's seed: the world's and the planner's seeds are split from it.
+        """
+        _, world_seq, planner_seq = np.random.SeedSequence(seed).spawn(3)
+        s = self.config.scenario
         try:
             world = World(
                 humans,
                 robot_start=start,
                 robot_goal=goal,
                 robot_initial_speed_mps=s.robot_initial_speed_mps,
-                world=self.world_config,
+                world=self._world_config(tuple(start), tuple(goal)),
                 human_config=self.config.humans,
                 robot_config=self.config.robot,
                 shadow=True,
