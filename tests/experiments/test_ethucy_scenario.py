@@ -78,6 +78,12 @@ def test_cli_runs_and_benches_a_recorded_scene(
     assert status == 0
     assert (out / "metrics.json").exists()
     assert "eth-ucy:streams" in (out / "metrics.json").read_text()
+    # The scenario written with the run is the one that ran: this seed's robot line.
+    scenario = recorded_scenario(scene, start_time_s=4.0)
+    _, start, goal = scenario.resolve(0)
+    written = (out / "scenario.toml").read_text()
+    assert f"robot_start = [{float(start[0])!r}, {float(start[1])!r}]" in written
+    assert f"robot_goal = [{float(goal[0])!r}, {float(goal[1])!r}]" in written
     bench = tmp_path / "bench"
     status = main(
         [
@@ -100,3 +106,12 @@ def test_cli_runs_and_benches_a_recorded_scene(
     assert len(trials) == 3  # header + 2 trials
     assert main(["run", "eth-ucy"]) == 2
     assert "needs --scene" in capsys.readouterr().err
+
+
+def test_a_drawn_robot_start_is_clear_of_everyone(tmp_path: Path) -> None:
+    scenario = recorded_scenario(_scene(tmp_path / "streams.txt"))
+    for seed in range(10):
+        t0, start, _ = scenario.resolve(seed)
+        for track in scenario.recording.present_at(t0):
+            gap = float(np.hypot(*(track.position_at(t0) - start)))
+            assert gap >= scenario.delta_th_m + 0.5, (seed, track.pedestrian_id, gap)

@@ -39,6 +39,10 @@ __all__ = [
 FAMILY = "eth-ucy"
 #: Fewest people present at a drawn window start: an empty window tests nothing.
 _MIN_PEOPLE_AT_START = 2
+#: Nobody may stand closer than ``delta_th`` plus this to a drawn robot start, m.
+_CLEAR_START_M = 0.5
+#: Draws of a window and line before the last one is taken as it is.
+_DRAW_ATTEMPTS = 50
 
 
 @dataclass(frozen=True)
@@ -112,6 +116,24 @@ class RecordedScenario(Scenario):
         if seed < 0:
             raise ScenarioError(f"the seed must be non-negative, got {seed}")
         rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[0])
+        # A drawn window and line are drawn again while someone stands within
+        # _CLEAR_START_M of the robot's start: a run that begins inside the threshold says
+        # nothing about a planner.
+        for _ in range(_DRAW_ATTEMPTS):
+            t0, start, goal = self._draw(rng)
+            fixed = self.window.start_time_s is not None and self.window.robot_start is not None
+            if fixed or self._clear_at_start(t0, start):
+                return t0, start, goal
+        return t0, start, goal
+
+    def _clear_at_start(self, t0: float, start: FloatArray) -> bool:
+        clearance = self.config.world.delta_th_m + _CLEAR_START_M
+        for track in self.recording.present_at(t0):
+            if float(np.hypot(*(track.position_at(t0) - start))) < clearance:
+                return False
+        return True
+
+    def _draw(self, rng: np.random.Generator) -> tuple[float, FloatArray, FloatArray]:
         recording = self.recording
         duration = self.duration_s
         if self.window.start_time_s is None:
@@ -149,6 +171,21 @@ class RecordedScenario(Scenario):
             return self.make_scene(humans, start=start, goal=goal, seed=seed)
         except ScenarioError as error:
             raise ScenarioError(f"{self.window.scene}: {error}") from None
+
+    def for_seed(self, seed: int) -> RecordedScenario:
+        """A copy with this seed's window start and robot line fixed (and in ``[scenario]``)."""
+        t0, start, goal = self.resolve(seed)
+        line = ((float(start[0]), float(start[1])), (float(goal[0]), float(goal[1])))
+        window = replace(self.window, start_time_s=t0, robot_start=line[0], robot_goal=line[1])
+        config = replace(
+            self.config,
+            scenario=replace(self.config.scenario, robot_start=line[0], robot_goal=line[1]),
+        )
+        fixed = RecordedScenario.__new__(RecordedScenario)
+        Scenario.__init__(fixed, config, self.source)
+        fixed.window = window
+        fixed.recording = self.recording
+        return fixed
 
     def with_changes(self, **tables: object) -> RecordedScenario:
         """A copy with whole tables replaced (see :meth:`Scenario.with_changes`)."""

@@ -350,6 +350,9 @@ def run_episode(
     """
     if learning == "disk" and learn_path is None:
         raise InterpnavError("learning on disk needs the dataset path to grow")
+    # What the seed leaves open (a recorded scene's window and line) is fixed first, so the
+    # scenario written with the run is the one that ran.
+    scenario = scenario.for_seed(seed)
     scene = scenario.build(seed)
     world = scene.world
     observation = world.reset(seed=scene.world_seed)

@@ -466,6 +466,14 @@ class Scenario:
             world = replace(world, time_limit_s=factor * travel_s)
         return world
 
+    def for_seed(self, seed: int) -> Scenario:
+        """This scenario with everything its seed decides made explicit (here: nothing).
+
+        Scenario families whose robot line or window is drawn from the seed return a copy
+        with those fixed, so that :meth:`to_toml` describes the very run of that seed.
+        """
+        return self
+
     def with_changes(self, **tables: Any) -> Scenario:
         """A copy with whole tables replaced, e.g. ``with_changes(robot=RobotConfig(...))``."""
         return Scenario(replace(self.config, **tables), self.source)
