@@ -9,7 +9,6 @@ import pytest
 
 from interpnav.monitor.attributes import (
     compute_attributes,
-    finite_difference_velocity,
     nearest_lane,
     wrap_degrees,
 )
@@ -84,11 +83,3 @@ def test_human_at_robot_position_is_defined() -> None:
     attrs = compute_attributes(robot, _human(0.0, 0.0, 0.0, 0.0), LANES)
     assert np.all(np.isfinite(attrs))
     assert attrs[3] == 0.0 and attrs[4] == 0.0
-
-
-def test_finite_difference_velocity() -> None:
-    times = np.array([0.0, 0.1, 0.2, 0.3])
-    history = np.stack([1.0 + 2.0 * times, 3.0 - 0.5 * times], axis=1)
-    np.testing.assert_allclose(finite_difference_velocity(history, times), [2.0, -0.5])
-    # One observation: defined, zero.
-    np.testing.assert_array_equal(finite_difference_velocity(history[:1], times[:1]), [0.0, 0.0])

@@ -9,8 +9,6 @@ render as the paper prints them.
 from interpnav.monitor.attributes import (
     attributes_batch,
     compute_attributes,
-    finite_difference_velocity,
-    heading_of,
     nearest_lane,
     wrap_degrees,
 )
@@ -52,9 +50,7 @@ __all__ = [
     "attributes_batch",
     "command_change",
     "compute_attributes",
-    "finite_difference_velocity",
     "grid_target",
-    "heading_of",
     "in_convex_hull",
     "nearest_lane",
     "outside_bounds",

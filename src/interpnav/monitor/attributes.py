@@ -15,8 +15,6 @@ of a track too (with whatever velocity the tracker reports for a new track).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from interpnav.types import (
@@ -38,7 +36,6 @@ __all__ = [
     "N_ATTRIBUTES",
     "attributes_batch",
     "compute_attributes",
-    "finite_difference_velocity",
     "nearest_lane",
     "wrap_degrees",
 ]
@@ -60,36 +57,6 @@ def nearest_lane(offset_m: FloatArray | float, lanes_m: tuple[float, ...]) -> Fl
     offsets = np.asarray(offset_m, dtype=np.float64)
     index = np.argmin(np.abs(offsets[..., None] - lanes), axis=-1)
     return np.asarray(lanes[index], dtype=np.float64)
-
-
-def finite_difference_velocity(
-    history: FloatArray, times: FloatArray, window: int = 3
-) -> FloatArray:
-    """Velocity of a track from its last ``window`` positions, m/s.
-
-    A least-squares slope over the last positions (for two points, the plain difference);
-    zero for a track of one position.
-
-    Parameters
-    ----------
-    history : array of shape (k, 2)
-        Positions, oldest first, m.
-    times : array of shape (k,)
-        Their times, s.
-    window : int
-        Number of most recent positions used.
-    """
-    history = np.asarray(history, dtype=np.float64).reshape(-1, 2)
-    times = np.asarray(times, dtype=np.float64).reshape(-1)
-    if history.shape[0] < 2:
-        return np.zeros(2)
-    pts = history[-window:]
-    ts = times[-window:]
-    centred = ts - ts.mean()
-    denom = float(np.dot(centred, centred))
-    if denom <= 0.0:
-        return np.zeros(2)
-    return np.asarray(centred @ (pts - pts.mean(axis=0)) / denom, dtype=np.float64)
 
 
 def attributes_batch(
@@ -199,9 +166,3 @@ def compute_attributes(
         frame,
     )
     return np.asarray(batch[0], dtype=np.float64)
-
-
-def heading_of(velocity: FloatArray, fallback: float = 0.0) -> float:
-    """Direction of a velocity, rad; ``fallback`` when it is (nearly) zero."""
-    vx, vy = float(velocity[0]), float(velocity[1])
-    return math.atan2(vy, vx) if math.hypot(vx, vy) > 1e-9 else fallback
