@@ -43,7 +43,8 @@ class SimulationError(InterpnavError):
     """A scene or a simulation step is invalid; the message names the person or value."""
 
 
-def _point(value: object, what: str) -> FloatArray:
+def finite_point(value: object, what: str) -> FloatArray:
+    """``value`` as a finite point of shape (2,), m; a :class:`SimulationError` naming ``what``."""
     point = np.asarray(value, dtype=np.float64).reshape(-1)
     if point.shape != (2,):
         raise SimulationError(f"{what} must be a 2-D point (x, y), got shape {point.shape}")
@@ -83,8 +84,8 @@ class HumanSpec:
 
     def __post_init__(self) -> None:
         who = f"human {self.human_id}"
-        start = _point(self.start, f"{who}: start")
-        goal = _point(self.goal, f"{who}: goal")
+        start = finite_point(self.start, f"{who}: start")
+        goal = finite_point(self.goal, f"{who}: goal")
         if float(np.hypot(*(goal - start))) == 0.0:
             raise SimulationError(f"{who}: start equals goal {start.tolist()}")
         speed = float(self.preferred_speed_mps)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from interpnav.config import HumanConfig, RobotConfig, WorldConfig
-from interpnav.sim.crowd import Crowd, HumanSpec, SimulationError
+from interpnav.sim.crowd import Crowd, HumanSpec, SimulationError, finite_point
 from interpnav.sim.forces import Force, GoalForce, HumanRepulsion, RobotRepulsion
 from interpnav.sim.robot import OmniModel, UnicycleModel, make_robot_model
 from interpnav.sim.tracker import Tracker
@@ -67,15 +67,6 @@ class StepResult:
     terminated: bool
     truncated: bool
     events: tuple[InterferenceEvent, ...]
-
-
-def _finite_point(value: object, what: str) -> FloatArray:
-    point = np.asarray(value, dtype=np.float64).reshape(-1)
-    if point.shape != (2,):
-        raise SimulationError(f"{what} must be a 2-D point (x, y), got shape {point.shape}")
-    if not np.all(np.isfinite(point)):
-        raise SimulationError(f"{what} must be finite, got {point.tolist()}")
-    return point
 
 
 def _nan_where_absent(values: FloatArray, present: BoolArray) -> FloatArray:
@@ -149,8 +140,8 @@ class World:
         duplicates = sorted({i for i in ids if ids.count(i) > 1})
         if duplicates:
             raise SimulationError(f"duplicate human ids {duplicates}")
-        self.robot_start = _finite_point(robot_start, "robot_start")
-        self.robot_goal = _finite_point(robot_goal, "robot_goal")
+        self.robot_start = finite_point(robot_start, "robot_start")
+        self.robot_goal = finite_point(robot_goal, "robot_goal")
         # Every observation shares these two arrays: nobody may change them.
         self.robot_start.setflags(write=False)
         self.robot_goal.setflags(write=False)
