@@ -90,7 +90,9 @@ def test_fast_decisions_equal_reference_decisions(
     assert len(chosen) >= (200 if correction == "tree" else 35)
     corrections = _assert_same_decisions(fast, reference, chosen)
     assert corrections > 10  # the correction stage was exercised, not only nominal decisions
-    assert fast._ball_cache.hits > len(chosen) // 2  # supersets were reused between decisions
+    # Supersets were reused between decisions (what-if looks up local sets only).
+    cache = fast._ball_cache if correction == "tree" else fast._local_cache
+    assert cache.hits > len(chosen) // 2
 
 
 def test_equal_after_samples_are_added_and_with_a_leaf_size_limit(

@@ -56,6 +56,7 @@ from interpnav.monitor.rules import (
     apply_rows,
     class_label,
     leaf_path,
+    leaf_rule,
     leaf_rules,
     leaves_of,
     render_disjunction,
@@ -745,9 +746,13 @@ class InterferenceMonitor:
         """Ascending ranks of the samples within ``radius`` of ``centre`` in the full space."""
         return np.sort(self._rank[self.index_.ball(centre, radius, ordered=False)])
 
-    def _local_set(self, row: FloatArray, track: Hashable = None) -> tuple[IntArray, bool]:
-        """The local set alone (ascending dataset indices) and its 'expanded' flag."""
-        point = self.scaler_.embed(row[None, :])[0]
+    def _local_set(
+        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
+    ) -> tuple[IntArray, bool]:
+        """The local set alone (ascending dataset indices) and its 'expanded' flag; ``point``
+        is ``row`` already embedded, when the caller embedded many rows at once."""
+        if point is None:
+            point = self.scaler_.embed(row[None, :])[0]
         previous = self._remember(track, point)
         candidates = self._local_cache.superset(
             self._ranked_full_ball, point, self.delta_, previous
@@ -802,8 +807,19 @@ class InterferenceMonitor:
         human_id: int | None,
         timings: dict[str, float] | None = None,
         track: Hashable = None,
+        *,
+        point: FloatArray | None = None,
+        counterfactuals: bool = True,
     ) -> Prediction:
-        return self._predict_with_sets(row, human_id, timings, track, correction_set=False)[0]
+        return self._predict_with_sets(
+            row,
+            human_id,
+            timings,
+            track,
+            correction_set=False,
+            point=point,
+            counterfactuals=counterfactuals,
+        )[0]
 
     def _predict_with_sets(
         self,
@@ -813,14 +829,18 @@ class InterferenceMonitor:
         track: Hashable = None,
         *,
         correction_set: bool = True,
+        point: FloatArray | None = None,
+        counterfactuals: bool = True,
     ) -> tuple[Prediction, IntArray]:
         """The prediction for one row and the dataset indices of its correction set (empty
-        when ``correction_set`` is False: then only the local set is looked up)."""
+        when ``correction_set`` is False: then only the local set is looked up, around
+        ``point``, the embedded row, when given). Without ``counterfactuals`` only the
+        explanation's rule is extracted from the tree."""
         started = _time.perf_counter()
         if correction_set:
             indices, expanded, correction_indices, _ = self._neighbourhoods(row, track)
         else:
-            indices, expanded = self._local_set(row, track)
+            indices, expanded = self._local_set(row, track, point)
             correction_indices = np.zeros(0, dtype=np.int64)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
@@ -858,9 +878,12 @@ class InterferenceMonitor:
         path = leaf_path(arrays, row)
         leaf = path[-1]
         # The explanation's leaf and the leaves of the other class: the only rules reported.
-        wanted = arrays.interfering != arrays.interfering[leaf]
-        wanted[leaf] = True
-        rules = leaf_rules(arrays, ATTRIBUTE_NAMES, wanted)
+        if counterfactuals:
+            wanted = arrays.interfering != arrays.interfering[leaf]
+            wanted[leaf] = True
+            rules = leaf_rules(arrays, ATTRIBUTE_NAMES, wanted)
+        else:
+            rules = {leaf: leaf_rule(arrays, path, ATTRIBUTE_NAMES)}
         explanation = rules[leaf]
         if not explanation.conditions:
             explanation = replace(
@@ -1101,6 +1124,7 @@ class InterferenceMonitor:
         humans: Sequence[TrackedHuman],
         frame: LaneFrame,
         current: tuple[float, float],
+        interfering_now: Sequence[bool],
     ) -> list[WhatIfOption]:
         """Grid commands in order of cost, judged until the first admissible one.
 
@@ -1114,6 +1138,13 @@ class InterferenceMonitor:
         explanation) and the first command with every human non-interfering is chosen, so
         every cheaper command is listed with its reason. The lowest grid speed in the current
         lane is the yield option.
+
+        Which command is chosen does not depend on the order the humans are asked in, only
+        on how many predictions it takes: the people who rejected a cheaper command are asked
+        first (the latest such first), then those predicted interfering at the current
+        command (``interfering_now``, one per human), then the rest in the order given. A
+        rejection's predictions are listed in that order; an admissible option's in the order
+        given. What-if predictions carry their explanation, not counterfactuals.
         """
         robot_frame = frame.to_frame(robot.position)
         heading = frame.angle  # the training runs drive along the start-goal line
@@ -1132,39 +1163,61 @@ class InterferenceMonitor:
             )
 
         commands = sorted(self.grid_.commands(), key=lambda c: (round(cost(c), 12), -c[0]))
-        human_positions = np.array([h.position for h in humans])
-        human_velocities = np.array([h.velocity for h in humans])
         n = len(humans)
+        n_commands = len(commands)
+        # Every (command, human) row at once: row k * n + j is command k, human j.
+        command_array = np.asarray(commands, dtype=np.float64).reshape(n_commands, 2)
+        lateral = np.column_stack([np.full(n_commands, robot_frame[0]), command_array[:, 1]])
+        positions = np.array([frame.to_world(p) for p in lateral])
+        velocities = command_array[:, 0:1] * direction[None, :]
+        rows = attributes_batch(
+            np.repeat(positions, n, axis=0),
+            np.repeat(velocities, n, axis=0),
+            np.full(n_commands * n, heading),
+            np.tile(np.array([h.position for h in humans]), (n_commands, 1)),
+            np.tile(np.array([h.velocity for h in humans]), (n_commands, 1)),
+            self.grid_.lanes,
+            frame,
+        )
+        points = self.scaler_.embed(rows)
+        ids = [int(h.human_id) for h in humans]
+        # Humans in the order they are asked: blockers move to the front as they are found.
+        asking = [j for j in range(n) if interfering_now[j]]
+        asking += [j for j in range(n) if not interfering_now[j]]
         options: list[WhatIfOption] = []
-        for v, lane in commands:
-            position = frame.to_world(np.array([robot_frame[0], lane]))
-            rows = attributes_batch(
-                np.repeat(position[None, :], n, axis=0),
-                np.repeat((v * direction)[None, :], n, axis=0),
-                np.full(n, heading),
-                human_positions,
-                human_velocities,
-                self.grid_.lanes,
-                frame,
-            )
-            predictions: list[Prediction] = []
-            for row, human in zip(rows, humans, strict=True):
+        for k, (v, lane) in enumerate(commands):
+            judged: dict[int, Prediction] = {}
+            blocker: int | None = None
+            for j in asking:
+                r = k * n + j
                 # A (person, command) pair recurs from one decision to the next.
-                track = ("what-if", int(human.human_id), v, lane)
-                predictions.append(self._predict_row(row, int(human.human_id), track=track))
-                if predictions[-1].interfering:
+                track = ("what-if", ids[j], v, lane)
+                judged[j] = self._predict_row(
+                    rows[r], ids[j], track=track, point=points[r], counterfactuals=False
+                )
+                if judged[j].interfering:
+                    blocker = j
                     break
-            admissible = not predictions[-1].interfering
+            if blocker is None:
+                options.append(
+                    WhatIfOption(
+                        command=(v, lane),
+                        admissible=True,
+                        cost=cost((v, lane)),
+                        predictions=tuple(judged[j] for j in range(n)),
+                    )
+                )
+                break
             options.append(
                 WhatIfOption(
                     command=(v, lane),
-                    admissible=admissible,
+                    admissible=False,
                     cost=cost((v, lane)),
-                    predictions=tuple(predictions),
+                    predictions=tuple(judged.values()),
                 )
             )
-            if admissible:
-                break
+            asking.remove(blocker)
+            asking.insert(0, blocker)
         return options
 
     # ------------------------------------------------------------------ decision
@@ -1240,7 +1293,10 @@ class InterferenceMonitor:
         )
         for row, human in zip(rows, in_range, strict=True):
             human_id = int(human.human_id)
-            prediction, correction_set = self._predict_with_sets(row, human_id, timings, human_id)
+            # The what-if search needs no correction sets: only the local set is looked up.
+            prediction, correction_set = self._predict_with_sets(
+                row, human_id, timings, human_id, correction_set=self.correction == "tree"
+            )
             predictions.append(prediction)
             correction_sets.append(correction_set)
         # The local-tree stage is everything per human but the neighbourhood queries.
@@ -1275,7 +1331,9 @@ class InterferenceMonitor:
             return finish("nominal", None, "no human is predicted interfering")
         failsafe = (self.failsafe_speed_mps, current[1])
         if self.correction == "whatif":
-            options = tuple(self._whatif(robot, in_range, frame, current))
+            options = tuple(
+                self._whatif(robot, in_range, frame, current, [p.interfering for p in predictions])
+            )
             if options and options[-1].admissible:
                 best = options[-1]
                 return finish(

@@ -49,7 +49,9 @@ class ReferenceMonitor(InterferenceMonitor):
             correction = self.human_index_.nearest(human_point, self.min_local_size)
         return local, local_expanded, correction, correction_expanded
 
-    def _local_set(self, row: FloatArray, track: Hashable = None) -> tuple[IntArray, bool]:
+    def _local_set(
+        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
+    ) -> tuple[IntArray, bool]:
         return self._neighbourhoods(row)[:2]
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
