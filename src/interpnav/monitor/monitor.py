@@ -893,14 +893,14 @@ class InterferenceMonitor:
         interfering = explanation.interfering
         true_column = int(np.flatnonzero(tree.classes_)[0])
         value = tree.tree_.value[leaf, 0, :]
-        counterfactuals = tuple(rule for rule in rules.values() if rule.interfering != interfering)
+        opposite = tuple(rule for rule in rules.values() if rule.interfering != interfering)
         prediction = Prediction(
             human_id=human_id,
             attributes=attributes,
             interfering=interfering,
             probability=float(value[true_column] / value.sum()),
             explanation=explanation,
-            counterfactuals=counterfactuals,
+            counterfactuals=opposite,
             local_set_size=int(y.size),
             local_set_expanded=expanded,
             one_class=False,
