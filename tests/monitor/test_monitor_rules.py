@@ -161,4 +161,9 @@ def test_leaf_rules_and_apply_rows_equal_the_per_path_forms() -> None:
         slow = {leaf: leaf_rule(arrays, path, names) for leaf, path in leaves_of(arrays).items()}
         assert list(fast) == list(slow)
         assert all(fast[leaf] == slow[leaf] for leaf in slow)
+        # A subset of the leaves: the same rules, in the same order, and no others.
+        wanted = rng.random(arrays.children_left.size) < 0.3
+        subset = leaf_rules(arrays, names, wanted)
+        assert list(subset) == [leaf for leaf in slow if wanted[leaf]]
+        assert all(subset[leaf] == slow[leaf] for leaf in subset)
         np.testing.assert_array_equal(apply_rows(arrays, x), estimator.apply(x))

@@ -271,21 +271,34 @@ def leaf_rules(
 
     Equal, leaf for leaf, to ``leaf_rule(tree, path, feature_names)`` for each path of
     ``leaves_of(tree)``; one pass shares the work of common path prefixes. ``wanted`` (a bool
-    array over nodes) limits the result to the leaves it marks.
+    array over nodes) limits the result to the leaves it marks; subtrees without a wanted
+    leaf are not walked.
     """
     left = tree.children_left.tolist()
     right = tree.children_right.tolist()
     feature = tree.feature.tolist()
     threshold = tree.threshold.tolist()
+    n_nodes = len(left)
+    if wanted is None:
+        walk = [True] * n_nodes
+    else:
+        # scikit-learn numbers children after their parent, so one backward pass marks every
+        # node whose subtree holds a wanted leaf.
+        walk = [bool(w) for w in wanted.tolist()]
+        for node in range(n_nodes - 1, -1, -1):
+            if left[node] != -1:
+                walk[node] = walk[left[node]] or walk[right[node]]
+    interfering = tree.interfering.tolist()
+    n_samples = tree.n_samples.tolist()
     rules: dict[int, Rule] = {}
-    # (node, bounds per column as (lower, upper), columns in order of first test)
-    Bounds = dict[int, tuple[float, float]]
-    stack: list[tuple[int, Bounds, tuple[int, ...]]] = [(0, {}, ())]
+    # (node, lower and upper bound per column, columns in order of first test)
+    infinite = (-math.inf, math.inf)
+    stack: list[tuple[int, dict[int, tuple[float, float]], tuple[int, ...]]] = []
+    if walk and walk[0]:
+        stack.append((0, {}, ()))
     while stack:
         node, bounds, order = stack.pop()
         if left[node] == -1:
-            if wanted is not None and not wanted[node]:
-                continue
             rules[node] = Rule(
                 conditions=tuple(
                     Condition(
@@ -293,25 +306,27 @@ def leaf_rules(
                         lower=bounds[column][0],
                         upper=bounds[column][1],
                         lower_inclusive=False,
-                        upper_inclusive=math.isfinite(bounds[column][1]),
+                        upper_inclusive=bounds[column][1] != math.inf,
                     )
                     for column in order
                 ),
-                interfering=bool(tree.interfering[node]),
-                leaf_id=int(node),
-                n_samples=int(tree.n_samples[node]),
+                interfering=bool(interfering[node]),
+                leaf_id=node,
+                n_samples=int(n_samples[node]),
             )
             continue
         column = feature[node]
         cut = threshold[node]
-        lower, upper = bounds.get(column, (-math.inf, math.inf))
+        lower, upper = bounds.get(column, infinite)
         child_order = order if column in bounds else (*order, column)
-        right_bounds = dict(bounds)
-        right_bounds[column] = (max(lower, cut), upper)
-        left_bounds = dict(bounds)
-        left_bounds[column] = (lower, min(upper, cut))
-        stack.append((right[node], right_bounds, child_order))
-        stack.append((left[node], left_bounds, child_order))
+        if walk[right[node]]:
+            right_bounds = dict(bounds)
+            right_bounds[column] = (max(lower, cut), upper)
+            stack.append((right[node], right_bounds, child_order))
+        if walk[left[node]]:
+            left_bounds = dict(bounds)
+            left_bounds[column] = (lower, min(upper, cut))
+            stack.append((left[node], left_bounds, child_order))
     return rules
 
 
