@@ -1,7 +1,9 @@
 """numba kernels of the monitor's fast path (imported lazily: this module imports numba).
 
 ``grow`` follows scikit-learn 1.9's ``DepthFirstTreeBuilder`` + ``BestSplitter`` + ``Gini`` line by
-line for unit sample weights; see :mod:`interpnav.monitor.fast_cart` for what is reproduced.
+line for unit sample weights; ``grow_weighted`` does so for any non-negative weights, down to the
+order every float sum is accumulated in (``simultaneous_sort`` is scikit-learn's introsort); see
+:mod:`interpnav.monitor.fast_cart` for what is reproduced.
 ``split_ball`` filters candidate samples into the correction set and the local set in one pass
 (see :func:`interpnav.monitor.neighbourhood.split_ball`, whose numpy form it equals).
 """
@@ -275,6 +277,449 @@ def grow(
         impurity[:node_count].copy(),
         n_node[:node_count].copy(),
         counts[:node_count].copy(),
+        go_left[:node_count].copy(),
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _gini_ieee(c0: float, c1: float, w: float) -> float:
+    # _gini with C's IEEE division: a child whose weight rounds to 0 gets NaN, as in
+    # scikit-learn, where numba's default would raise ZeroDivisionError.
+    sq = 0.0
+    sq += c0 * c0
+    sq += c1 * c1
+    return 1.0 - sq / (w * w)
+
+
+@njit(cache=True, nogil=True)
+def _swap(values: np.ndarray, samples: np.ndarray, i: int, j: int) -> None:
+    values[i], values[j] = values[j], values[i]
+    samples[i], samples[j] = samples[j], samples[i]
+
+
+@njit(cache=True, nogil=True)
+def _median3(values: np.ndarray, lo: int, n: int) -> Any:
+    a = values[lo]
+    b = values[lo + n // 2]
+    c = values[lo + n - 1]
+    if a < b:
+        if b < c:
+            return b
+        if a < c:
+            return c
+        return a
+    if b < c:
+        if a < c:
+            return a
+        return c
+    return b
+
+
+@njit(cache=True, nogil=True)
+def _insertion_sort(values: np.ndarray, samples: np.ndarray, lo: int, n: int) -> None:
+    for i in range(1, n):
+        value = values[lo + i]
+        sample = samples[lo + i]
+        j = i
+        while j > 0 and values[lo + j - 1] > value:
+            values[lo + j] = values[lo + j - 1]
+            samples[lo + j] = samples[lo + j - 1]
+            j -= 1
+        values[lo + j] = value
+        samples[lo + j] = sample
+
+
+@njit(cache=True, nogil=True)
+def _sift_down(values: np.ndarray, samples: np.ndarray, lo: int, start: int, end: int) -> None:
+    root = start
+    while True:
+        child = root * 2 + 1
+        largest = root
+        if child < end and values[lo + largest] < values[lo + child]:
+            largest = child
+        if child + 1 < end and values[lo + largest] < values[lo + child + 1]:
+            largest = child + 1
+        if largest == root:
+            return
+        _swap(values, samples, lo + root, lo + largest)
+        root = largest
+
+
+@njit(cache=True, nogil=True)
+def _heapsort(values: np.ndarray, samples: np.ndarray, lo: int, n: int) -> None:
+    start = (n - 2) // 2
+    while True:
+        _sift_down(values, samples, lo, start, n)
+        if start == 0:
+            break
+        start -= 1
+    end = n - 1
+    while end > 0:
+        _swap(values, samples, lo, lo + end)
+        _sift_down(values, samples, lo, 0, end)
+        end -= 1
+
+
+@njit(cache=True, nogil=True)
+def simultaneous_sort(
+    values: np.ndarray, samples: np.ndarray, lo: int, n: int, pending: np.ndarray
+) -> int:
+    """scikit-learn's ``simultaneous_sort(..., use_three_way_partition=True)`` of
+    ``values[lo:lo + n]`` and ``samples[lo:lo + n]``, permutation and all.
+
+    Introsort: median-of-3 pivot, 3-way partition, heapsort once the depth budget
+    ``2 * floor(log2 n)`` is spent, insertion sort below 16 elements. scikit-learn recurses into
+    the left part and loops on the right; the parts are disjoint, so an explicit stack
+    (``pending``, shape (>= n + 1, 3)) visits them in another order to the same result. Returns
+    the number of heapsorts run (for tests: that path is otherwise hard to see).
+    """
+    if n == 0:
+        return 0
+    depth_budget = 0
+    size = n
+    while size > 1:  # floor(log2 n), exactly as <intp_t>log2(n) for n < 2**53
+        size >>= 1
+        depth_budget += 1
+    n_heapsorts = 0
+    pending[0, 0] = lo
+    pending[0, 1] = n
+    pending[0, 2] = 2 * depth_budget
+    top = 1
+    while top > 0:
+        top -= 1
+        part_lo = pending[top, 0]
+        part_n = pending[top, 1]
+        budget = pending[top, 2]
+        heapsorted = False
+        while part_n > 15:
+            if budget <= 0:
+                _heapsort(values, samples, part_lo, part_n)
+                n_heapsorts += 1
+                heapsorted = True
+                break
+            budget -= 1
+            pivot = _median3(values, part_lo, part_n)
+            i = 0
+            below = 0
+            above = part_n
+            while i < above:
+                if values[part_lo + i] < pivot:
+                    _swap(values, samples, part_lo + i, part_lo + below)
+                    i += 1
+                    below += 1
+                elif values[part_lo + i] > pivot:
+                    above -= 1
+                    _swap(values, samples, part_lo + i, part_lo + above)
+                else:
+                    i += 1
+            pending[top, 0] = part_lo
+            pending[top, 1] = below
+            pending[top, 2] = budget
+            top += 1
+            part_lo += above
+            part_n -= above
+        if not heapsorted:
+            _insertion_sort(values, samples, part_lo, part_n)
+    return n_heapsorts
+
+
+@njit(cache=True, nogil=True)
+def _add_to_left(
+    samples: np.ndarray,
+    y: np.ndarray,
+    sample_weight: np.ndarray,
+    sums: np.ndarray,
+    node_sums: np.ndarray,
+    pos: int,
+    new_pos: int,
+    end: int,
+) -> None:
+    # scikit-learn's ClassificationCriterion.update: sums = (left class 0, left class 1, left
+    # weight) for samples[start:pos] become those of samples[start:new_pos], walking forward
+    # from pos or, when that is shorter, backward from end after a reverse reset. The
+    # direction decides the rounding of every sum, so it is reproduced.
+    if new_pos - pos <= end - new_pos:
+        for p in range(pos, new_pos):
+            i = samples[p]
+            w = sample_weight[i]
+            if y[i]:
+                sums[1] += w
+            else:
+                sums[0] += w
+            sums[2] += w
+    else:
+        sums[0] = node_sums[0]
+        sums[1] = node_sums[1]
+        sums[2] = node_sums[2]
+        for p in range(end - 1, new_pos - 1, -1):
+            i = samples[p]
+            w = sample_weight[i]
+            if y[i]:
+                sums[1] -= w
+            else:
+                sums[0] -= w
+            sums[2] -= w
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def grow_weighted(
+    x: np.ndarray,
+    y: np.ndarray,
+    sample_weight: np.ndarray,
+    max_depth: int,
+    min_samples_leaf: int,
+    min_weight_leaf: float,
+    rand_state: int,
+) -> tuple[Any, ...]:
+    n_rows, n_features = x.shape
+    # scikit-learn's Splitter.init: only samples of non-zero weight take part, the total weight
+    # counts all of them, summed in row order.
+    samples = np.empty(n_rows, dtype=np.int64)
+    n = 0
+    weighted_n_samples = 0.0
+    for i in range(n_rows):
+        if sample_weight[i] != 0.0:
+            samples[n] = i
+            n += 1
+        weighted_n_samples += sample_weight[i]
+
+    capacity = 2 * n + 1
+    left = np.full(capacity, -1, dtype=np.int64)
+    right = np.full(capacity, -1, dtype=np.int64)
+    feature = np.full(capacity, -2, dtype=np.int64)
+    threshold = np.full(capacity, -2.0, dtype=np.float64)
+    impurity = np.zeros(capacity, dtype=np.float64)
+    n_node = np.zeros(capacity, dtype=np.int64)
+    weighted_n_node = np.zeros(capacity, dtype=np.float64)
+    class_weight = np.zeros((capacity, 2), dtype=np.float64)
+    go_left = np.zeros(capacity, dtype=np.uint8)
+
+    # scikit-learn sorts samples[start:end] in place for every feature it visits and then
+    # partitions the last order it sorted; every sum below walks this array in that order.
+    values = np.empty(n_rows, dtype=np.float32)
+    pending = np.empty((n + 1, 3), dtype=np.int64)
+    features = np.arange(n_features)
+    constant_features = np.empty(n_features, dtype=np.int64)
+    node_sums = np.empty(3, dtype=np.float64)
+    left_sums = np.empty(3, dtype=np.float64)
+
+    st_start = np.empty(capacity, dtype=np.int64)
+    st_end = np.empty(capacity, dtype=np.int64)
+    st_depth = np.empty(capacity, dtype=np.int64)
+    st_parent = np.empty(capacity, dtype=np.int64)
+    st_is_left = np.empty(capacity, dtype=np.bool_)
+    st_impurity = np.empty(capacity, dtype=np.float64)
+    st_n_const = np.empty(capacity, dtype=np.int64)
+    st_start[0] = 0
+    st_end[0] = n
+    st_depth[0] = 0
+    st_parent[0] = -1
+    st_is_left[0] = False
+    st_impurity[0] = np.inf
+    st_n_const[0] = 0
+    top = 1
+
+    state = rand_state
+    node_count = 0
+    max_depth_seen = 0
+    first = True
+    while top > 0:
+        top -= 1
+        start = st_start[top]
+        end = st_end[top]
+        depth = st_depth[top]
+        parent = st_parent[top]
+        is_left = st_is_left[top]
+        node_impurity = st_impurity[top]
+        n_known_constants = st_n_const[top]
+        n_samples = end - start
+
+        # Criterion.init: class weights and node weight, summed separately in sample order.
+        c0 = 0.0
+        c1 = 0.0
+        wn = 0.0
+        for p in range(start, end):
+            i = samples[p]
+            w = sample_weight[i]
+            if y[i]:
+                c1 += w
+            else:
+                c0 += w
+            wn += w
+        node_sums[0] = c0
+        node_sums[1] = c1
+        node_sums[2] = wn
+        is_leaf = (
+            depth >= max_depth
+            or n_samples < 2
+            or n_samples < 2 * min_samples_leaf
+            or wn < 2.0 * min_weight_leaf
+        )
+        if first:
+            node_impurity = _gini_ieee(c0, c1, wn)
+            first = False
+        is_leaf = is_leaf or node_impurity <= _EPSILON
+
+        best_pos = end
+        best_feature = 0
+        best_threshold = 0.0
+        best_go_left = False
+        impurity_left = np.inf
+        impurity_right = np.inf
+        n_total_constants = n_known_constants
+        if not is_leaf:
+            best_proxy = -np.inf
+            f_i = n_features
+            n_visited = 0
+            n_found_constants = 0
+            n_drawn_constants = 0
+            while f_i > n_total_constants and (
+                n_visited < n_features or n_visited <= n_found_constants + n_drawn_constants
+            ):
+                n_visited += 1
+                if state == 0:
+                    state = 1
+                state ^= (state << 13) & _MASK
+                state ^= state >> 17
+                state ^= (state << 5) & _MASK
+                draw = state % (_RAND_R_MAX + 1)
+                f_j = n_drawn_constants + draw % (f_i - n_found_constants - n_drawn_constants)
+                if f_j < n_known_constants:
+                    tmp = features[n_drawn_constants]
+                    features[n_drawn_constants] = features[f_j]
+                    features[f_j] = tmp
+                    n_drawn_constants += 1
+                    continue
+                f_j += n_found_constants
+                current = features[f_j]
+                for p in range(start, end):
+                    values[p] = x[samples[p], current]
+                simultaneous_sort(values, samples, start, n_samples, pending)
+                if values[end - 1] <= values[start] + _FEATURE_THRESHOLD:
+                    tmp = features[f_j]
+                    features[f_j] = features[n_total_constants]
+                    features[n_total_constants] = tmp
+                    n_found_constants += 1
+                    n_total_constants += 1
+                    continue
+                f_i -= 1
+                tmp = features[f_i]
+                features[f_i] = features[f_j]
+                features[f_j] = tmp
+
+                left_sums[0] = 0.0
+                left_sums[1] = 0.0
+                left_sums[2] = 0.0
+                pos = start
+                p = start
+                while p < end:
+                    p += 1
+                    while p < end and values[p] <= values[p - 1] + _FEATURE_THRESHOLD:
+                        p += 1
+                    p_prev = p - 1
+                    if p == end:
+                        continue
+                    n_left = p - start
+                    n_right = end - p
+                    if n_left < min_samples_leaf or n_right < min_samples_leaf:
+                        continue
+                    _add_to_left(samples, y, sample_weight, left_sums, node_sums, pos, p, end)
+                    pos = p
+                    wl = left_sums[2]
+                    wr = wn - wl
+                    if wl < min_weight_leaf or wr < min_weight_leaf:
+                        continue
+                    l0 = left_sums[0]
+                    l1 = left_sums[1]
+                    proxy = -wr * _gini_ieee(c0 - l0, c1 - l1, wr) - wl * _gini_ieee(l0, l1, wl)
+                    if proxy > best_proxy:
+                        best_proxy = proxy
+                        best_threshold = (
+                            np.float64(values[p_prev]) / 2.0 + np.float64(values[p]) / 2.0
+                        )
+                        best_go_left = n_left > n_right
+                        best_pos = p
+                        best_feature = current
+
+            if best_pos < end:
+                # DensePartitioner.partition_samples_final: value <= threshold (in float64)
+                # goes left, by swaps from both ends (not stable: the children inherit it).
+                lo = start
+                hi = end
+                while lo < hi:
+                    if np.float64(x[samples[lo], best_feature]) <= best_threshold:
+                        lo += 1
+                    else:
+                        hi -= 1
+                        tmp = samples[lo]
+                        samples[lo] = samples[hi]
+                        samples[hi] = tmp
+                left_sums[0] = 0.0
+                left_sums[1] = 0.0
+                left_sums[2] = 0.0
+                _add_to_left(samples, y, sample_weight, left_sums, node_sums, start, best_pos, end)
+                wl = left_sums[2]
+                wr = wn - wl
+                l0 = left_sums[0]
+                l1 = left_sums[1]
+                impurity_left = _gini_ieee(l0, l1, wl)
+                impurity_right = _gini_ieee(c0 - l0, c1 - l1, wr)
+                improvement = (wn / weighted_n_samples) * (
+                    node_impurity - wr / wn * impurity_right - wl / wn * impurity_left
+                )
+            else:
+                improvement = -np.inf
+            for k in range(n_known_constants):
+                features[k] = constant_features[k]
+            for k in range(n_known_constants, n_total_constants):
+                constant_features[k] = features[k]
+            is_leaf = best_pos >= end or improvement + _EPSILON < 0.0
+
+        node = node_count
+        node_count += 1
+        impurity[node] = node_impurity
+        n_node[node] = n_samples
+        weighted_n_node[node] = wn
+        class_weight[node, 0] = c0
+        class_weight[node, 1] = c1
+        if parent >= 0:
+            if is_left:
+                left[parent] = node
+            else:
+                right[parent] = node
+        if not is_leaf:
+            feature[node] = best_feature
+            threshold[node] = best_threshold
+            go_left[node] = best_go_left
+            st_start[top] = best_pos
+            st_end[top] = end
+            st_depth[top] = depth + 1
+            st_parent[top] = node
+            st_is_left[top] = False
+            st_impurity[top] = impurity_right
+            st_n_const[top] = n_total_constants
+            top += 1
+            st_start[top] = start
+            st_end[top] = best_pos
+            st_depth[top] = depth + 1
+            st_parent[top] = node
+            st_is_left[top] = True
+            st_impurity[top] = impurity_left
+            st_n_const[top] = n_total_constants
+            top += 1
+        if depth > max_depth_seen:
+            max_depth_seen = depth
+    return (
+        node_count,
+        max_depth_seen,
+        left[:node_count].copy(),
+        right[:node_count].copy(),
+        feature[:node_count].copy(),
+        threshold[:node_count].copy(),
+        impurity[:node_count].copy(),
+        n_node[:node_count].copy(),
+        weighted_n_node[:node_count].copy(),
+        class_weight[:node_count].copy(),
         go_left[:node_count].copy(),
     )
 

@@ -1,4 +1,4 @@
-"""A compiled Gini CART that grows exactly scikit-learn's tree on unweighted data.
+"""A compiled Gini CART that grows exactly scikit-learn's tree, unweighted or weighted.
 
 scikit-learn (1.9) spends most of a small fit on input validation and Python overhead: a local
 set of ~300 samples costs it ~1-4 ms, the tree itself well under 0.1 ms. This module grows the
@@ -22,10 +22,31 @@ its Cython source):
 
 With unit weights every class count is an exact integer in float64, so the order in which
 samples with equal values are sorted cannot change any sum: the tree depends only on which
-samples each node holds. That is why the claim is restricted to **unweighted** fits;
-weighted fits (the correction tree) stay with scikit-learn. A test compares whole trees (structure,
-features, thresholds, impurities, counts, values) with scikit-learn's on many random data sets,
-ties and constant features included.
+samples each node holds, and ``grow`` may keep one presorted order per feature.
+
+With float weights (the correction tree) every sum depends on the order it is accumulated in,
+so ``grow_weighted`` replays scikit-learn's bookkeeping instead of only its arithmetic:
+
+- ``Splitter.init`` keeps the samples of non-zero weight in row order and sums all weights in
+  row order (``weighted_n_samples``);
+- at each node, every visited feature (constant ones too) re-sorts ``samples[start:end]`` in
+  place with scikit-learn's ``simultaneous_sort`` (introsort: median-of-3, 3-way partition,
+  heapsort after ``2 floor(log2 n)`` levels, insertion sort below 16), which is not stable, so
+  equal values end up in exactly scikit-learn's order; the best split then partitions the last
+  sorted order by swaps from both ends, and the children inherit that order;
+- ``Criterion.init`` sums class weights and the node weight separately in that order;
+  ``update`` walks forward from the previous position or, when fewer samples lie beyond the
+  new one, resets to the whole node and subtracts backward from the end, so the left sums
+  (and ``right = node - left``) are rounded exactly as scikit-learn rounds them; the same
+  reset-and-update runs again on the partitioned order for the children's impurities;
+- ``weighted_n_node_samples`` is that separately summed node weight and ``value`` holds the
+  class weights divided by it (scikit-learn 1.9 stores class fractions);
+- candidate splits whose left or right weight, as rounded, is below ``min_weight_leaf`` (0 here:
+  backward subtraction can leave a tiny negative) are skipped, as scikit-learn skips them.
+
+Weights that are negative, not finite, or all zero go to scikit-learn itself. Tests compare
+whole trees with scikit-learn's on many random data sets of both kinds, ties and constant
+features included, and the sort's permutation with scikit-learn's own.
 
 numba is imported lazily, on the first compiled fit, and its machine code is cached on disk
 (``cache=True``), so importing interpnav never pays for JIT compilation. Without numba,
@@ -93,6 +114,14 @@ def _kernel() -> Callable[..., Any]:
     return _kernels.grow
 
 
+@functools.cache
+def _weighted_kernel() -> Callable[..., Any]:
+    """The numba kernel for weighted fits, compiled (or loaded from cache) on first use."""
+    from interpnav.monitor import _kernels
+
+    return _kernels.grow_weighted
+
+
 def _node_array(
     left: np.ndarray,
     right: np.ndarray,
@@ -100,7 +129,7 @@ def _node_array(
     threshold: np.ndarray,
     impurity: np.ndarray,
     n_node: np.ndarray,
-    counts: np.ndarray,
+    weighted_n_node: np.ndarray,
     go_left: np.ndarray,
 ) -> np.ndarray:
     nodes = np.zeros(left.size, dtype=_NODE_DTYPE)
@@ -110,7 +139,7 @@ def _node_array(
     nodes["threshold"] = threshold
     nodes["impurity"] = impurity
     nodes["n_node_samples"] = n_node
-    nodes["weighted_n_node_samples"] = counts[:, 0] + counts[:, 1]
+    nodes["weighted_n_node_samples"] = weighted_n_node
     nodes["missing_go_to_left"] = go_left
     return nodes
 
@@ -125,6 +154,14 @@ _NODE_DTYPE = _node_dtype()
 _BOOL_CLASSES = np.array([False, True])
 
 
+def _weights_compiled_exactly(sample_weight: FloatArray) -> bool:
+    """Whether ``grow_weighted`` reproduces scikit-learn for these weights: finite, >= 0, and
+    some positive (anything else is left to scikit-learn's own handling)."""
+    return bool(np.all(np.isfinite(sample_weight)) and np.all(sample_weight >= 0.0)) and bool(
+        np.any(sample_weight > 0.0)
+    )
+
+
 def fit_gini_tree(
     x: FloatArray,
     y: BoolArray,
@@ -133,6 +170,7 @@ def fit_gini_tree(
     min_samples_leaf: int,
     random_state: int,
     compiled: bool = True,
+    sample_weight: FloatArray | None = None,
 ) -> DecisionTreeClassifier:
     """A fitted Gini ``DecisionTreeClassifier``, grown by the compiled kernel when possible.
 
@@ -151,13 +189,18 @@ def fit_gini_tree(
     compiled : bool
         Use the numba kernel when :func:`compiled_cart_available`; False always fits with
         scikit-learn.
+    sample_weight : array of shape (n,), optional
+        Weight of each row (dimensionless). None: unit weights. Non-negative finite weights
+        with a positive one are grown by the compiled weighted kernel; any others are passed
+        to scikit-learn as they are.
 
     Returns
     -------
     DecisionTreeClassifier
         Equal, node for node, to
         ``DecisionTreeClassifier(criterion="gini", max_depth=max_depth,
-        min_samples_leaf=min_samples_leaf, random_state=random_state).fit(x, y)``.
+        min_samples_leaf=min_samples_leaf, random_state=random_state).fit(x, y,
+        sample_weight=sample_weight)``.
     """
     estimator = DecisionTreeClassifier(
         criterion="gini",
@@ -165,38 +208,41 @@ def fit_gini_tree(
         min_samples_leaf=min_samples_leaf,
         random_state=random_state,
     )
-    if not (compiled and compiled_cart_available()):
+    x32 = np.ascontiguousarray(x, dtype=np.float32)
+    weights = None if sample_weight is None else np.ascontiguousarray(sample_weight, np.float64)
+    use_kernel = compiled and compiled_cart_available()
+    if weights is not None and not _weights_compiled_exactly(weights):
+        use_kernel = False
+    if not use_kernel:
         # The input is validated on entry to the monitor; scikit-learn's own checks cost about
         # a tenth of a small fit.
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-            estimator.fit(np.ascontiguousarray(x, dtype=np.float32), y, check_input=False)
+            estimator.fit(x32, y, sample_weight=weights, check_input=False)
         return estimator
-    x32 = np.ascontiguousarray(x, dtype=np.float32)
     labels = np.ascontiguousarray(y, dtype=np.bool_)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
-    (
-        node_count,
-        depth_seen,
-        left,
-        right,
-        feature,
-        threshold,
-        impurity,
-        n_node,
-        counts,
-        go_left,
-    ) = _kernel()(
-        x32, labels, depth_limit, int(min_samples_leaf), sklearn_rand_r_seed_cached(random_state)
-    )
+    seed = sklearn_rand_r_seed_cached(random_state)
+    if weights is None:
+        grown = _kernel()(x32, labels, depth_limit, int(min_samples_leaf), seed)
+        node_count, depth_seen, left, right, feature, threshold, impurity, n_node = grown[:8]
+        class_weight, go_left = grown[8:]
+        weighted_n_node = class_weight[:, 0] + class_weight[:, 1]
+    else:
+        # min_weight_fraction_leaf is 0, so scikit-learn's min_weight_leaf is 0 * sum(w) = 0.
+        grown = _weighted_kernel()(
+            x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed
+        )
+        node_count, depth_seen, left, right, feature, threshold, impurity, n_node = grown[:8]
+        weighted_n_node, class_weight, go_left = grown[8:]
     n_features = x32.shape[1]
     tree = Tree(n_features, np.array([2], dtype=np.intp), 1)
-    values = (counts / (counts[:, 0] + counts[:, 1])[:, None]).reshape(node_count, 1, 2)
+    values = (class_weight / weighted_n_node[:, None]).reshape(node_count, 1, 2)
     tree.__setstate__(
         {
             "max_depth": int(depth_seen),
             "node_count": int(node_count),
             "nodes": _node_array(
-                left, right, feature, threshold, impurity, n_node, counts, go_left
+                left, right, feature, threshold, impurity, n_node, weighted_n_node, go_left
             ),
             "values": np.ascontiguousarray(values),
         }
