@@ -763,15 +763,17 @@ class InterferenceMonitor:
         return np.sort(self._by_rank[local_ranks]), False
 
     def _neighbourhoods(
-        self, row: FloatArray, track: Hashable = None
+        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
     ) -> tuple[IntArray, bool, IntArray, bool]:
         """Local set and correction set of one observation, each with its 'expanded' flag.
 
         One KD-tree question (or none, when a kept superset covers the ball) gives both: the
         local set is the part of the correction set within ``delta`` in the full space.
-        ``track`` (a human id seen by :meth:`decide`) lets a new superset lead the track.
+        ``track`` (a human id seen by :meth:`decide`) lets a new superset lead the track;
+        ``point`` is ``row`` already embedded.
         """
-        point = self.scaler_.embed(row[None, :])[0]
+        if point is None:
+            point = self.scaler_.embed(row[None, :])[0]
         human_point = point[:_N_HUMAN_COORDS]
         previous = self._remember(track, human_point)
         cache = self._ball_cache
@@ -838,7 +840,7 @@ class InterferenceMonitor:
         explanation's rule is extracted from the tree."""
         started = _time.perf_counter()
         if correction_set:
-            indices, expanded, correction_indices, _ = self._neighbourhoods(row, track)
+            indices, expanded, correction_indices, _ = self._neighbourhoods(row, track, point)
         else:
             indices, expanded = self._local_set(row, track, point)
             correction_indices = np.zeros(0, dtype=np.int64)
@@ -1291,11 +1293,17 @@ class InterferenceMonitor:
             if in_range
             else np.zeros((0, N_ATTRIBUTES))
         )
-        for row, human in zip(rows, in_range, strict=True):
+        points = self.scaler_.embed(rows)
+        for row, point, human in zip(rows, points, in_range, strict=True):
             human_id = int(human.human_id)
             # The what-if search needs no correction sets: only the local set is looked up.
             prediction, correction_set = self._predict_with_sets(
-                row, human_id, timings, human_id, correction_set=self.correction == "tree"
+                row,
+                human_id,
+                timings,
+                human_id,
+                correction_set=self.correction == "tree",
+                point=point,
             )
             predictions.append(prediction)
             correction_sets.append(correction_set)

@@ -35,7 +35,7 @@ class ReferenceMonitor(InterferenceMonitor):
     """The monitor computed the plain way (same parameters, same decisions, slower)."""
 
     def _neighbourhoods(
-        self, row: FloatArray, track: Hashable = None
+        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
     ) -> tuple[IntArray, bool, IntArray, bool]:
         full_point = self.scaler_.embed(row[None, :])[0]
         human_point = self.scaler_.embed(row[None, :], human_only=True)[0]
