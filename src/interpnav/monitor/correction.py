@@ -24,7 +24,6 @@ same.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -101,14 +100,6 @@ def command_change(a: tuple[float, float], b: tuple[float, float], grid: Trainin
     return abs(a[0] - b[0]) / v_span + abs(a[1] - b[1]) / lane_span
 
 
-@functools.lru_cache(maxsize=64)
-def _grid_commands(grid: TrainingGrid) -> FloatArray:
-    """The grid's commands as an array of shape (n_commands, 2), velocity-major."""
-    commands = np.array(grid.commands(), dtype=np.float64).reshape(-1, 2)
-    commands.setflags(write=False)
-    return commands
-
-
 def grid_target(
     rule: Rule, grid: TrainingGrid, current: tuple[float, float]
 ) -> tuple[float, float] | None:
@@ -116,14 +107,12 @@ def grid_target(
 
     Ties in distance go to the higher velocity, then to the lower lane.
     """
-    commands = _grid_commands(grid)
-    inside_mask = np.ones(len(commands), dtype=np.bool_)
-    values = {"v_r": commands[:, 0], "lane": commands[:, 1]}
-    for c in rule.conditions:
-        column = values[c.attribute]
-        inside_mask &= column >= c.lower if c.lower_inclusive else column > c.lower
-        inside_mask &= column <= c.upper if c.upper_inclusive else column < c.upper
-    inside = [(float(v), float(lane)) for v, lane in commands[inside_mask].tolist()]
+    # Plain Python: a grid has a few dozen commands, fewer than numpy's per-call overhead.
+    inside = [
+        command
+        for command in grid.commands()
+        if rule.contains({"v_r": command[0], "lane": command[1]})
+    ]
     if not inside:
         return None
     return min(inside, key=lambda c: (command_change(c, current, grid), -c[0], c[1]))
