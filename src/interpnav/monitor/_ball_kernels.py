@@ -1,0 +1,360 @@
+"""numba kernels of :class:`interpnav.monitor.ball_index.CompiledBallIndex` (imported lazily:
+this module imports numba).
+
+``build_tree`` grows a KD tree by median splits on the widest human coordinate of each node,
+reordering a copy of the points (and their codes and original rows) into leaf order. Every node
+keeps its tight bounding box in all coordinates and the histogram of its points' codes.
+``query_ball`` walks it with an explicit stack and answers both balls of one query point at once.
+
+Exactness rests on monotone rounding: for a point ``p`` in a box ``[lo, hi]`` and a query ``q``,
+``|fl(p - q)|`` lies between the rounded distance of ``q`` to the box and the rounded distance of
+``q`` to the box's far corner, squaring and adding non-negative terms are monotone too, so box
+sums summed in the same coordinate order as a point's bound that point's sum exactly: a node is
+skipped or counted whole only when every one of its points would be.
+"""
+
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+#: Deepest stack a query can need: the tree's depth is log2(n / leaf) < 64 for any n we index.
+_STACK_DEPTH = 256
+
+
+@njit(cache=True, nogil=True)
+def _count_nodes(n: int, leaf_size: int) -> int:
+    sizes = np.empty(_STACK_DEPTH, dtype=np.int64)
+    sizes[0] = n
+    top = 1
+    count = 0
+    while top > 0:
+        top -= 1
+        size = sizes[top]
+        count += 1
+        if size > leaf_size:
+            half = size // 2
+            sizes[top] = half
+            sizes[top + 1] = size - half
+            top += 2
+    return count
+
+
+@njit(cache=True, nogil=True)
+def _swap_rows(
+    points: np.ndarray, codes: np.ndarray, rows: np.ndarray, a: int, b: int, k: int
+) -> None:
+    for j in range(k):
+        tmp = points[a, j]
+        points[a, j] = points[b, j]
+        points[b, j] = tmp
+    tc = codes[a]
+    codes[a] = codes[b]
+    codes[b] = tc
+    tr = rows[a]
+    rows[a] = rows[b]
+    rows[b] = tr
+
+
+@njit(cache=True, nogil=True)
+def _select(
+    points: np.ndarray,
+    codes: np.ndarray,
+    rows: np.ndarray,
+    start: int,
+    end: int,
+    kth: int,
+    dim: int,
+) -> None:
+    """Reorder rows ``[start, end)`` so that row ``kth`` holds the value of that rank in column
+    ``dim``, smaller-or-equal values before it and larger-or-equal after (Hoare's select)."""
+    k = points.shape[1]
+    left = start
+    right = end - 1
+    while right > left:
+        mid = (left + right) // 2
+        a = points[left, dim]
+        b = points[mid, dim]
+        c = points[right, dim]
+        # Median of three keeps sorted runs (resampled data) from the quadratic worst case.
+        if a < b:
+            pivot = b if b < c else (c if a < c else a)
+        else:
+            pivot = a if a < c else (c if b < c else b)
+        i = left
+        j = right
+        while i <= j:
+            while points[i, dim] < pivot:
+                i += 1
+            while points[j, dim] > pivot:
+                j -= 1
+            if i <= j:
+                _swap_rows(points, codes, rows, i, j, k)
+                i += 1
+                j -= 1
+        if kth <= j:
+            right = j
+        elif kth >= i:
+            left = i
+        else:
+            break
+
+
+@njit(cache=True, nogil=True)
+def build_tree(
+    points: np.ndarray, codes: np.ndarray, n_codes: int, n_split: int, leaf_size: int
+) -> tuple[Any, ...]:
+    """The KD tree of ``points`` (n, k), n >= 1, split on the first ``n_split`` coordinates.
+
+    Returns the leaf blocks (n * (k + 1),) (the leaf of points ``[s, s + m)`` holds from
+    ``(k + 1) * s`` on its m values of coordinate 0, then of coordinate 1, ..., then m codes),
+    the original rows in leaf order, per node ``(start, end, left child)`` (n_nodes, 3) (left
+    child -1 at leaves; the right child is the node after the left one), boxes (n_nodes, 2, k) (lower then upper corner) and
+    code histograms (n_nodes, n_codes); a node's children have larger numbers than it.
+    """
+    n, k = points.shape
+    ordered = points.copy()
+    ordered_codes = codes.copy()
+    rows = np.arange(n, dtype=np.int64)
+    n_nodes = _count_nodes(n, leaf_size)
+    nodes = np.full((n_nodes, 3), -1, dtype=np.int64)
+    boxes = np.empty((n_nodes, 2, k), dtype=np.float64)
+    hist = np.zeros((n_nodes, n_codes), dtype=np.int32)
+
+    st_node = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_start = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_end = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_node[0] = 0
+    st_start[0] = 0
+    st_end[0] = n
+    top = 1
+    next_node = 1
+    while top > 0:
+        top -= 1
+        node = st_node[top]
+        s = st_start[top]
+        e = st_end[top]
+        nodes[node, 0] = s
+        nodes[node, 1] = e
+        for j in range(k):
+            boxes[node, 0, j] = ordered[s, j]
+            boxes[node, 1, j] = ordered[s, j]
+        for i in range(s + 1, e):
+            for j in range(k):
+                v = ordered[i, j]
+                if v < boxes[node, 0, j]:
+                    boxes[node, 0, j] = v
+                elif v > boxes[node, 1, j]:
+                    boxes[node, 1, j] = v
+        if e - s <= leaf_size:
+            for i in range(s, e):
+                hist[node, ordered_codes[i]] += 1
+            continue
+        widest = 0
+        width = -1.0
+        for j in range(n_split):
+            w = boxes[node, 1, j] - boxes[node, 0, j]
+            if w > width:
+                width = w
+                widest = j
+        mid = s + (e - s) // 2
+        _select(ordered, ordered_codes, rows, s, e, mid, widest)
+        # Siblings are numbered together after their parent, so a node needs only its left
+        # child's number and a reverse sweep meets children before parents.
+        left_node = next_node
+        next_node += 2
+        nodes[node, 2] = left_node
+        st_node[top] = left_node + 1
+        st_start[top] = mid
+        st_end[top] = e
+        st_node[top + 1] = left_node
+        st_start[top + 1] = s
+        st_end[top + 1] = mid
+        top += 2
+    for node in range(n_nodes - 1, -1, -1):
+        child = nodes[node, 2]
+        if child >= 0:
+            for c in range(n_codes):
+                hist[node, c] = hist[child, c] + hist[child + 1, c]
+    # Each leaf's points and codes in one contiguous block, coordinate by coordinate (codes,
+    # exact small integers, as the last row): a leaf costs one stream of memory, not k + 1, and
+    # its distances vectorize.
+    packed = np.empty(n * (k + 1), dtype=np.float64)
+    for node in range(n_nodes):
+        if nodes[node, 2] < 0:
+            s = nodes[node, 0]
+            m = nodes[node, 1] - s
+            base = (k + 1) * s
+            for j in range(k):
+                for i in range(m):
+                    packed[base + j * m + i] = ordered[s + i, j]
+            for i in range(m):
+                packed[base + k * m + i] = ordered_codes[s + i]
+    return packed, rows, nodes, boxes, hist
+
+
+@njit(cache=True, nogil=True)
+def _append(out: np.ndarray, n_out: int, value: int) -> np.ndarray:
+    if n_out == out.size:
+        grown = np.empty(2 * out.size, dtype=np.int64)
+        grown[:n_out] = out[:n_out]
+        out = grown
+    out[n_out] = value
+    return out
+
+
+@njit(cache=True, nogil=True)
+def query_ball(
+    packed: np.ndarray,
+    rows: np.ndarray,
+    nodes: np.ndarray,
+    boxes: np.ndarray,
+    hist: np.ndarray,
+    buffer_points: np.ndarray,
+    buffer_codes: np.ndarray,
+    n_buffer: int,
+    q: np.ndarray,
+    n_human: int,
+    radius_sq: float,
+    n_codes: int,
+    leaf_size: int,
+) -> tuple[np.ndarray, int, np.ndarray]:
+    """Per-code counts and size of the ball in the first ``n_human`` coordinates, and the sorted
+    original rows of the ball in all coordinates (buffer rows, numbered from the tree's size on,
+    follow the tree's). ``leaf_size`` bounds the points of a leaf."""
+    k = boxes.shape[2]
+    n_tree = rows.size
+    hist_width = hist.shape[1]
+    counts = np.zeros(n_codes, dtype=np.int64)
+    size = 0
+    full = np.empty(512, dtype=np.int64)
+    n_full = 0
+    human_sq = np.empty(leaf_size, dtype=np.float64)
+    full_sq = np.empty(leaf_size, dtype=np.float64)
+    # Per stack entry: bit 1 = the node lies wholly inside the human ball, bit 2 = wholly
+    # outside the full ball; both hold for the node's children too.
+    st_node = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_flag = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_node[0] = 0
+    st_flag[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        node = st_node[top]
+        flag = st_flag[top]
+        inside = (flag & 1) != 0
+        outside_full = (flag & 2) != 0
+        if not (inside and outside_full):
+            near = 0.0
+            for j in range(n_human):
+                a = boxes[node, 0, j]
+                b = boxes[node, 1, j]
+                x = q[j]
+                if x < a:
+                    d = a - x
+                    near += d * d
+                elif x > b:
+                    d = x - b
+                    near += d * d
+            if near > radius_sq:
+                continue
+            if not inside:
+                far = 0.0
+                for j in range(n_human):
+                    da = boxes[node, 0, j] - q[j]
+                    db = boxes[node, 1, j] - q[j]
+                    far += max(da * da, db * db)
+                inside = far <= radius_sq
+            if not outside_full:
+                for j in range(n_human, k):
+                    a = boxes[node, 0, j]
+                    b = boxes[node, 1, j]
+                    x = q[j]
+                    if x < a:
+                        d = a - x
+                        near += d * d
+                    elif x > b:
+                        d = x - b
+                        near += d * d
+                outside_full = near > radius_sq
+        s = nodes[node, 0]
+        e = nodes[node, 1]
+        if inside and outside_full:
+            size += e - s
+            for c in range(hist_width):
+                counts[c] += hist[node, c]
+            continue
+        child = nodes[node, 2]
+        if child >= 0:
+            child_flag = (1 if inside else 0) | (2 if outside_full else 0)
+            st_node[top] = child + 1
+            st_flag[top] = child_flag
+            st_node[top + 1] = child
+            st_flag[top + 1] = child_flag
+            top += 2
+            continue
+        m = e - s
+        # Coordinate by coordinate over the leaf's points: the same sums in the same order as
+        # one point at a time, in a loop the compiler vectorizes.
+        for i in range(m):
+            human_sq[i] = 0.0
+        base = (k + 1) * s
+        for j in range(n_human):
+            x = q[j]
+            offset = base + j * m
+            for i in range(m):
+                d = packed[offset + i] - x
+                human_sq[i] += d * d
+        if not outside_full:
+            for i in range(m):
+                full_sq[i] = human_sq[i]
+            for j in range(n_human, k):
+                x = q[j]
+                offset = base + j * m
+                for i in range(m):
+                    d = packed[offset + i] - x
+                    full_sq[i] += d * d
+        for i in range(m):
+            if human_sq[i] <= radius_sq:
+                counts[np.int64(packed[base + k * m + i])] += 1
+                size += 1
+                if not outside_full and full_sq[i] <= radius_sq:
+                    full = _append(full, n_full, rows[s + i])
+                    n_full += 1
+    full[:n_full].sort()
+    for i in range(n_buffer):
+        total = 0.0
+        for j in range(n_human):
+            d = buffer_points[i, j] - q[j]
+            total += d * d
+        if total <= radius_sq:
+            counts[buffer_codes[i]] += 1
+            size += 1
+            for j in range(n_human, k):
+                d = buffer_points[i, j] - q[j]
+                total += d * d
+            if total <= radius_sq:
+                full = _append(full, n_full, n_tree + i)
+                n_full += 1
+    return counts, size, full[:n_full].copy()
+
+
+@njit(cache=True, nogil=True)
+def unpack_tree(
+    packed: np.ndarray, rows: np.ndarray, nodes: np.ndarray, k: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The tree's points (n, k) and codes (n,) back in original row order."""
+    n = rows.size
+    points = np.empty((n, k), dtype=np.float64)
+    codes = np.empty(n, dtype=np.int64)
+    for node in range(nodes.shape[0]):
+        if nodes[node, 2] < 0:
+            s = nodes[node, 0]
+            m = nodes[node, 1] - s
+            base = (k + 1) * s
+            for i in range(m):
+                row = rows[s + i]
+                for j in range(k):
+                    points[row, j] = packed[base + j * m + i]
+                codes[row] = np.int64(packed[base + k * m + i])
+    return points, codes

@@ -1,0 +1,337 @@
+"""One compiled query for both neighbourhoods of an observation.
+
+A decision needs, per tracked human, the correction set (the samples within ``delta`` of the
+query in the human coordinates, of which only the per-(cell, label) counts and the size are
+used) and the local set (the samples within ``delta`` in all coordinates, as ascending dataset
+rows). :class:`CompiledBallIndex` answers both with one walk of its own KD tree:
+
+- median splits on the widest coordinate (all ``k`` of them, so the few ``v_r`` and ``lane``
+  values end up separated low in the tree), leaves of ``leaf_size`` points, the points and their
+  codes stored in leaf order;
+- every node keeps its tight bounding box and the histogram of its points' codes: a node wholly
+  inside the human ball and wholly outside the full ball adds its histogram without visiting
+  its points;
+- squared distances are summed coordinate by coordinate in column order and compared with
+  ``radius ** 2``, as :func:`interpnav.monitor.neighbourhood.split_ball` does, so the sets equal
+  those of ``split_ball``; box bounds are summed the same way, and rounding is monotone, so a
+  node is pruned or counted whole only when each of its points would be.
+
+Samples added later go to a buffer searched by brute force with the same arithmetic; the tree is
+rebuilt when the buffer outgrows ``max(1024, 1 %`` of the tree), as in
+:class:`~interpnav.monitor.neighbourhood.BufferedIndex`.
+
+Without numba the same answers come from a numpy path (a scipy KD tree over the human
+coordinates asked for a slightly larger ball, filtered with the same arithmetic): slower, equal.
+"""
+
+from __future__ import annotations
+
+import functools
+from types import ModuleType
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from interpnav.types import FloatArray, IntArray, InterpnavError
+
+__all__ = ["BallIndexError", "CompiledBallIndex"]
+
+#: Smallest buffer that triggers a rebuild (samples).
+_MIN_REBUILD_BUFFER = 1024
+#: Fraction of the tree's samples the buffer may reach before a rebuild.
+_REBUILD_FRACTION = 0.01
+#: Relative widening of the numpy path's scipy ball, far above the few ulps by which scipy's
+#: rounding can differ from ours (dimensionless).
+_SUPERSET_RELATIVE = 1e-9
+#: Absolute widening of that ball, so squares that underflow to 0 are still candidates
+#: (normalized units).
+_SUPERSET_ABSOLUTE = 1e-150
+
+
+class BallIndexError(InterpnavError):
+    """Bad input to :class:`CompiledBallIndex`."""
+
+
+@functools.cache
+def _kernels() -> ModuleType | None:
+    """The numba kernels, compiled (or loaded from numba's disk cache) on first use; None
+    without numba."""
+    from interpnav.monitor.fast_cart import numba_available
+
+    if not numba_available():
+        return None
+    from interpnav.monitor import _ball_kernels
+
+    return _ball_kernels
+
+
+def _check_points(points: object, k: int | None, what: str) -> FloatArray:
+    array = np.asarray(points)
+    if array.ndim != 2 or (k is not None and array.shape[1] != k) or array.shape[1] < 1:
+        want = f"(n, {k})" if k is not None else "(n, k) with k >= 1"
+        raise BallIndexError(
+            f"CompiledBallIndex.{what}: points must have shape {want}, got {array.shape}"
+        )
+    if not np.issubdtype(array.dtype, np.number) or np.issubdtype(array.dtype, np.complexfloating):
+        raise BallIndexError(
+            f"CompiledBallIndex.{what}: points must be real numbers, got {array.dtype}"
+        )
+    array = np.ascontiguousarray(array, dtype=np.float64)
+    if not np.all(np.isfinite(array)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(array), axis=1))[0])
+        raise BallIndexError(f"CompiledBallIndex.{what}: points row {bad} is not finite")
+    return array
+
+
+def _check_codes(codes: object, n: int, what: str) -> IntArray:
+    array = np.asarray(codes)
+    if array.shape != (n,):
+        raise BallIndexError(
+            f"CompiledBallIndex.{what}: codes must have shape ({n},), got {array.shape}"
+        )
+    if n and not np.issubdtype(array.dtype, np.integer):
+        raise BallIndexError(f"CompiledBallIndex.{what}: codes must be integers, got {array.dtype}")
+    array = np.ascontiguousarray(array, dtype=np.int64)
+    if n and int(array.min()) < 0:
+        bad = int(np.flatnonzero(array < 0)[0])
+        raise BallIndexError(f"CompiledBallIndex.{what}: codes[{bad}] = {array[bad]} is negative")
+    return array
+
+
+class CompiledBallIndex:
+    """Exact range index answering a human-space ball and a full-space ball in one query.
+
+    Parameters
+    ----------
+    points : array of shape (n, k), n >= 1
+        Normalized coordinates (dimensionless) of the samples, in dataset order; the first
+        ``n_human`` columns are the human coordinates.
+    codes : int array of shape (n,)
+        A non-negative code per sample (the monitor's ``2 * cell_code + label``).
+    n_codes : int
+        Least length of the count vectors :meth:`query` returns. Codes at or above it are
+        accepted (here and in :meth:`add`): ``n_codes`` then grows to the largest code + 1.
+    n_human : int
+        Number of leading human coordinates, ``1 <= n_human <= k``.
+    leaf_size : int
+        Most points in a leaf (>= 1).
+    compiled : bool
+        Use the numba kernels when numba is installed; otherwise the numpy path.
+
+    Notes
+    -----
+    Rows returned are positions in insertion order: ``0 .. n - 1`` for the initial points, then
+    ``n, n + 1, ...`` for those added, so they address the dataset directly.
+    """
+
+    def __init__(
+        self,
+        points: FloatArray,
+        codes: IntArray,
+        n_codes: int,
+        n_human: int,
+        leaf_size: int = 32,
+        *,
+        compiled: bool = True,
+    ) -> None:
+        array = _check_points(points, None, "__init__")
+        n, k = array.shape
+        if n < 1:
+            raise BallIndexError("CompiledBallIndex.__init__: need at least one point")
+        if not (isinstance(n_human, int | np.integer) and 1 <= n_human <= k):
+            raise BallIndexError(
+                f"CompiledBallIndex.__init__: n_human must be an integer in [1, {k}], got {n_human}"
+            )
+        if not (isinstance(leaf_size, int | np.integer) and leaf_size >= 1):
+            raise BallIndexError(
+                f"CompiledBallIndex.__init__: leaf_size must be >= 1, got {leaf_size}"
+            )
+        if not (isinstance(n_codes, int | np.integer) and n_codes >= 0):
+            raise BallIndexError(f"CompiledBallIndex.__init__: n_codes must be >= 0, got {n_codes}")
+        code_array = _check_codes(codes, n, "__init__")
+        self.k = int(k)
+        self.n_human = int(n_human)
+        self.leaf_size = int(leaf_size)
+        self.n_codes = max(int(n_codes), int(code_array.max()) + 1)
+        self._kernel = _kernels() if compiled else None
+        self._buffer_points = np.empty((_MIN_REBUILD_BUFFER, k))
+        self._buffer_codes = np.empty(_MIN_REBUILD_BUFFER, dtype=np.int64)
+        self.n_buffered = 0
+        self.rebuilds = 0
+        self._build(array, code_array)
+
+    @property
+    def compiled(self) -> bool:
+        """Whether queries run the numba kernels."""
+        return self._kernel is not None
+
+    def _build(self, points: FloatArray, codes: IntArray) -> None:
+        """Index ``points`` (in insertion order) in a fresh tree; empty the buffer."""
+        self.n_buffered = 0
+        if self._kernel is not None:
+            (
+                self._packed,
+                self._rows,
+                self._nodes,
+                self._boxes,
+                self._hist,
+            ) = self._kernel.build_tree(points, codes, self.n_codes, self.n_human, self.leaf_size)
+            self._n_tree = int(points.shape[0])
+        else:
+            self._points, self._codes = points, codes
+            self._n_tree = int(points.shape[0])
+            self._rows = np.arange(points.shape[0], dtype=np.int64)
+            self._scipy_tree = cKDTree(points[:, : self.n_human], leafsize=self.leaf_size)
+
+    def __len__(self) -> int:
+        return self._n_tree + self.n_buffered
+
+    @property
+    def n_tree(self) -> int:
+        """Samples in the tree (the rest are in the buffer)."""
+        return self._n_tree
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the index's numpy arrays (the scipy tree of the numpy path excluded)."""
+        names = ("_points", "_packed", "_codes", "_rows", "_nodes", "_boxes", "_hist")
+        arrays = [getattr(self, name) for name in names if hasattr(self, name)]
+        arrays += [self._buffer_points, self._buffer_codes]
+        return int(sum(a.nbytes for a in arrays))
+
+    def add(self, points: FloatArray, codes: IntArray) -> None:
+        """Append samples; they get rows ``len(self), len(self) + 1, ...``.
+
+        Parameters
+        ----------
+        points : array of shape (m, k)
+            Normalized coordinates (dimensionless).
+        codes : int array of shape (m,)
+            Their non-negative codes; a code >= ``n_codes`` grows ``n_codes``.
+        """
+        array = _check_points(points, self.k, "add")
+        m = array.shape[0]
+        code_array = _check_codes(codes, m, "add")
+        if m == 0:
+            return
+        self.n_codes = max(self.n_codes, int(code_array.max()) + 1)
+        needed = self.n_buffered + m
+        if needed > self._buffer_codes.size:
+            capacity = max(needed, 2 * self._buffer_codes.size)
+            grown_points = np.empty((capacity, self.k))
+            grown_points[: self.n_buffered] = self._buffer_points[: self.n_buffered]
+            grown_codes = np.empty(capacity, dtype=np.int64)
+            grown_codes[: self.n_buffered] = self._buffer_codes[: self.n_buffered]
+            self._buffer_points, self._buffer_codes = grown_points, grown_codes
+        self._buffer_points[self.n_buffered : needed] = array
+        self._buffer_codes[self.n_buffered : needed] = code_array
+        self.n_buffered = needed
+        if self.n_buffered > max(_MIN_REBUILD_BUFFER, int(_REBUILD_FRACTION * self.n_tree)):
+            self._rebuild()
+
+    def _rebuild(self) -> None:
+        if self._kernel is not None:
+            tree_points, tree_codes = self._kernel.unpack_tree(
+                self._packed, self._rows, self._nodes, self.k
+            )
+        else:
+            tree_points, tree_codes = self._points, self._codes
+        points = np.concatenate([tree_points, self._buffer_points[: self.n_buffered]])
+        codes = np.concatenate([tree_codes, self._buffer_codes[: self.n_buffered]])
+        self._build(points, codes)
+        self.rebuilds += 1
+
+    def query(self, point: FloatArray, radius: float) -> tuple[IntArray, int, IntArray]:
+        """Both balls of radius ``radius`` around ``point``.
+
+        Parameters
+        ----------
+        point : array of shape (k,)
+            The query point, normalized (dimensionless).
+        radius : float
+            Ball radius, dimensionless, >= 0; a sample is inside when its squared distance,
+            summed coordinate by coordinate in column order, is ``<= radius ** 2``.
+
+        Returns
+        -------
+        counts : int array of shape (n_codes,)
+            Per-code counts of the samples within ``radius`` in the first ``n_human``
+            coordinates (the human-space ball).
+        size : int
+            Number of samples in that ball (the sum of ``counts``).
+        full_rows : int array
+            Ascending rows of the samples within ``radius`` in all ``k`` coordinates (the
+            full-space ball, a subset of the human-space one).
+        """
+        q = np.asarray(point)
+        if q.shape != (self.k,) or not np.issubdtype(q.dtype, np.number):
+            raise BallIndexError(
+                f"CompiledBallIndex.query: point must be {self.k} numbers, got shape {q.shape}"
+            )
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        if not np.all(np.isfinite(q)):
+            raise BallIndexError(f"CompiledBallIndex.query: point is not finite: {q}")
+        r = float(radius)
+        if not (np.isfinite(r) and r >= 0.0):
+            raise BallIndexError(
+                f"CompiledBallIndex.query: radius must be finite and >= 0, got {radius}"
+            )
+        radius_sq = r * r
+        if self._kernel is not None:
+            counts, size, full = self._kernel.query_ball(
+                self._packed,
+                self._rows,
+                self._nodes,
+                self._boxes,
+                self._hist,
+                self._buffer_points,
+                self._buffer_codes,
+                self.n_buffered,
+                q,
+                self.n_human,
+                radius_sq,
+                self.n_codes,
+                self.leaf_size,
+            )
+            return counts, int(size), full
+        candidates = np.asarray(
+            self._scipy_tree.query_ball_point(
+                q[: self.n_human],
+                r * (1.0 + _SUPERSET_RELATIVE) + _SUPERSET_ABSOLUTE,
+                return_sorted=True,
+            ),
+            dtype=np.int64,
+        )
+        human, full = self._split(self._points[candidates], q, radius_sq)
+        rows_human = [candidates[human]]
+        rows_full = [candidates[full]]
+        if self.n_buffered:
+            buffer_human, buffer_full = self._split(
+                self._buffer_points[: self.n_buffered], q, radius_sq
+            )
+            rows_human.append(np.flatnonzero(buffer_human) + self.n_tree)
+            rows_full.append(np.flatnonzero(buffer_full) + self.n_tree)
+        all_codes = self._codes_of(np.concatenate(rows_human))
+        counts = np.bincount(all_codes, minlength=self.n_codes).astype(np.int64)
+        return counts, int(all_codes.size), np.concatenate(rows_full)
+
+    def _codes_of(self, rows: IntArray) -> IntArray:
+        """Codes of rows in insertion order (numpy path: the tree holds them unpermuted)."""
+        n_tree = self.n_tree
+        in_tree = rows < n_tree
+        codes = np.empty(rows.size, dtype=np.int64)
+        codes[in_tree] = self._codes[rows[in_tree]]
+        codes[~in_tree] = self._buffer_codes[rows[~in_tree] - n_tree]
+        return codes
+
+    def _split(
+        self, rows: FloatArray, q: FloatArray, radius_sq: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Masks of ``rows`` (m, k) inside the human ball and inside the full ball."""
+        total = np.zeros(rows.shape[0])
+        for j in range(self.n_human):
+            total += (rows[:, j] - q[j]) ** 2
+        human = total <= radius_sq
+        for j in range(self.n_human, self.k):
+            total += (rows[:, j] - q[j]) ** 2
+        return human, human & (total <= radius_sq)
