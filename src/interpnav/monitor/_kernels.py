@@ -28,19 +28,49 @@ def _gini(c0: float, c1: float, w: float) -> float:
 
 
 @njit(cache=True, nogil=True)
+def _add_node(
+    nodes: np.ndarray,
+    class_fractions: np.ndarray,
+    node: int,
+    parent: int,
+    is_left: bool,
+    node_impurity: float,
+    n_samples: int,
+    weighted_n_node_samples: float,
+    c0: float,
+    c1: float,
+) -> None:
+    # Tree._add_node (as a leaf; a split overwrites feature, threshold and missing side) and
+    # node_value: scikit-learn 1.9 stores the class weights as fractions of the node weight.
+    nodes[node]["left_child"] = -1
+    nodes[node]["right_child"] = -1
+    nodes[node]["feature"] = -2
+    nodes[node]["threshold"] = -2.0
+    nodes[node]["impurity"] = node_impurity
+    nodes[node]["n_node_samples"] = n_samples
+    nodes[node]["weighted_n_node_samples"] = weighted_n_node_samples
+    nodes[node]["missing_go_to_left"] = 0
+    class_fractions[node, 0, 0] = c0 / weighted_n_node_samples
+    class_fractions[node, 0, 1] = c1 / weighted_n_node_samples
+    if parent >= 0:
+        if is_left:
+            nodes[parent]["left_child"] = node
+        else:
+            nodes[parent]["right_child"] = node
+
+
+@njit(cache=True, nogil=True)
 def grow(
-    x: np.ndarray, y: np.ndarray, max_depth: int, min_samples_leaf: int, rand_state: int
-) -> tuple[Any, ...]:
+    x: np.ndarray,
+    y: np.ndarray,
+    max_depth: int,
+    min_samples_leaf: int,
+    rand_state: int,
+    nodes: np.ndarray,
+    class_fractions: np.ndarray,
+) -> tuple[int, int]:
     n, n_features = x.shape
     capacity = 2 * n + 1
-    left = np.full(capacity, -1, dtype=np.int64)
-    right = np.full(capacity, -1, dtype=np.int64)
-    feature = np.full(capacity, -2, dtype=np.int64)
-    threshold = np.full(capacity, -2.0, dtype=np.float64)
-    impurity = np.zeros(capacity, dtype=np.float64)
-    n_node = np.zeros(capacity, dtype=np.int64)
-    counts = np.zeros((capacity, 2), dtype=np.float64)
-    go_left = np.zeros(capacity, dtype=np.uint8)
 
     # Every feature's sample order is sorted once; a split partitions each of them stably, so
     # every node's samples sit at [start, end) of every row, sorted by that row's feature.
@@ -236,19 +266,13 @@ def grow(
 
         node = node_count
         node_count += 1
-        impurity[node] = node_impurity
-        n_node[node] = n_samples
-        counts[node, 0] = c0
-        counts[node, 1] = c1
-        if parent >= 0:
-            if is_left:
-                left[parent] = node
-            else:
-                right[parent] = node
+        _add_node(
+            nodes, class_fractions, node, parent, is_left, node_impurity, n_samples, w, c0, c1
+        )
         if not is_leaf:
-            feature[node] = best_feature
-            threshold[node] = best_threshold
-            go_left[node] = best_go_left
+            nodes[node]["feature"] = best_feature
+            nodes[node]["threshold"] = best_threshold
+            nodes[node]["missing_go_to_left"] = best_go_left
             st_start[top] = best_pos
             st_end[top] = end
             st_depth[top] = depth + 1
@@ -267,18 +291,7 @@ def grow(
             top += 1
         if depth > max_depth_seen:
             max_depth_seen = depth
-    return (
-        node_count,
-        max_depth_seen,
-        left[:node_count].copy(),
-        right[:node_count].copy(),
-        feature[:node_count].copy(),
-        threshold[:node_count].copy(),
-        impurity[:node_count].copy(),
-        n_node[:node_count].copy(),
-        counts[:node_count].copy(),
-        go_left[:node_count].copy(),
-    )
+    return node_count, max_depth_seen
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -423,7 +436,7 @@ def simultaneous_sort(
     return n_heapsorts
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _add_to_left(
     samples: np.ndarray,
     y: np.ndarray,
@@ -470,7 +483,9 @@ def grow_weighted(
     min_samples_leaf: int,
     min_weight_leaf: float,
     rand_state: int,
-) -> tuple[Any, ...]:
+    nodes: np.ndarray,
+    class_fractions: np.ndarray,
+) -> tuple[int, int]:
     n_rows, n_features = x.shape
     # scikit-learn's Splitter.init: only samples of non-zero weight take part, the total weight
     # counts all of them, summed in row order.
@@ -484,15 +499,6 @@ def grow_weighted(
         weighted_n_samples += sample_weight[i]
 
     capacity = 2 * n + 1
-    left = np.full(capacity, -1, dtype=np.int64)
-    right = np.full(capacity, -1, dtype=np.int64)
-    feature = np.full(capacity, -2, dtype=np.int64)
-    threshold = np.full(capacity, -2.0, dtype=np.float64)
-    impurity = np.zeros(capacity, dtype=np.float64)
-    n_node = np.zeros(capacity, dtype=np.int64)
-    weighted_n_node = np.zeros(capacity, dtype=np.float64)
-    class_weight = np.zeros((capacity, 2), dtype=np.float64)
-    go_left = np.zeros(capacity, dtype=np.uint8)
 
     # scikit-learn sorts samples[start:end] in place for every feature it visits and then
     # partitions the last order it sorted; every sum below walks this array in that order.
@@ -677,20 +683,13 @@ def grow_weighted(
 
         node = node_count
         node_count += 1
-        impurity[node] = node_impurity
-        n_node[node] = n_samples
-        weighted_n_node[node] = wn
-        class_weight[node, 0] = c0
-        class_weight[node, 1] = c1
-        if parent >= 0:
-            if is_left:
-                left[parent] = node
-            else:
-                right[parent] = node
+        _add_node(
+            nodes, class_fractions, node, parent, is_left, node_impurity, n_samples, wn, c0, c1
+        )
         if not is_leaf:
-            feature[node] = best_feature
-            threshold[node] = best_threshold
-            go_left[node] = best_go_left
+            nodes[node]["feature"] = best_feature
+            nodes[node]["threshold"] = best_threshold
+            nodes[node]["missing_go_to_left"] = best_go_left
             st_start[top] = best_pos
             st_end[top] = end
             st_depth[top] = depth + 1
@@ -709,19 +708,7 @@ def grow_weighted(
             top += 1
         if depth > max_depth_seen:
             max_depth_seen = depth
-    return (
-        node_count,
-        max_depth_seen,
-        left[:node_count].copy(),
-        right[:node_count].copy(),
-        feature[:node_count].copy(),
-        threshold[:node_count].copy(),
-        impurity[:node_count].copy(),
-        n_node[:node_count].copy(),
-        weighted_n_node[:node_count].copy(),
-        class_weight[:node_count].copy(),
-        go_left[:node_count].copy(),
-    )
+    return node_count, max_depth_seen
 
 
 @njit(cache=True, nogil=True)

@@ -122,28 +122,6 @@ def _weighted_kernel() -> Callable[..., Any]:
     return _kernels.grow_weighted
 
 
-def _node_array(
-    left: np.ndarray,
-    right: np.ndarray,
-    feature: np.ndarray,
-    threshold: np.ndarray,
-    impurity: np.ndarray,
-    n_node: np.ndarray,
-    weighted_n_node: np.ndarray,
-    go_left: np.ndarray,
-) -> np.ndarray:
-    nodes = np.zeros(left.size, dtype=_NODE_DTYPE)
-    nodes["left_child"] = left
-    nodes["right_child"] = right
-    nodes["feature"] = feature
-    nodes["threshold"] = threshold
-    nodes["impurity"] = impurity
-    nodes["n_node_samples"] = n_node
-    nodes["weighted_n_node_samples"] = weighted_n_node
-    nodes["missing_go_to_left"] = go_left
-    return nodes
-
-
 def _node_dtype() -> np.dtype[Any]:
     probe = DecisionTreeClassifier(max_depth=1).fit(np.array([[0.0], [1.0]]), [0, 1])
     dtype: np.dtype[Any] = probe.tree_.__getstate__()["nodes"].dtype
@@ -154,12 +132,16 @@ _NODE_DTYPE = _node_dtype()
 _BOOL_CLASSES = np.array([False, True])
 
 
-def _weights_compiled_exactly(sample_weight: FloatArray) -> bool:
-    """Whether ``grow_weighted`` reproduces scikit-learn for these weights: finite, >= 0, and
-    some positive (anything else is left to scikit-learn's own handling)."""
-    return bool(np.all(np.isfinite(sample_weight)) and np.all(sample_weight >= 0.0)) and bool(
-        np.any(sample_weight > 0.0)
-    )
+def _weights_compiled_exactly(sample_weight: FloatArray, n_rows: int) -> bool:
+    """Whether ``grow_weighted`` reproduces scikit-learn for these weights: one per row, all
+    finite and >= 0, some positive (anything else is left to scikit-learn's own handling)."""
+    if sample_weight.shape != (n_rows,) or n_rows == 0:
+        return False
+    # With no negative weight the sum is finite exactly when every weight is, and positive
+    # exactly when some weight is; a NaN makes the minimum NaN, which fails ">= 0".
+    smallest = float(sample_weight.min())
+    total = float(sample_weight.sum())
+    return smallest >= 0.0 and 0.0 < total < np.inf
 
 
 def fit_gini_tree(
@@ -209,9 +191,12 @@ def fit_gini_tree(
         random_state=random_state,
     )
     x32 = np.ascontiguousarray(x, dtype=np.float32)
+    labels = np.ascontiguousarray(y, dtype=np.bool_)
     weights = None if sample_weight is None else np.ascontiguousarray(sample_weight, np.float64)
     use_kernel = compiled and compiled_cart_available()
-    if weights is not None and not _weights_compiled_exactly(weights):
+    if labels.shape != (x32.shape[0],):
+        use_kernel = False  # scikit-learn reports the mismatch; the kernel would read past y
+    if weights is not None and not _weights_compiled_exactly(weights, x32.shape[0]):
         use_kernel = False
     if not use_kernel:
         # The input is validated on entry to the monitor; scikit-learn's own checks cost about
@@ -219,32 +204,30 @@ def fit_gini_tree(
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             estimator.fit(x32, y, sample_weight=weights, check_input=False)
         return estimator
-    labels = np.ascontiguousarray(y, dtype=np.bool_)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
     seed = sklearn_rand_r_seed_cached(random_state)
+    # The kernels write scikit-learn's node records and class fractions straight into these
+    # (a binary tree over n samples has at most 2 n - 1 nodes).
+    capacity = 2 * x32.shape[0] + 1
+    nodes = np.empty(capacity, dtype=_NODE_DTYPE)
+    values = np.empty((capacity, 1, 2), dtype=np.float64)
     if weights is None:
-        grown = _kernel()(x32, labels, depth_limit, int(min_samples_leaf), seed)
-        node_count, depth_seen, left, right, feature, threshold, impurity, n_node = grown[:8]
-        class_weight, go_left = grown[8:]
-        weighted_n_node = class_weight[:, 0] + class_weight[:, 1]
+        node_count, depth_seen = _kernel()(
+            x32, labels, depth_limit, int(min_samples_leaf), seed, nodes, values
+        )
     else:
         # min_weight_fraction_leaf is 0, so scikit-learn's min_weight_leaf is 0 * sum(w) = 0.
-        grown = _weighted_kernel()(
-            x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed
+        node_count, depth_seen = _weighted_kernel()(
+            x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed, nodes, values
         )
-        node_count, depth_seen, left, right, feature, threshold, impurity, n_node = grown[:8]
-        weighted_n_node, class_weight, go_left = grown[8:]
     n_features = x32.shape[1]
     tree = Tree(n_features, np.array([2], dtype=np.intp), 1)
-    values = (class_weight / weighted_n_node[:, None]).reshape(node_count, 1, 2)
     tree.__setstate__(
         {
             "max_depth": int(depth_seen),
             "node_count": int(node_count),
-            "nodes": _node_array(
-                left, right, feature, threshold, impurity, n_node, weighted_n_node, go_left
-            ),
-            "values": np.ascontiguousarray(values),
+            "nodes": nodes[:node_count],
+            "values": values[:node_count],
         }
     )
     estimator.n_features_in_ = n_features
