@@ -114,6 +114,30 @@ def test_pooled_cells_tree_equals_sklearn(max_depth: int | None, min_samples_lea
     assert n_split_nodes > (0.8 if max_depth == 1 else 2.0) * checked
 
 
+@pytest.mark.parametrize("min_samples_leaf", [2, 5, 20])
+def test_pooled_samples_with_leaf_limit_equal_sklearn(min_samples_leaf: int) -> None:
+    # With a leaf-size limit the monitor fits the pooled samples themselves: hundreds to
+    # thousands of rows on the (v_r, lane) grid, each human's weighing 1 / |S_c,i|; organ-pipe
+    # orders and long runs of equal values drive scikit-learn's sort into all its branches.
+    rng = np.random.default_rng(min_samples_leaf)
+    for _ in range(6):
+        rows, labels, weights = [], [], []
+        interfering_probability = rng.random((VELOCITY_GRID_MPS.size, LANE_GRID_M.size))
+        for _ in range(int(rng.integers(1, 5))):
+            n_members = int(rng.integers(20, 800))
+            v = rng.integers(0, VELOCITY_GRID_MPS.size, n_members)
+            lane = rng.integers(0, LANE_GRID_M.size, n_members)
+            rows.append(np.column_stack([VELOCITY_GRID_MPS[v], LANE_GRID_M[lane]]))
+            labels.append(rng.random(n_members) < interfering_probability[v, lane])
+            weights.append(np.full(n_members, 1.0 / n_members))
+        x, y, w = np.concatenate(rows), np.concatenate(labels), np.concatenate(weights)
+        if y.all() or not y.any():
+            continue
+        seed = int(rng.integers(0, 2**31 - 1))
+        tree = _compare(x, y, w, 6, min_samples_leaf, seed)
+        assert tree.tree_.node_count > 3
+
+
 def _weights(kind: str, n: int, rng: np.random.Generator) -> np.ndarray:
     if kind == "unit_fractions":  # sums of 1/m, like the correction weights
         return np.array(

@@ -486,6 +486,13 @@ def grow_weighted(
     nodes: np.ndarray,
     class_fractions: np.ndarray,
 ) -> tuple[int, int]:
+    """Grow scikit-learn's weighted Gini tree into ``nodes`` / ``class_fractions``.
+
+    ``x`` (n, f) float32, ``y`` (n,) bool, ``sample_weight`` (n,) float64 >= 0 with a positive
+    one; ``nodes`` (>= 2 n + 1,) of scikit-learn's node dtype and ``class_fractions``
+    (>= 2 n + 1, 1, 2) float64 receive the nodes in scikit-learn's order. Returns
+    ``(node_count, max_depth_seen)``.
+    """
     n_rows, n_features = x.shape
     # scikit-learn's Splitter.init: only samples of non-zero weight take part, the total weight
     # counts all of them, summed in row order.
