@@ -11,7 +11,10 @@ from sklearn.utils._sorting import _py_simultaneous_sort
 
 from interpnav.monitor.fast_cart import compiled_cart_available, fit_gini_tree
 
-pytestmark = pytest.mark.skipif(not compiled_cart_available(), reason="numba is not installed")
+pytestmark = pytest.mark.skipif(
+    not compiled_cart_available(),
+    reason="compiled CART unavailable here (numba, sklearn version, machine)",
+)
 
 TREE_ARRAYS = (
     "children_left",

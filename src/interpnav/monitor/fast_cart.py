@@ -57,6 +57,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import platform
 from collections.abc import Callable
 from typing import Any
 
@@ -68,6 +69,7 @@ from sklearn.tree._tree import Tree
 from interpnav.types import BoolArray, FloatArray
 
 __all__ = [
+    "VERIFIED_MACHINES",
     "VERIFIED_SKLEARN_VERSIONS",
     "compiled_cart_available",
     "fit_gini_tree",
@@ -90,6 +92,12 @@ def sklearn_rand_r_seed(random_state: int) -> int:
 #: any other version the monitor fits with scikit-learn itself, which is always right.
 VERIFIED_SKLEARN_VERSIONS = ((1, 9),)
 
+#: Machines (``platform.machine()``) the equality was checked on. On x86-64 neither numba (no
+#: fastmath) nor scikit-learn's generic wheels fuse ``a * b + c`` into one rounding; compilers
+#: for aarch64 contract by default, which would move proxies in the last bit and could break
+#: ties differently, so other machines fit with scikit-learn.
+VERIFIED_MACHINES = ("x86_64", "AMD64")
+
 
 @functools.cache
 def numba_available() -> bool:
@@ -99,10 +107,15 @@ def numba_available() -> bool:
 
 @functools.cache
 def compiled_cart_available() -> bool:
-    """Whether the compiled CART is used: numba is installed and scikit-learn is a version
-    whose trees the kernel reproduces (:data:`VERIFIED_SKLEARN_VERSIONS`)."""
+    """Whether the compiled CART is used: numba is installed, scikit-learn is a version whose
+    trees the kernel reproduces (:data:`VERIFIED_SKLEARN_VERSIONS`) on a machine it was checked
+    on (:data:`VERIFIED_MACHINES`)."""
     major, minor = (int(part) for part in sklearn.__version__.split(".")[:2])
-    return numba_available() and (major, minor) in VERIFIED_SKLEARN_VERSIONS
+    return (
+        numba_available()
+        and (major, minor) in VERIFIED_SKLEARN_VERSIONS
+        and platform.machine() in VERIFIED_MACHINES
+    )
 
 
 @functools.cache
