@@ -109,8 +109,9 @@ def build_tree(
     Returns the leaf blocks (n * (k + 1),) (the leaf of points ``[s, s + m)`` holds from
     ``(k + 1) * s`` on its m values of coordinate 0, then of coordinate 1, ..., then m codes),
     the original rows in leaf order, per node ``(start, end, left child)`` (n_nodes, 3) (left
-    child -1 at leaves; the right child is the node after the left one), boxes (n_nodes, 2, k) (lower then upper corner) and
-    code histograms (n_nodes, n_codes); a node's children have larger numbers than it.
+    child -1 at leaves; the right child is the node after the left one), boxes (n_nodes, 2, k)
+    (lower then upper corner) and code histograms (n_nodes, n_codes); a node's children have
+    larger numbers than it.
     """
     n, k = points.shape
     ordered = points.copy()
