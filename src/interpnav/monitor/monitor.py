@@ -31,7 +31,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Self
 
 import numpy as np
-import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.config import MonitorConfig
@@ -150,26 +149,17 @@ def _fit_tree(
 ) -> DecisionTreeClassifier:
     """A Gini CART tree; callers guarantee both classes are present and finite input.
 
-    Unweighted fits are grown by the compiled kernel (node for node scikit-learn's tree);
-    weighted ones by scikit-learn.
+    Grown by the compiled kernel, weighted or not (node for node scikit-learn's tree; see
+    :mod:`interpnav.monitor.fast_cart`).
     """
-    if sample_weight is None:
-        return fit_gini_tree(
-            x, y, max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
-        )
-    tree = DecisionTreeClassifier(
-        criterion="gini", max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=seed
+    return fit_gini_tree(
+        x,
+        y,
+        max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf,
+        random_state=seed,
+        sample_weight=sample_weight,
     )
-    # The input is validated on entry to the monitor; scikit-learn's own checks cost more than
-    # a fit of a few dozen rows. Without them it needs the float32 C array it would make itself.
-    with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-        tree.fit(
-            np.ascontiguousarray(x, dtype=np.float32),
-            y,
-            sample_weight=np.ascontiguousarray(sample_weight, dtype=np.float64),
-            check_input=False,
-        )
-    return tree
 
 
 @functools.lru_cache(maxsize=4096)
@@ -803,6 +793,19 @@ class InterferenceMonitor:
             seed=self.tree_seed_,
         )
 
+    def _fit_correction_tree(
+        self, x: FloatArray, y: BoolArray, weight: FloatArray
+    ) -> DecisionTreeClassifier:
+        """The weighted correction tree on ``(v_r, lane)`` rows (compiled; scikit-learn's)."""
+        return _fit_tree(
+            x,
+            y,
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            seed=self.tree_seed_,
+            sample_weight=weight,
+        )
+
     def _predict_row(
         self,
         row: FloatArray,
@@ -1064,14 +1067,7 @@ class InterferenceMonitor:
             stats = LeafStats(total, total if interfering else 0.0, total, n_pooled)
             leaves = [] if interfering else [(rule, stats, [0])]
         else:
-            tree = _fit_tree(
-                fit_x,
-                fit_y,
-                max_depth=self.max_depth,
-                min_samples_leaf=self.min_samples_leaf,
-                seed=self.tree_seed_,
-                sample_weight=fit_weight,
-            )
+            tree = self._fit_correction_tree(fit_x, fit_y, fit_weight)
             arrays = TreeArrays.from_estimator(tree)
             leaf_of_row = apply_rows(arrays, fit_x)
             n_nodes = arrays.children_left.size

@@ -65,6 +65,19 @@ class ReferenceMonitor(InterferenceMonitor):
             tree.fit(x, y)
         return tree
 
+    def _fit_correction_tree(
+        self, x: FloatArray, y: BoolArray, weight: FloatArray
+    ) -> DecisionTreeClassifier:
+        tree = DecisionTreeClassifier(
+            criterion="gini",
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            random_state=self.tree_seed_,
+        )
+        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
+            tree.fit(x, y, sample_weight=weight)
+        return tree
+
     def _pooled_cells(
         self, sets: Sequence[IntArray]
     ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
