@@ -244,3 +244,20 @@ def test_radius_rounded_below_a_samples_distance(compiled: bool, leaf_size: int)
         rounded_out += r * r < s
         assert_same(index.query(q, r), brute_force(points, codes, 3, n_human, q, r))
     assert rounded_out > 20
+
+
+@pytest.mark.parametrize("compiled", PATHS)
+def test_a_full_ball_larger_than_the_first_output_room(compiled: bool) -> None:
+    # 9,000 samples all within the radius: more than the 4,096 rows the compiled query first
+    # has room for, so it must grow its output and ask again, from the tree and the buffer.
+    rng = np.random.default_rng(12)
+    points = rng.uniform(-0.1, 0.1, size=(9000, 9))
+    codes = rng.integers(0, 4, size=9000)
+    index = CompiledBallIndex(points[:8000], codes[:8000], 4, 7, compiled=compiled)
+    index.add(points[8000:], codes[8000:])
+    assert index.n_buffered == 1000
+    for _ in range(2):
+        counts, size, full = index.query(np.zeros(9), 1.0)
+        np.testing.assert_array_equal(full, np.arange(9000))
+        np.testing.assert_array_equal(counts, np.bincount(codes, minlength=4))
+        assert size == 9000

@@ -195,16 +195,6 @@ def build_tree(
 
 
 @njit(cache=True, nogil=True)
-def _append(out: np.ndarray, n_out: int, value: int) -> np.ndarray:
-    if n_out == out.size:
-        grown = np.empty(2 * out.size, dtype=np.int64)
-        grown[:n_out] = out[:n_out]
-        out = grown
-    out[n_out] = value
-    return out
-
-
-@njit(cache=True, nogil=True)
 def query_ball(
     packed: np.ndarray,
     rows: np.ndarray,
@@ -219,16 +209,23 @@ def query_ball(
     radius_sq: float,
     n_codes: int,
     leaf_size: int,
-) -> tuple[np.ndarray, int, np.ndarray]:
-    """Per-code counts and size of the ball in the first ``n_human`` coordinates, and the sorted
-    original rows of the ball in all coordinates (buffer rows, numbered from the tree's size on,
-    follow the tree's). ``leaf_size`` bounds the points of a leaf."""
+    full: np.ndarray,
+) -> tuple[np.ndarray, int, int]:
+    """Per-code counts and size of the ball in the first ``n_human`` coordinates, and the
+    number of samples in the ball in all coordinates, whose original rows go to ``full``
+    ascending (buffer rows, numbered from the tree's size on, follow the tree's) when it has
+    room for them all (otherwise ``full`` holds no meaning). ``leaf_size`` bounds the points of
+    a leaf.
+
+    ``full`` is the caller's: growing an output array inside the kernel made the whole walk
+    ~1.7x slower (measured), so a caller whose ``full`` is too small grows it and asks again.
+    """
     k = boxes.shape[2]
     n_tree = rows.size
     hist_width = hist.shape[1]
     counts = np.zeros(n_codes, dtype=np.int64)
     size = 0
-    full = np.empty(512, dtype=np.int64)
+    capacity = full.size
     n_full = 0
     human_sq = np.empty(leaf_size, dtype=np.float64)
     full_sq = np.empty(leaf_size, dtype=np.float64)
@@ -316,13 +313,19 @@ def query_ball(
                     d = packed[offset + i] - x
                     full_sq[i] += d * d
         for i in range(m):
-            if human_sq[i] <= radius_sq:
-                counts[np.int64(packed[base + k * m + i])] += 1
-                size += 1
-                if not outside_full and full_sq[i] <= radius_sq:
-                    full = _append(full, n_full, rows[s + i])
+            # Branch-free: about half the points of a scanned leaf are inside, which a branch
+            # would mispredict often.
+            inside_human = int(human_sq[i] <= radius_sq)
+            counts[np.int64(packed[base + k * m + i])] += inside_human
+            size += inside_human
+        if not outside_full:
+            for i in range(m):
+                if full_sq[i] <= radius_sq and human_sq[i] <= radius_sq:
+                    if n_full < capacity:
+                        full[n_full] = rows[s + i]
                     n_full += 1
-    full[:n_full].sort()
+    if n_full <= capacity:
+        full[:n_full].sort()
     for i in range(n_buffer):
         total = 0.0
         for j in range(n_human):
@@ -335,9 +338,10 @@ def query_ball(
                 d = buffer_points[i, j] - q[j]
                 total += d * d
             if total <= radius_sq:
-                full = _append(full, n_full, n_tree + i)
+                if n_full < capacity:
+                    full[n_full] = n_tree + i
                 n_full += 1
-    return counts, size, full[:n_full].copy()
+    return counts, size, n_full
 
 
 @njit(cache=True, nogil=True)

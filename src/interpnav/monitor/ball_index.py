@@ -40,6 +40,8 @@ __all__ = ["BallIndexError", "CompiledBallIndex"]
 _MIN_REBUILD_BUFFER = 1024
 #: Fraction of the tree's samples the buffer may reach before a rebuild.
 _REBUILD_FRACTION = 0.01
+#: Room for the full-space ball at first (samples; grown on demand).
+_INITIAL_FULL_CAPACITY = 4096
 #: Relative widening of the numpy path's scipy ball, far above the few ulps by which scipy's
 #: rounding can differ from ours (dimensionless).
 _SUPERSET_RELATIVE = 1e-9
@@ -158,6 +160,8 @@ class CompiledBallIndex:
         self._buffer_codes = np.empty(_MIN_REBUILD_BUFFER, dtype=np.int64)
         self.n_buffered = 0
         self.rebuilds = 0
+        # Where the compiled query writes the full-space ball; it grows when a ball outgrows it.
+        self._full_rows = np.empty(_INITIAL_FULL_CAPACITY, dtype=np.int64)
         self._build(array, code_array)
 
     @property
@@ -196,7 +200,7 @@ class CompiledBallIndex:
         """Bytes of the index's numpy arrays (the scipy tree of the numpy path excluded)."""
         names = ("_points", "_packed", "_codes", "_rows", "_nodes", "_boxes", "_hist")
         arrays = [getattr(self, name) for name in names if hasattr(self, name)]
-        arrays += [self._buffer_points, self._buffer_codes]
+        arrays += [self._buffer_points, self._buffer_codes, self._full_rows]
         return int(sum(a.nbytes for a in arrays))
 
     def add(self, points: FloatArray, codes: IntArray) -> None:
@@ -278,22 +282,27 @@ class CompiledBallIndex:
             )
         radius_sq = r * r
         if self._kernel is not None:
-            counts, size, full = self._kernel.query_ball(
-                self._packed,
-                self._rows,
-                self._nodes,
-                self._boxes,
-                self._hist,
-                self._buffer_points,
-                self._buffer_codes,
-                self.n_buffered,
-                q,
-                self.n_human,
-                radius_sq,
-                self.n_codes,
-                self.leaf_size,
-            )
-            return counts, int(size), full
+            while True:
+                counts, size, n_full = self._kernel.query_ball(
+                    self._packed,
+                    self._rows,
+                    self._nodes,
+                    self._boxes,
+                    self._hist,
+                    self._buffer_points,
+                    self._buffer_codes,
+                    self.n_buffered,
+                    q,
+                    self.n_human,
+                    radius_sq,
+                    self.n_codes,
+                    self.leaf_size,
+                    self._full_rows,
+                )
+                if n_full <= self._full_rows.size:
+                    return counts, int(size), self._full_rows[:n_full].copy()
+                # Rare (the capacity only grows): ask again with room for every member.
+                self._full_rows = np.empty(2 * n_full, dtype=np.int64)
         candidates = np.asarray(
             self._scipy_tree.query_ball_point(
                 q[: self.n_human],
