@@ -5,12 +5,12 @@ query in the human coordinates, of which only the per-(cell, label) counts and t
 used) and the local set (the samples within ``delta`` in all coordinates, as ascending dataset
 rows). :class:`CompiledBallIndex` answers both with one walk of its own KD tree:
 
-- median splits on the widest coordinate (all ``k`` of them, so the few ``v_r`` and ``lane``
-  values end up separated low in the tree), leaves of ``leaf_size`` points, the points and their
-  codes stored in leaf order;
-- every node keeps its tight bounding box and the histogram of its points' codes: a node wholly
-  inside the human ball and wholly outside the full ball adds its histogram without visiting
-  its points;
+- median splits on the widest human coordinate, leaves of at most ``leaf_size`` points, each
+  leaf's coordinates and codes in one contiguous block (a leaf is one stream of memory and its
+  distances vectorize);
+- every node keeps its tight bounding box in all ``k`` coordinates and the histogram of its
+  points' codes: a node wholly inside the human ball and wholly outside the full ball adds its
+  histogram without visiting its points, a node wholly outside the human ball is skipped;
 - squared distances are summed coordinate by coordinate in column order and compared with
   ``radius ** 2``, as :func:`interpnav.monitor.neighbourhood.split_ball` does, so the sets equal
   those of ``split_ball``; box bounds are summed the same way, and rounding is monotone, so a
@@ -124,6 +124,11 @@ class CompiledBallIndex:
     -----
     Rows returned are positions in insertion order: ``0 .. n - 1`` for the initial points, then
     ``n, n + 1, ...`` for those added, so they address the dataset directly.
+
+    The tree splits on the human coordinates only: splitting on ``v_r`` and ``lane`` too (so
+    that whole nodes fall outside the full ball) made the human boxes looser and the query
+    about 1.8x slower on the monitor's data (1M samples). A query reuses one output array, so
+    one index must not be queried from several threads at once.
     """
 
     def __init__(
