@@ -37,9 +37,14 @@ def brute_force(
 
 
 def assert_same(
-    actual: tuple[np.ndarray, int, np.ndarray], expected: tuple[np.ndarray, int, np.ndarray]
+    index: CompiledBallIndex,
+    q: np.ndarray,
+    r: float,
+    expected: tuple[np.ndarray, int, np.ndarray],
 ) -> None:
-    counts, size, full = actual
+    """Both of the index's queries give the brute-force sets."""
+    counts, size, full = index.query(q, r)
+    np.testing.assert_array_equal(index.query_full(q, r), expected[2])
     np.testing.assert_array_equal(counts, expected[0])
     assert counts.dtype == np.int64 and full.dtype == np.int64
     assert size == expected[1] == int(counts.sum())
@@ -89,7 +94,7 @@ def test_query_equals_brute_force(
                 other = points[rng.integers(n)]
                 used = n_human if trial % 2 else k
                 r = float(np.sqrt(np.sum((other[:used] - q[:used]) ** 2)))
-            assert_same(index.query(q, r), brute_force(points, codes, n_codes, n_human, q, r))
+            assert_same(index, q, r, brute_force(points, codes, n_codes, n_human, q, r))
 
 
 @pytest.mark.parametrize("compiled", PATHS)
@@ -128,7 +133,7 @@ def test_added_samples_with_and_without_rebuild(compiled: bool) -> None:
         assert index.n_codes == n_codes
         for q in queries:
             for r in (0.0, 1.0, 2.5):
-                assert_same(index.query(q, r), brute_force(points, codes, n_codes, n_human, q, r))
+                assert_same(index, q, r, brute_force(points, codes, n_codes, n_human, q, r))
     assert index.n_buffered == 5 and index.n_tree == points.shape[0] - 5
 
 
@@ -176,7 +181,7 @@ def test_property_grid_points(n: int, k: int, data: st.DataObject) -> None:
     expected = brute_force(points, codes, 5, n_human, q, r)
     for compiled in (True, False) if numba_available() else (False,):
         index = CompiledBallIndex(points, codes, 5, n_human, leaf_size, compiled=compiled)
-        assert_same(index.query(q, r), expected)
+        assert_same(index, q, r, expected)
 
 
 def test_memory_and_paths() -> None:
@@ -242,7 +247,7 @@ def test_radius_rounded_below_a_samples_distance(compiled: bool, leaf_size: int)
             s += (other[j] - q[j]) ** 2
         r = float(np.sqrt(s))
         rounded_out += r * r < s
-        assert_same(index.query(q, r), brute_force(points, codes, 3, n_human, q, r))
+        assert_same(index, q, r, brute_force(points, codes, 3, n_human, q, r))
     assert rounded_out > 20
 
 
@@ -256,6 +261,10 @@ def test_a_full_ball_larger_than_the_first_output_room(compiled: bool) -> None:
     index = CompiledBallIndex(points[:8000], codes[:8000], 4, 7, compiled=compiled)
     index.add(points[8000:], codes[8000:])
     assert index.n_buffered == 1000
+    for _ in range(2):
+        np.testing.assert_array_equal(index.query_full(np.zeros(9), 1.0), np.arange(9000))
+    index = CompiledBallIndex(points[:8000], codes[:8000], 4, 7, compiled=compiled)
+    index.add(points[8000:], codes[8000:])
     for _ in range(2):
         counts, size, full = index.query(np.zeros(9), 1.0)
         np.testing.assert_array_equal(full, np.arange(9000))

@@ -363,3 +363,83 @@ def unpack_tree(
                     points[row, j] = packed[base + j * m + i]
                 codes[row] = np.int64(packed[base + k * m + i])
     return points, codes
+
+
+@njit(cache=True, nogil=True)
+def query_full_ball(
+    packed: np.ndarray,
+    rows: np.ndarray,
+    nodes: np.ndarray,
+    boxes: np.ndarray,
+    buffer_points: np.ndarray,
+    n_buffer: int,
+    q: np.ndarray,
+    radius_sq: float,
+    leaf_size: int,
+    full: np.ndarray,
+) -> int:
+    """The number of samples within the ball in all coordinates, whose original rows go to
+    ``full`` ascending when it has room for them all (as in :func:`query_ball`).
+
+    Nodes are pruned by their box distance over all coordinates; a point's squared distance
+    is summed in column order, so (adding non-negative terms never decreases a rounded sum)
+    the members are exactly :func:`query_ball`'s full-space ones.
+    """
+    k = boxes.shape[2]
+    n_tree = rows.size
+    capacity = full.size
+    n_full = 0
+    full_sq = np.empty(leaf_size, dtype=np.float64)
+    st_node = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_node[0] = 0
+    top = 1
+    while top > 0:
+        top -= 1
+        node = st_node[top]
+        near = 0.0
+        for j in range(k):
+            a = boxes[node, 0, j]
+            b = boxes[node, 1, j]
+            x = q[j]
+            if x < a:
+                d = a - x
+                near += d * d
+            elif x > b:
+                d = x - b
+                near += d * d
+        if near > radius_sq:
+            continue
+        child = nodes[node, 2]
+        if child >= 0:
+            st_node[top] = child + 1
+            st_node[top + 1] = child
+            top += 2
+            continue
+        s = nodes[node, 0]
+        m = nodes[node, 1] - s
+        for i in range(m):
+            full_sq[i] = 0.0
+        base = (k + 1) * s
+        for j in range(k):
+            x = q[j]
+            offset = base + j * m
+            for i in range(m):
+                d = packed[offset + i] - x
+                full_sq[i] += d * d
+        for i in range(m):
+            if full_sq[i] <= radius_sq:
+                if n_full < capacity:
+                    full[n_full] = rows[s + i]
+                n_full += 1
+    if n_full <= capacity:
+        full[:n_full].sort()
+    for i in range(n_buffer):
+        total = 0.0
+        for j in range(k):
+            d = buffer_points[i, j] - q[j]
+            total += d * d
+        if total <= radius_sq:
+            if n_full < capacity:
+                full[n_full] = n_tree + i
+            n_full += 1
+    return n_full

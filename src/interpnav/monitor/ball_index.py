@@ -272,19 +272,7 @@ class CompiledBallIndex:
             Ascending rows of the samples within ``radius`` in all ``k`` coordinates (the
             full-space ball, a subset of the human-space one).
         """
-        q = np.asarray(point)
-        if q.shape != (self.k,) or not np.issubdtype(q.dtype, np.number):
-            raise BallIndexError(
-                f"CompiledBallIndex.query: point must be {self.k} numbers, got shape {q.shape}"
-            )
-        q = np.ascontiguousarray(q, dtype=np.float64)
-        if not np.all(np.isfinite(q)):
-            raise BallIndexError(f"CompiledBallIndex.query: point is not finite: {q}")
-        r = float(radius)
-        if not (np.isfinite(r) and r >= 0.0):
-            raise BallIndexError(
-                f"CompiledBallIndex.query: radius must be finite and >= 0, got {radius}"
-            )
+        q, r = self._check_query(point, radius, "query")
         radius_sq = r * r
         if self._kernel is not None:
             while True:
@@ -328,6 +316,60 @@ class CompiledBallIndex:
         all_codes = self._codes_of(np.concatenate(rows_human))
         counts = np.bincount(all_codes, minlength=self.n_codes).astype(np.int64)
         return counts, int(all_codes.size), np.concatenate(rows_full)
+
+    def query_full(self, point: FloatArray, radius: float) -> IntArray:
+        """The full-space ball alone: :meth:`query`'s ``full_rows``, without the human-space
+        counts (a walk pruned in all coordinates, so much smaller).
+
+        Parameters
+        ----------
+        point : array of shape (k,)
+            The query point, normalized (dimensionless).
+        radius : float
+            Ball radius, dimensionless, >= 0.
+
+        Returns
+        -------
+        int array
+            Ascending rows of the samples within ``radius`` in all ``k`` coordinates.
+        """
+        q, r = self._check_query(point, radius, "query_full")
+        if self._kernel is None:
+            return self.query(q, r)[2]
+        radius_sq = r * r
+        while True:
+            n_full = self._kernel.query_full_ball(
+                self._packed,
+                self._rows,
+                self._nodes,
+                self._boxes,
+                self._buffer_points,
+                self.n_buffered,
+                q,
+                radius_sq,
+                self.leaf_size,
+                self._full_rows,
+            )
+            if n_full <= self._full_rows.size:
+                return self._full_rows[:n_full].copy()
+            self._full_rows = np.empty(2 * n_full, dtype=np.int64)
+
+    def _check_query(self, point: FloatArray, radius: float, what: str) -> tuple[FloatArray, float]:
+        """The query point as a contiguous float array and the radius, checked."""
+        q = np.asarray(point)
+        if q.shape != (self.k,) or not np.issubdtype(q.dtype, np.number):
+            raise BallIndexError(
+                f"CompiledBallIndex.{what}: point must be {self.k} numbers, got shape {q.shape}"
+            )
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        if not np.all(np.isfinite(q)):
+            raise BallIndexError(f"CompiledBallIndex.{what}: point is not finite: {q}")
+        r = float(radius)
+        if not (np.isfinite(r) and r >= 0.0):
+            raise BallIndexError(
+                f"CompiledBallIndex.{what}: radius must be finite and >= 0, got {radius}"
+            )
+        return q, r
 
     def _codes_of(self, rows: IntArray) -> IntArray:
         """Codes of rows in insertion order (numpy path: the tree holds them unpermuted)."""
