@@ -182,10 +182,9 @@ def index_nbytes(monitor: InterferenceMonitor) -> int:
     arrays = [
         monitor._attributes,
         monitor._labels,
-        monitor._points,
         monitor._cell_code,
     ]
-    total = sum(int(a.nbytes) for a in arrays)
+    total = sum(int(a.nbytes) for a in arrays) + monitor._ball_index.nbytes
     for index in (monitor.index_, monitor.human_index_):
         tree = index._tree
         total += int(index._tree_points.nbytes)
@@ -255,7 +254,6 @@ def main(argv: list[str] | None = None) -> int:
             }
         )
         for n_humans in human_counts:
-            monitor._ball_cache.clear()
             decisions, latencies = run_decisions(monitor, snapshots[n_humans])
             stages = {
                 key: float(np.median([d.timings_ms[key] for d in decisions]))

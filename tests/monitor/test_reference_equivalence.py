@@ -90,9 +90,8 @@ def test_fast_decisions_equal_reference_decisions(
     assert len(chosen) >= (200 if correction == "tree" else 35)
     corrections = _assert_same_decisions(fast, reference, chosen)
     assert corrections > 10  # the correction stage was exercised, not only nominal decisions
-    # Supersets were reused between decisions (what-if looks up local sets only).
-    cache = fast._ball_cache if correction == "tree" else fast._local_cache
-    assert cache.hits > len(chosen) // 2
+    # The fast neighbourhoods came from the compiled index (numba is a test dependency).
+    assert fast._ball_index.compiled
 
 
 def test_equal_after_samples_are_added_and_with_a_leaf_size_limit(

@@ -10,15 +10,17 @@ leaf, a command absent from the correction data (exploration), and with none lef
 Fast path (same decisions as :class:`interpnav.monitor.reference.ReferenceMonitor`, the plain
 cKDTree + scikit-learn pipeline; a test checks the identity on recorded crowd observations):
 
-- one KD-tree question per human, the correction set (the human-space ball); the local set is
-  the part of it within ``delta`` in the full space (:func:`~interpnav.monitor.neighbourhood.
-  split_ball`), and a superset of radius ``delta * 1.25`` is kept for reuse while the track's
-  query point stays within ``delta * 0.25`` of its centre (:class:`~interpnav.monitor.
-  neighbourhood.BallCache`; cleared whenever samples are added);
+- one walk of a compiled KD tree per human (:class:`~interpnav.monitor.ball_index.
+  CompiledBallIndex`) gives the correction set's per-``(cell, label)`` counts (a node wholly
+  inside the human-space ball adds its histogram) and the local set (the samples of it within
+  ``delta`` in the full space), with :func:`~interpnav.monitor.neighbourhood.split_ball`'s
+  arithmetic; a local set alone (what-if, :meth:`InterferenceMonitor.predict`) walks only the
+  full-space ball;
 - local trees grown by a numba kernel equal, node for node, to scikit-learn's
   (:mod:`interpnav.monitor.fast_cart`), returned as real ``DecisionTreeClassifier`` objects;
-- the correction tree fitted (by scikit-learn, it is weighted) on the pooled correction sets'
-  per-cell ``(v_r, lane, label)`` counts, a few dozen rows, weights ``sum_i count_i / |S_c,i|``.
+- the correction tree fitted by the weighted form of that kernel on the pooled correction
+  sets' per-cell ``(v_r, lane, label)`` counts, a few dozen rows, weights
+  ``sum_i count_i / |S_c,i|``.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from __future__ import annotations
 import functools
 import math
 import time as _time
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Self
 
@@ -35,6 +37,7 @@ from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.config import MonitorConfig
 from interpnav.monitor.attributes import attributes_batch, nearest_lane
+from interpnav.monitor.ball_index import CompiledBallIndex
 from interpnav.monitor.correction import (
     CandidateLeaf,
     LeafStats,
@@ -44,10 +47,8 @@ from interpnav.monitor.correction import (
 from interpnav.monitor.fast_cart import fit_gini_tree
 from interpnav.monitor.neighbourhood import (
     AttributeScaler,
-    BallCache,
     BufferedIndex,
     data_driven_delta,
-    split_ball,
 )
 from interpnav.monitor.rules import (
     Rule,
@@ -94,19 +95,9 @@ TARGET_LOCAL_SIZE = 300
 _DELTA_PROBES = 200
 #: More distinct values than this in 'generated' samples means there is no grid to infer.
 _MAX_GRID_VALUES = 50
-#: Kept correction-set supersets have radius ``delta * (1 + margin)``; a query within
-#: ``delta * margin`` of a kept centre reuses one (a tracked person drifts ~0.1 delta per 0.1 s).
-_BALL_CACHE_MARGIN = 0.25
-#: Supersets kept: enough for every person in range plus the what-if candidates of a few ticks.
-_BALL_CACHE_CAPACITY = 256
 #: Human-side coordinates of the full normalized embedding come first (dx, dy, theta as two, d,
 #: d_dot, v_h), so the human embedding is the full one's first seven columns.
 _N_HUMAN_COORDS = 7
-#: Full-space supersets kept (each ~1/25 the size of a human-space one): the what-if candidates
-#: of every person in range for several decisions.
-_LOCAL_CACHE_CAPACITY = 2048
-#: Tracks whose last query point is remembered (beyond this all are forgotten at once).
-_MAX_TRACKS = 4096
 _V_R = ATTRIBUTE_INDEX["v_r"]
 _LANE = ATTRIBUTE_INDEX["lane"]
 _ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
@@ -166,6 +157,38 @@ def _fit_tree(
 def _unit_total(n: int) -> float:
     """``1 / n`` added up ``n`` times in order: a human's total weight in the correction tree."""
     return float(np.cumsum(np.full(n, 1.0 / n))[-1])
+
+
+@dataclass(frozen=True, eq=False)
+class CorrectionSet:
+    """One human's correction set, as the correction tree uses it.
+
+    Parameters
+    ----------
+    size : int
+        Samples in the set, ``|S_c,i|``.
+    counts : int array of shape (>= n_codes,)
+        Samples per code ``2 * cell + label`` (cells numbered by the monitor, in order met).
+    members : int array of shape (size,) or None
+        The samples' dataset indices, when they were looked up one by one.
+    """
+
+    size: int
+    counts: IntArray
+    members: IntArray | None
+
+    def cell_counts(self, n_codes: int) -> IntArray:
+        """``counts`` cut or padded with zeros to ``n_codes``."""
+        out = np.zeros(n_codes, dtype=np.int64)
+        m = min(n_codes, self.counts.size)
+        out[:m] = self.counts[:m]
+        return out
+
+    def sample_members(self) -> IntArray:
+        """The members; an error when only the counts are known."""
+        if self.members is None:
+            raise MonitorError("this correction set holds counts only, not its members")
+        return self.members
 
 
 @dataclass(frozen=True, eq=False)
@@ -564,21 +587,15 @@ class InterferenceMonitor:
         full = self.scaler_.embed(samples.attributes)
         self.index_ = BufferedIndex(full)
         self.human_index_ = BufferedIndex(np.ascontiguousarray(full[:, :_N_HUMAN_COORDS]))
-        # split_ball reads the candidates' coordinates: stored in the KD tree's leaf order, a
-        # ball's members sit in a few contiguous runs instead of all over memory. Ranks are
-        # positions in that order; added samples get the next ranks.
-        self._by_rank = self.human_index_.tree_order()
-        self._rank = np.empty_like(self._by_rank)
-        self._rank[self._by_rank] = np.arange(self._by_rank.size)
-        self._points = np.ascontiguousarray(full[self._by_rank])
-        self._ball_cache = BallCache(_BALL_CACHE_MARGIN, _BALL_CACHE_CAPACITY)
-        # Full-space supersets for predictions that need no correction set (what-if, predict):
-        # a full-space ball holds ~1/25 of the samples of a human-space one.
-        self._local_cache = BallCache(_BALL_CACHE_MARGIN, _LOCAL_CACHE_CAPACITY)
-        self._track_points: dict[Hashable, FloatArray] = {}
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
         self._cell_code = self._cell_codes(self._attributes)
+        self._ball_index = CompiledBallIndex(
+            full,
+            2 * self._cell_code + self._labels,
+            2 * len(self._cell_pairs),
+            _N_HUMAN_COORDS,
+        )
         self.delta_ = (
             float(self.delta)
             if self.delta is not None
@@ -640,29 +657,18 @@ class InterferenceMonitor:
             grown[: self.n_samples_] = self.attributes_
             labels = np.zeros(capacity, dtype=np.bool_)
             labels[: self.n_samples_] = self.interfering_
-            points = np.empty((capacity, self._points.shape[1]))
-            points[: self.n_samples_] = self._points[: self.n_samples_]
             codes = np.zeros(capacity, dtype=np.int64)
             codes[: self.n_samples_] = self._cell_code[: self.n_samples_]
-            by_rank = np.zeros(capacity, dtype=np.int64)
-            by_rank[: self.n_samples_] = self._by_rank[: self.n_samples_]
-            rank = np.zeros(capacity, dtype=np.int64)
-            rank[: self.n_samples_] = self._rank[: self.n_samples_]
-            self._attributes, self._labels = grown, labels
-            self._points, self._cell_code = points, codes
-            self._by_rank, self._rank = by_rank, rank
+            self._attributes, self._labels, self._cell_code = grown, labels, codes
         embedded = self.scaler_.embed(samples.attributes)
+        new_codes = self._cell_codes(samples.attributes)
         self._attributes[self.n_samples_ : needed] = samples.attributes
         self._labels[self.n_samples_ : needed] = samples.interfering
-        self._points[self.n_samples_ : needed] = embedded
-        self._by_rank[self.n_samples_ : needed] = np.arange(self.n_samples_, needed)
-        self._rank[self.n_samples_ : needed] = np.arange(self.n_samples_, needed)
-        self._cell_code[self.n_samples_ : needed] = self._cell_codes(samples.attributes)
+        self._cell_code[self.n_samples_ : needed] = new_codes
         self.n_samples_ = needed
         self.index_.add(embedded)
         self.human_index_.add(np.ascontiguousarray(embedded[:, :_N_HUMAN_COORDS]))
-        self._ball_cache.clear()
-        self._local_cache.clear()
+        self._ball_index.add(embedded, 2 * new_codes + samples.interfering)
 
     def record_violation(
         self, attributes: FloatArray, *, human_id: int, time: float
@@ -716,72 +722,47 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
-    def _remember(self, track: Hashable, point: FloatArray) -> FloatArray | None:
-        """Where ``track``'s query point was last time (None if unknown); remember ``point``."""
-        if track is None:
-            return None
-        previous = self._track_points.get(track)
-        if previous is not None and previous.size != point.size:
-            previous = None
-        if len(self._track_points) > _MAX_TRACKS:
-            self._track_points.clear()  # long runs see many ids; forgetting only costs reuse
-        self._track_points[track] = point
-        return previous
-
-    def _ranked_ball(self, centre: FloatArray, radius: float) -> IntArray:
-        """Ascending ranks of the samples within ``radius`` of ``centre`` in the human space."""
-        return np.sort(self._rank[self.human_index_.ball(centre, radius, ordered=False)])
-
-    def _ranked_full_ball(self, centre: FloatArray, radius: float) -> IntArray:
-        """Ascending ranks of the samples within ``radius`` of ``centre`` in the full space."""
-        return np.sort(self._rank[self.index_.ball(centre, radius, ordered=False)])
-
-    def _local_set(
-        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
-    ) -> tuple[IntArray, bool]:
+    def _local_set(self, row: FloatArray, point: FloatArray | None = None) -> tuple[IntArray, bool]:
         """The local set alone (ascending dataset indices) and its 'expanded' flag; ``point``
         is ``row`` already embedded, when the caller embedded many rows at once."""
         if point is None:
             point = self.scaler_.embed(row[None, :])[0]
-        previous = self._remember(track, point)
-        candidates = self._local_cache.superset(
-            self._ranked_full_ball, point, self.delta_, previous
-        )
-        _, local_ranks = split_ball(self._points, candidates, point, point.size, self.delta_)
-        if local_ranks.size < self.min_local_size:
+        local = self._ball_index.query_full(point, self.delta_)
+        if local.size < self.min_local_size:
             return self.index_.nearest(point, self.min_local_size), True
-        return np.sort(self._by_rank[local_ranks]), False
+        return local, False
 
     def _neighbourhoods(
-        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
-    ) -> tuple[IntArray, bool, IntArray, bool]:
+        self, row: FloatArray, point: FloatArray | None = None
+    ) -> tuple[IntArray, bool, CorrectionSet, bool]:
         """Local set and correction set of one observation, each with its 'expanded' flag.
 
-        One KD-tree question (or none, when a kept superset covers the ball) gives both: the
-        local set is the part of the correction set within ``delta`` in the full space.
-        ``track`` (a human id seen by :meth:`decide`) lets a new superset lead the track;
+        One walk of the compiled index gives both; the correction set's members are looked up
+        only when the correction tree needs samples, not counts (``min_samples_leaf > 1``).
         ``point`` is ``row`` already embedded.
         """
         if point is None:
             point = self.scaler_.embed(row[None, :])[0]
         human_point = point[:_N_HUMAN_COORDS]
-        previous = self._remember(track, human_point)
-        cache = self._ball_cache
-        candidates = cache.superset(self._ranked_ball, human_point, self.delta_, previous)
-        correction_ranks, local_ranks = split_ball(
-            self._points, candidates, point, _N_HUMAN_COORDS, self.delta_
-        )
-        # Dataset indices: the local set ascending (as documented), the correction set in rank
-        # order (only its per-cell counts and its size are used; sorted where order matters).
-        local = np.sort(self._by_rank[local_ranks])
-        correction = self._by_rank[correction_ranks]
+        counts, size, local = self._ball_index.query(point, self.delta_)
         local_expanded = local.size < self.min_local_size
         if local_expanded:
             local = self.index_.nearest(point, self.min_local_size)
-        correction_expanded = correction.size < self.min_local_size
+        correction_expanded = size < self.min_local_size
         if correction_expanded:
-            correction = self.human_index_.nearest(human_point, self.min_local_size)
+            members = self.human_index_.nearest(human_point, self.min_local_size)
+            correction = self._correction_set_of(members)
+        elif self.min_samples_leaf != 1:
+            correction = self._correction_set_of(self.human_index_.ball(human_point, self.delta_))
+        else:
+            correction = CorrectionSet(size=size, counts=counts, members=None)
         return local, local_expanded, correction, correction_expanded
+
+    def _correction_set_of(self, members: IntArray) -> CorrectionSet:
+        """A correction set given by its members (dataset indices)."""
+        codes = 2 * self._cell_code[members] + self._labels[members]
+        counts = np.bincount(codes, minlength=2 * len(self._cell_pairs)).astype(np.int64)
+        return CorrectionSet(size=int(members.size), counts=counts, members=members)
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
         """The local CART tree of a two-class local set (compiled; scikit-learn's tree)."""
@@ -811,7 +792,6 @@ class InterferenceMonitor:
         row: FloatArray,
         human_id: int | None,
         timings: dict[str, float] | None = None,
-        track: Hashable = None,
         *,
         point: FloatArray | None = None,
         counterfactuals: bool = True,
@@ -820,7 +800,6 @@ class InterferenceMonitor:
             row,
             human_id,
             timings,
-            track,
             correction_set=False,
             point=point,
             counterfactuals=counterfactuals,
@@ -831,22 +810,20 @@ class InterferenceMonitor:
         row: FloatArray,
         human_id: int | None,
         timings: dict[str, float] | None = None,
-        track: Hashable = None,
         *,
         correction_set: bool = True,
         point: FloatArray | None = None,
         counterfactuals: bool = True,
-    ) -> tuple[Prediction, IntArray]:
-        """The prediction for one row and the dataset indices of its correction set (empty
-        when ``correction_set`` is False: then only the local set is looked up, around
-        ``point``, the embedded row, when given). Without ``counterfactuals`` only the
-        explanation's rule is extracted from the tree."""
+    ) -> tuple[Prediction, CorrectionSet | None]:
+        """The prediction for one row and its correction set (None when ``correction_set`` is
+        False: then only the local set is looked up), around ``point``, the embedded row,
+        when given. Without ``counterfactuals`` only the explanation's rule is extracted."""
         started = _time.perf_counter()
+        correction: CorrectionSet | None = None
         if correction_set:
-            indices, expanded, correction_indices, _ = self._neighbourhoods(row, track, point)
+            indices, expanded, correction, _ = self._neighbourhoods(row, point)
         else:
-            indices, expanded = self._local_set(row, track, point)
-            correction_indices = np.zeros(0, dtype=np.int64)
+            indices, expanded = self._local_set(row, point)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
         x = self.attributes_[indices]
@@ -877,7 +854,7 @@ class InterferenceMonitor:
                 local_labels=y,
                 local_indices=indices,
             )
-            return one_class, correction_indices
+            return one_class, correction
         tree = self._fit_local_tree(x, y)
         arrays = TreeArrays.from_estimator(tree)
         path = leaf_path(arrays, row)
@@ -916,7 +893,7 @@ class InterferenceMonitor:
             local_labels=y,
             local_indices=indices,
         )
-        return prediction, correction_indices
+        return prediction, correction
 
     def predict(self, attributes: FloatArray) -> list[Prediction]:
         """Local-tree predictions for attribute rows.
@@ -990,7 +967,7 @@ class InterferenceMonitor:
         return np.ascontiguousarray(x), self.interfering_[indices], weight, owner
 
     def _pooled_cells(
-        self, sets: Sequence[IntArray]
+        self, sets: Sequence[CorrectionSet]
     ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
         """The pooled correction sets as merged ``(v_r, lane, label)`` rows.
 
@@ -1012,11 +989,9 @@ class InterferenceMonitor:
         n_codes = 2 * len(self._cell_pairs)
         weights = np.zeros(n_codes)
         counts = np.zeros(n_codes, dtype=np.int64)
-        codes = self._cell_code
-        labels = self._labels
-        for members in sets:
-            per_cell = np.bincount(2 * codes[members] + labels[members], minlength=n_codes)
-            weights += per_cell / members.size
+        for correction_set in sets:
+            per_cell = correction_set.cell_counts(n_codes)
+            weights += per_cell / correction_set.size
             counts += per_cell
         rows = np.flatnonzero(counts)
         pairs = np.asarray(self._cell_pairs, dtype=np.float64)[rows // 2]
@@ -1032,7 +1007,7 @@ class InterferenceMonitor:
     def _correction_tree(
         self,
         predictions: Sequence[Prediction],
-        sets: Sequence[IntArray],
+        sets: Sequence[CorrectionSet],
         current: tuple[float, float],
     ) -> tuple[Correction, FloatArray]:
         """The correction tree over the pooled correction sets ``sets`` (one per prediction).
@@ -1046,7 +1021,7 @@ class InterferenceMonitor:
         fit_x, fit_y, fit_weight, fit_count = self._pooled_cells(sets)
         n_pooled = int(fit_count.sum())
         if self.min_samples_leaf != 1:
-            indices = np.concatenate([np.sort(m) for m in sets])
+            indices = np.concatenate([np.sort(m.sample_members()) for m in sets])
             fit_x = np.ascontiguousarray(self.attributes_[indices][:, _ROBOT_COLUMNS])
             fit_y = self.interfering_[indices]
             fit_weight = np.concatenate([np.full(m.size, 1.0 / m.size) for m in sets])
@@ -1097,8 +1072,8 @@ class InterferenceMonitor:
         correction = Correction(
             criterion=self.criterion,
             human_ids=tuple(p.human_id if p.human_id is not None else -1 for p in predictions),
-            correction_set_sizes=tuple(int(m.size) for m in sets),
-            human_weights=tuple(_unit_total(int(m.size)) for m in sets),
+            correction_set_sizes=tuple(m.size for m in sets),
+            human_weights=tuple(_unit_total(m.size) for m in sets),
             candidates=tuple(ranked + without_target),
             chosen=chosen,
             decision_path=chosen_path,
@@ -1188,10 +1163,8 @@ class InterferenceMonitor:
             blocker: int | None = None
             for j in asking:
                 r = k * n + j
-                # A (person, command) pair recurs from one decision to the next.
-                track = ("what-if", ids[j], v, lane)
                 judged[j] = self._predict_row(
-                    rows[r], ids[j], track=track, point=points[r], counterfactuals=False
+                    rows[r], ids[j], point=points[r], counterfactuals=False
                 )
                 if judged[j].interfering:
                     blocker = j
@@ -1275,7 +1248,7 @@ class InterferenceMonitor:
         ]
         timings = {"neighbourhood": 0.0, "local_trees": 0.0, "correction": 0.0}
         predictions: list[Prediction] = []
-        correction_sets: list[IntArray] = []
+        correction_sets: list[CorrectionSet] = []
         rows = (
             attributes_batch(
                 np.repeat(robot.position[None, :], len(in_range), axis=0),
@@ -1297,12 +1270,12 @@ class InterferenceMonitor:
                 row,
                 human_id,
                 timings,
-                human_id,
                 correction_set=self.correction == "tree",
                 point=point,
             )
             predictions.append(prediction)
-            correction_sets.append(correction_set)
+            if correction_set is not None:
+                correction_sets.append(correction_set)
         # The local-tree stage is everything per human but the neighbourhood queries.
         local_stage_ms = (_time.perf_counter() - start) * 1e3
         timings["local_trees"] = local_stage_ms - timings["neighbourhood"]

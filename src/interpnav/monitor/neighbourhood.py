@@ -15,19 +15,15 @@ Samples added at run time go to a small buffer searched by brute force; the KD t
 only when the buffer outgrows ``max(1024, 1 %`` of the indexed samples), so one addition never
 costs a rebuild.
 
-The fast path asks the KD tree one question per human: the correction set (the ball in the
-human space). The local set is the part of it within ``delta`` in the full space: the full
-squared distance is the human one plus the ``v_r`` and ``lane`` terms, so one pass over the
-correction set (:func:`split_ball`) gives both. :class:`BallCache` keeps, for recent query
-points, the ball of a slightly larger radius ``delta * (1 + margin)``; a later query point within
-``delta * margin`` of a kept one has its whole ball inside that superset (triangle inequality),
-so :func:`split_ball` on the superset gives exactly the sets a fresh query would.
+The monitor's fast path answers both balls with one walk of
+:class:`~interpnav.monitor.ball_index.CompiledBallIndex`; :func:`split_ball` states the
+arithmetic that index follows (squared distances summed coordinate by coordinate in column
+order, compared with ``radius ** 2``) and the tests hold it to it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,20 +35,16 @@ from interpnav.types import (
     N_ATTRIBUTES,
     FloatArray,
     IntArray,
-    InterpnavError,
 )
 
 __all__ = [
     "AttributeScaler",
-    "BallCache",
     "BufferedIndex",
     "data_driven_delta",
     "split_ball",
 ]
 
 _THETA = ATTRIBUTE_INDEX["theta"]
-#: A superset for a moving track is centred this fraction of the reach ahead of the query.
-_LEAD_FRACTION = 0.9
 #: Below this the data are taken as not varying in an attribute (unit of the attribute).
 _MIN_SCALE = 1e-9
 
@@ -179,10 +171,6 @@ class BufferedIndex:
             index = index[order]
         return np.sort(index[:k])
 
-    def tree_order(self) -> IntArray:
-        """The KD tree's leaf order of its samples (spatially close samples are close in it)."""
-        return np.asarray(self._tree.indices, dtype=np.int64).copy()
-
     def kth_distance(self, points: FloatArray, k: int) -> FloatArray:
         """Distance from each of ``points`` (shape (m, k_dim)) to its ``k``-th nearest sample."""
         k = min(k, self._tree_points.shape[0])
@@ -267,79 +255,3 @@ def split_ball(
     for j in range(n_human, points.shape[1]):
         total += (rows[:, j] - query[j]) ** 2
     return candidates[inside_human], candidates[inside_human & (total <= radius_sq)]
-
-
-class BallCache:
-    """Supersets of recent human-space balls, reused while a query point stays near one.
-
-    Parameters
-    ----------
-    margin : float
-        The kept balls have radius ``radius * (1 + margin)``; a query within ``radius * margin``
-        of a kept centre reuses it (dimensionless, > 0).
-    capacity : int
-        Balls kept (the oldest is dropped first).
-    """
-
-    def __init__(self, margin: float, capacity: int) -> None:
-        if not (margin > 0 and capacity >= 1):
-            raise InterpnavError(
-                f"BallCache: need margin > 0 and capacity >= 1, got {margin} and {capacity}"
-            )
-        self.margin = margin
-        self.capacity = capacity
-        self._centres: FloatArray | None = None
-        self._members: list[IntArray] = []
-        self._next = 0
-        self.hits = 0
-        self.misses = 0
-
-    def clear(self) -> None:
-        """Forget every kept ball (the indexed samples changed)."""
-        self._centres = None
-        self._members = []
-        self._next = 0
-
-    def superset(
-        self,
-        query: Callable[[FloatArray, float], IntArray],
-        point: FloatArray,
-        radius: float,
-        previous: FloatArray | None = None,
-    ) -> IntArray:
-        """What ``query(centre, r)`` returned for a ball of radius ``r >= radius * (1 + margin)``
-        around a centre within ``radius * margin`` of ``point``: a superset of the ball of
-        ``radius`` around ``point``.
-
-        ``previous`` is where the same track's query point was at the last decision: a new
-        superset is then centred ahead of ``point`` along that motion (still within reach of
-        ``point``), so it keeps covering the track for about twice as many decisions.
-        """
-        reach = radius * self.margin
-        if self._centres is not None:
-            diff = self._centres[: len(self._members)] - point
-            distance_sq = np.einsum("ij,ij->i", diff, diff)
-            best = int(np.argmin(distance_sq))
-            # A small safety factor keeps rounding in these distances from ever admitting a
-            # centre that is a hair too far.
-            if distance_sq[best] <= (reach * (1.0 - 1e-9)) ** 2:
-                self.hits += 1
-                return self._members[best]
-        self.misses += 1
-        centre = point
-        if previous is not None:
-            step = point - previous
-            length = float(np.sqrt(np.dot(step, step)))
-            if 0.0 < length < reach:
-                centre = point + step * (_LEAD_FRACTION * reach / length)
-        members = query(centre, radius * (1.0 + self.margin))
-        if self._centres is None:
-            self._centres = np.empty((self.capacity, point.size))
-        slot = self._next % self.capacity
-        self._centres[slot] = centre
-        if slot < len(self._members):
-            self._members[slot] = members
-        else:
-            self._members.append(members)
-        self._next += 1
-        return members

@@ -17,13 +17,13 @@ counterfactuals, correction), which a test checks on recorded observations; the 
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
-from interpnav.monitor.monitor import InterferenceMonitor
+from interpnav.monitor.monitor import CorrectionSet, InterferenceMonitor
 from interpnav.types import ATTRIBUTE_INDEX, ROBOT_ATTRIBUTES, BoolArray, FloatArray, IntArray
 
 __all__ = ["ReferenceMonitor"]
@@ -35,8 +35,8 @@ class ReferenceMonitor(InterferenceMonitor):
     """The monitor computed the plain way (same parameters, same decisions, slower)."""
 
     def _neighbourhoods(
-        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
-    ) -> tuple[IntArray, bool, IntArray, bool]:
+        self, row: FloatArray, point: FloatArray | None = None
+    ) -> tuple[IntArray, bool, CorrectionSet, bool]:
         full_point = self.scaler_.embed(row[None, :])[0]
         human_point = self.scaler_.embed(row[None, :], human_only=True)[0]
         local = self.index_.ball(full_point, self.delta_)
@@ -47,11 +47,13 @@ class ReferenceMonitor(InterferenceMonitor):
         correction_expanded = correction.size < self.min_local_size
         if correction_expanded:
             correction = self.human_index_.nearest(human_point, self.min_local_size)
-        return local, local_expanded, correction, correction_expanded
+        # Only the members are used (by _pooled_cells below); no counts are made here.
+        members = CorrectionSet(
+            size=int(correction.size), counts=np.zeros(0, dtype=np.int64), members=correction
+        )
+        return local, local_expanded, members, correction_expanded
 
-    def _local_set(
-        self, row: FloatArray, track: Hashable = None, point: FloatArray | None = None
-    ) -> tuple[IntArray, bool]:
+    def _local_set(self, row: FloatArray, point: FloatArray | None = None) -> tuple[IntArray, bool]:
         return self._neighbourhoods(row)[:2]
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
@@ -79,11 +81,12 @@ class ReferenceMonitor(InterferenceMonitor):
         return tree
 
     def _pooled_cells(
-        self, sets: Sequence[IntArray]
+        self, sets: Sequence[CorrectionSet]
     ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
         weight: dict[tuple[float, float, bool], float] = {}
         count: dict[tuple[float, float, bool], int] = {}
-        for members in sets:
+        for correction_set in sets:
+            members = correction_set.sample_members()
             x = self.attributes_[members][:, _ROBOT_COLUMNS]
             y = self.interfering_[members]
             rows = np.column_stack([x, y.astype(np.float64)])
