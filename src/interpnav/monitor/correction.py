@@ -100,11 +100,6 @@ def command_change(a: tuple[float, float], b: tuple[float, float], grid: Trainin
     return abs(a[0] - b[0]) / v_span + abs(a[1] - b[1]) / lane_span
 
 
-def _inside(rule: Rule, attribute: str, value: float) -> bool:
-    """Whether ``value`` meets every condition of ``rule`` on ``attribute``."""
-    return all(c.contains(value) for c in rule.conditions if c.attribute == attribute)
-
-
 def grid_target(
     rule: Rule, grid: TrainingGrid, current: tuple[float, float]
 ) -> tuple[float, float] | None:
@@ -113,8 +108,14 @@ def grid_target(
     Ties in distance go to the higher velocity, then to the lower lane.
     """
     # Plain Python: a grid has a few dozen commands, fewer than numpy's per-call overhead.
-    velocities = [v for v in grid.velocities if _inside(rule, "v_r", v)]
-    lanes = [lane for lane in grid.lanes if _inside(rule, "lane", lane)]
+    # A leaf box is a product of intervals, so velocities and lanes are filtered apart.
+    velocities: tuple[float, ...] | list[float] = grid.velocities
+    lanes: tuple[float, ...] | list[float] = grid.lanes
+    for c in rule.conditions:
+        if c.attribute == "v_r":
+            velocities = [v for v in velocities if c.contains(v)]
+        elif c.attribute == "lane":
+            lanes = [lane for lane in lanes if c.contains(lane)]
     inside = [(v, lane) for v in velocities for lane in lanes]
     if not inside:
         return None
