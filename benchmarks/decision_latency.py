@@ -4,7 +4,8 @@ Usage::
 
     python benchmarks/decision_latency.py [--quick]
 
-For datasets of 10k, 100k and 1M samples (drawn from the default library,
+For datasets of 10k, 100k, the default library's own size (220,957) and 1M samples (drawn
+from the default library,
 ``interpnav.experiments.run.builtin_library(1.5)``: subsampled without replacement up to its
 size, beyond it resampled with replacement and a small jitter on the continuous human-side
 attributes) and for 1, 5, 10 and 20 humans, it times ``InterferenceMonitor.decide`` over
@@ -57,6 +58,8 @@ from interpnav.types import (  # noqa: E402
 )
 
 RESULTS = Path(__file__).resolve().parent / "results" / "decision_latency.json"
+#: Stands in the list of sizes for the default library's own size.
+DEFAULT_LIBRARY = -1
 #: Robot speed of the crowd runs, m/s (a grid speed, as a straight robot would hold).
 ROBOT_SPEED_MPS = 0.6
 #: Length of the robot's straight run, m.
@@ -201,7 +204,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="a subset that runs in < 1 minute")
     args = parser.parse_args(argv)
     quick = bool(args.quick)
-    sizes = [10_000, 100_000] if quick else [10_000, 100_000, 1_000_000]
+    sizes = [10_000, 100_000] if quick else [10_000, 100_000, DEFAULT_LIBRARY, 1_000_000]
     human_counts = [1, 10] if quick else [1, 5, 10, 20]
     n_obs = 40 if quick else 300
     n_reference = 8 if quick else 40
@@ -210,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
 
     started_all = time.perf_counter()
     base = builtin_library(1.5).samples
+    # The default library itself (every sample, none resampled): what the planners use.
+    sizes = [len(base) if size == DEFAULT_LIBRARY else size for size in sizes]
     rng = np.random.default_rng(0)
     snapshots = {n: observations(n, n_obs, seed=100 + n) for n in human_counts}
     results: dict[str, Any] = {
