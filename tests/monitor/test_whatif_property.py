@@ -64,3 +64,29 @@ def test_whatif_choice_is_admissible_under_its_reported_predictions(
     else:
         assert decision.action == "failsafe"
         assert not any(o.admissible for o in decision.whatif)
+
+
+def test_whatif_choice_does_not_depend_on_the_order_people_are_given_in() -> None:
+    # People who rejected a cheaper command are asked first; that may change which person a
+    # rejection names, never which commands are admissible, so never the choice.
+    searched = 0
+    for seed in range(12):
+        samples = synthetic_samples(2500, seed, noise=0.1)
+        monitor = InterferenceMonitor(correction="whatif", random_state=seed).fit(samples, GRID)
+        rng = np.random.default_rng(seed)
+        robot = RobotState(position=[0.0, 0.0], heading=0.0, velocity=[0.8, 0.0])
+        humans = [
+            TrackedHuman(
+                human_id=i,
+                position=robot.position + rng.uniform([0.5, -2.0], [4.0, 2.0]),
+                velocity=rng.uniform(-1.0, 1.0, 2),
+            )
+            for i in range(2 + seed % 4)
+        ]
+        forward = monitor.decide(robot, humans)
+        backward = monitor.decide(robot, humans[::-1])
+        assert (forward.action, forward.command) == (backward.action, backward.command)
+        assert [o.command for o in forward.whatif] == [o.command for o in backward.whatif]
+        assert [o.admissible for o in forward.whatif] == [o.admissible for o in backward.whatif]
+        searched += len(forward.whatif) > 1
+    assert searched >= 3  # the search ran past its first option in several cases
