@@ -270,3 +270,18 @@ def test_a_full_ball_larger_than_the_first_output_room(compiled: bool) -> None:
         np.testing.assert_array_equal(full, np.arange(9000))
         np.testing.assert_array_equal(counts, np.bincount(codes, minlength=4))
         assert size == 9000
+
+
+@pytest.mark.parametrize("compiled", PATHS)
+def test_a_pickled_index_answers_as_the_original(compiled: bool) -> None:
+    import pickle
+
+    rng = np.random.default_rng(21)
+    points = rng.normal(size=(3000, 9))
+    codes = rng.integers(0, 6, size=3000)
+    index = CompiledBallIndex(points[:2500], codes[:2500], 6, 7, compiled=compiled)
+    index.add(points[2500:], codes[2500:])
+    copy = pickle.loads(pickle.dumps(index))
+    assert copy.compiled == index.compiled
+    for q in rng.normal(size=(20, 9)):
+        assert_same(copy, q, 1.5, brute_force(points, codes, 6, 7, q, 1.5))

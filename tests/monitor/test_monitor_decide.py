@@ -225,6 +225,25 @@ def test_same_data_and_seed_give_identical_decisions() -> None:
     assert any(d["action"] != "nominal" for d in first)
 
 
+def test_a_pickled_monitor_decides_as_the_original() -> None:
+    import pickle
+
+    samples = synthetic_samples(4000, 5, noise=0.2)
+    humans = [
+        TrackedHuman(human_id=i, position=[1.5 + 0.7 * i, -1.0 + 0.5 * i], velocity=[-0.3, 0.9])
+        for i in range(4)
+    ]
+    monitor = InterferenceMonitor(random_state=3).fit(samples)
+    copy = pickle.loads(pickle.dumps(monitor))
+    for step in range(3):
+        robot = RobotState(position=[0.3 * step, 0.0], heading=0.0, velocity=[0.8, 0.0])
+        a = monitor.decide(robot, humans).to_dict()
+        b = copy.decide(robot, humans).to_dict()
+        a.pop("timings_ms")
+        b.pop("timings_ms")
+        assert json.dumps(a) == json.dumps(b)
+
+
 def test_from_config_copies_every_parameter() -> None:
     config = MonitorConfig(delta=0.7, min_local_size=20, max_depth=3, criterion="laplace")
     monitor = InterferenceMonitor.from_config(config, sensing_range_m=4.0, random_state=2)

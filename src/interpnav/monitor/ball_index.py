@@ -174,6 +174,22 @@ class CompiledBallIndex:
         """Whether queries run the numba kernels."""
         return self._kernel is not None
 
+    def __getstate__(self) -> dict[str, object]:
+        # A module cannot be pickled: keep whether the kernels were used, find them on load.
+        state = self.__dict__.copy()
+        state["_kernel"] = self._kernel is not None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        compiled = bool(state.pop("_kernel"))
+        self.__dict__.update(state)
+        self._kernel = _kernels() if compiled else None
+        if compiled and self._kernel is None:
+            raise BallIndexError(
+                "CompiledBallIndex: this index was pickled with numba's kernels, and numba "
+                "cannot be imported here"
+            )
+
     def _build(self, points: FloatArray, codes: IntArray) -> None:
         """Index ``points`` (in insertion order) in a fresh tree; empty the buffer."""
         self.n_buffered = 0
