@@ -1141,7 +1141,7 @@ class InterferenceMonitor:
         # Every (command, human) row at once: row k * n + j is command k, human j.
         command_array = np.asarray(commands, dtype=np.float64).reshape(n_commands, 2)
         lateral = np.column_stack([np.full(n_commands, robot_frame[0]), command_array[:, 1]])
-        positions = np.array([frame.to_world(p) for p in lateral])
+        positions = frame.to_world(lateral)
         velocities = command_array[:, 0:1] * direction[None, :]
         rows = attributes_batch(
             np.repeat(positions, n, axis=0),
