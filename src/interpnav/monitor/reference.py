@@ -47,11 +47,7 @@ class ReferenceMonitor(InterferenceMonitor):
         correction_expanded = correction.size < self.min_local_size
         if correction_expanded:
             correction = self.human_index_.nearest(human_point, self.min_local_size)
-        # Only the members are used (by _pooled_cells below); no counts are made here.
-        members = CorrectionSet(
-            size=int(correction.size), counts=np.zeros(0, dtype=np.int64), members=correction
-        )
-        return local, local_expanded, members, correction_expanded
+        return local, local_expanded, self._correction_set_of(correction), correction_expanded
 
     def _local_set(self, row: FloatArray, point: FloatArray | None = None) -> tuple[IntArray, bool]:
         return self._neighbourhoods(row)[:2]
