@@ -4,7 +4,8 @@ this module imports numba).
 ``build_tree`` grows a KD tree by median splits on the widest human coordinate of each node,
 reordering a copy of the points (and their codes and original rows) into leaf order. Every node
 keeps its tight bounding box in all coordinates and the histogram of its points' codes.
-``query_ball`` walks it with an explicit stack and answers both balls of one query point at once.
+``query_ball`` walks it with an explicit stack and answers both balls of one query point at once;
+``query_knn`` finds the k nearest samples, ordered by (squared distance, row).
 
 Exactness rests on monotone rounding: for a point ``p`` in a box ``[lo, hi]`` and a query ``q``,
 ``|fl(p - q)|`` lies between the rounded distance of ``q`` to the box and the rounded distance of
@@ -443,3 +444,154 @@ def query_full_ball(
                 full[n_full] = n_tree + i
             n_full += 1
     return n_full
+
+
+@njit(cache=True, nogil=True)
+def _box_distance_sq(boxes: np.ndarray, node: int, q: np.ndarray, n_coords: int) -> float:
+    """Squared distance of ``q`` to the box of ``node`` in the first ``n_coords`` coordinates,
+    summed in column order (so, by monotone rounding, at most any of its points' sums)."""
+    near = 0.0
+    for j in range(n_coords):
+        a = boxes[node, 0, j]
+        b = boxes[node, 1, j]
+        x = q[j]
+        if x < a:
+            d = a - x
+            near += d * d
+        elif x > b:
+            d = x - b
+            near += d * d
+    return near
+
+
+@njit(cache=True, nogil=True)
+def _heap_offer(
+    heap_sq: np.ndarray, heap_rows: np.ndarray, size: int, dist_sq: float, row: int
+) -> int:
+    """Offer ``(dist_sq, row)`` to the max-heap of the ``heap_sq.size`` smallest keys (ordered
+    by squared distance, then row) holding ``size`` keys; returns its new size."""
+    capacity = heap_sq.size
+    if size < capacity:
+        i = size
+        while i > 0:
+            parent = (i - 1) // 2
+            p_sq = heap_sq[parent]
+            if dist_sq > p_sq or (dist_sq == p_sq and row > heap_rows[parent]):
+                heap_sq[i] = p_sq
+                heap_rows[i] = heap_rows[parent]
+                i = parent
+            else:
+                break
+        heap_sq[i] = dist_sq
+        heap_rows[i] = row
+        return size + 1
+    top_sq = heap_sq[0]
+    if dist_sq > top_sq or (dist_sq == top_sq and row >= heap_rows[0]):
+        return size
+    i = 0
+    while True:
+        child = 2 * i + 1
+        if child >= size:
+            break
+        c_sq = heap_sq[child]
+        c_row = heap_rows[child]
+        if child + 1 < size:
+            o_sq = heap_sq[child + 1]
+            o_row = heap_rows[child + 1]
+            if o_sq > c_sq or (o_sq == c_sq and o_row > c_row):
+                child += 1
+                c_sq = o_sq
+                c_row = o_row
+        if c_sq > dist_sq or (c_sq == dist_sq and c_row > row):
+            heap_sq[i] = c_sq
+            heap_rows[i] = c_row
+            i = child
+        else:
+            break
+    heap_sq[i] = dist_sq
+    heap_rows[i] = row
+    return size
+
+
+@njit(cache=True, nogil=True)
+def query_knn(
+    packed: np.ndarray,
+    rows: np.ndarray,
+    nodes: np.ndarray,
+    boxes: np.ndarray,
+    buffer_points: np.ndarray,
+    n_buffer: int,
+    q: np.ndarray,
+    n_coords: int,
+    k_nearest: int,
+    leaf_size: int,
+) -> np.ndarray:
+    """Ascending original rows of the ``k_nearest`` samples (all, if fewer) nearest ``q`` in
+    the first ``n_coords`` coordinates: the first by (squared distance summed in column order,
+    row), buffer rows numbered from the tree's size on.
+
+    A depth-first walk, nearer child first, keeps the best keys in a bounded max-heap. A node is
+    skipped only when its box's squared distance is ``>`` the worst kept one once the heap is
+    full: every point in it then has a larger sum (monotone rounding) and so a larger key; a
+    box merely equal to it may hold an equally distant point of a lower row, which would win.
+    """
+    n_tree = rows.size
+    k = boxes.shape[2]
+    capacity = min(k_nearest, n_tree + n_buffer)
+    heap_sq = np.empty(capacity, dtype=np.float64)
+    heap_rows = np.empty(capacity, dtype=np.int64)
+    size = 0
+    dist_sq = np.empty(leaf_size, dtype=np.float64)
+    # Each expansion pops one entry and pushes two, so the stack holds at most depth + 1.
+    st_node = np.empty(_STACK_DEPTH, dtype=np.int64)
+    st_bound = np.empty(_STACK_DEPTH, dtype=np.float64)
+    st_node[0] = 0
+    st_bound[0] = 0.0
+    top = 1
+    while top > 0:
+        top -= 1
+        node = st_node[top]
+        if size == capacity and st_bound[top] > heap_sq[0]:
+            continue
+        child = nodes[node, 2]
+        if child >= 0:
+            left = _box_distance_sq(boxes, child, q, n_coords)
+            right = _box_distance_sq(boxes, child + 1, q, n_coords)
+            if left <= right:
+                near_node, near_bound, far_node, far_bound = child, left, child + 1, right
+            else:
+                near_node, near_bound, far_node, far_bound = child + 1, right, child, left
+            # The farther child goes below, so the nearer one is walked first.
+            if not (size == capacity and far_bound > heap_sq[0]):
+                st_node[top] = far_node
+                st_bound[top] = far_bound
+                top += 1
+            if not (size == capacity and near_bound > heap_sq[0]):
+                st_node[top] = near_node
+                st_bound[top] = near_bound
+                top += 1
+            continue
+        s = nodes[node, 0]
+        m = nodes[node, 1] - s
+        for i in range(m):
+            dist_sq[i] = 0.0
+        base = (k + 1) * s
+        for j in range(n_coords):
+            x = q[j]
+            offset = base + j * m
+            for i in range(m):
+                d = packed[offset + i] - x
+                dist_sq[i] += d * d
+        for i in range(m):
+            if size < capacity or dist_sq[i] <= heap_sq[0]:
+                size = _heap_offer(heap_sq, heap_rows, size, dist_sq[i], rows[s + i])
+    for i in range(n_buffer):
+        total = 0.0
+        for j in range(n_coords):
+            d = buffer_points[i, j] - q[j]
+            total += d * d
+        if size < capacity or total <= heap_sq[0]:
+            size = _heap_offer(heap_sq, heap_rows, size, total, n_tree + i)
+    out = heap_rows[:size].copy()
+    out.sort()
+    return out

@@ -16,12 +16,18 @@ rows). :class:`CompiledBallIndex` answers both with one walk of its own KD tree:
   those of ``split_ball``; box bounds are summed the same way, and rounding is monotone, so a
   node is pruned or counted whole only when each of its points would be.
 
+:meth:`CompiledBallIndex.nearest` gives the k nearest samples in either space by one exact
+definition (ordered by that squared distance, then row), the one
+:meth:`~interpnav.monitor.neighbourhood.BufferedIndex.nearest` follows too, for the local and
+correction sets that fall back to the nearest samples.
+
 Samples added later go to a buffer searched by brute force with the same arithmetic; the tree is
 rebuilt when the buffer outgrows ``max(1024, 1 %`` of the tree), as in
 :class:`~interpnav.monitor.neighbourhood.BufferedIndex`.
 
 Without numba the same answers come from a numpy path (a scipy KD tree over the human
-coordinates asked for a slightly larger ball, filtered with the same arithmetic): slower, equal.
+coordinates asked for a slightly larger ball, filtered with the same arithmetic; for the
+nearest samples :func:`~interpnav.monitor.neighbourhood.exact_nearest`): slower, equal.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from types import ModuleType
 import numpy as np
 from scipy.spatial import cKDTree
 
+from interpnav.monitor.neighbourhood import exact_nearest
 from interpnav.types import FloatArray, IntArray, InterpnavError
 
 __all__ = ["BallIndexError", "CompiledBallIndex"]
@@ -207,6 +214,8 @@ class CompiledBallIndex:
             self._n_tree = int(points.shape[0])
             self._rows = np.arange(points.shape[0], dtype=np.int64)
             self._scipy_tree = cKDTree(points[:, : self.n_human], leafsize=self.leaf_size)
+            # The full-space tree only the full-space nearest needs, built on its first call.
+            self._scipy_full_tree: cKDTree | None = None
 
     def __len__(self) -> int:
         return self._n_tree + self.n_buffered
@@ -370,16 +379,76 @@ class CompiledBallIndex:
                 return self._full_rows[:n_full].copy()
             self._full_rows = np.empty(2 * n_full, dtype=np.int64)
 
-    def _check_query(self, point: FloatArray, radius: float, what: str) -> tuple[FloatArray, float]:
-        """The query point as a contiguous float array and the radius, checked."""
+    def nearest(self, point: FloatArray, k: int, *, human_space: bool = False) -> IntArray:
+        """The ``k`` samples nearest ``point``, by one exact definition.
+
+        Samples are ordered by their squared distance to ``point`` (summed coordinate by
+        coordinate in column order, in float64, over all ``k`` coordinates, or over the first
+        ``n_human`` in the human space), then by row; the first ``k`` are taken (all, if the
+        index holds fewer). :meth:`interpnav.monitor.neighbourhood.BufferedIndex.nearest`
+        gives the same set, so the fast monitor and the reference pipeline agree on ties.
+
+        Parameters
+        ----------
+        point : array of shape (k,), or (n_human,) when ``human_space``
+            The query point, normalized (dimensionless); in the human space a full point is
+            accepted too and its first ``n_human`` coordinates are used.
+        k : int
+            How many samples, >= 1.
+        human_space : bool
+            Measure distances in the first ``n_human`` coordinates only.
+
+        Returns
+        -------
+        int array of shape (min(k, len(self)),)
+            Ascending rows (insertion order, buffer included).
+        """
+        n_coords = self.n_human if human_space else self.k
+        lengths = (self.n_human, self.k) if human_space else (self.k,)
+        q = self._check_point(point, lengths, "nearest")[:n_coords]
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+            raise BallIndexError(f"CompiledBallIndex.nearest: k must be an integer >= 1, got {k!r}")
+        if self._kernel is not None:
+            rows: IntArray = self._kernel.query_knn(
+                self._packed,
+                self._rows,
+                self._nodes,
+                self._boxes,
+                self._buffer_points,
+                self.n_buffered,
+                np.ascontiguousarray(q),
+                n_coords,
+                int(k),
+                self.leaf_size,
+            )
+            return rows
+        if human_space:
+            tree = self._scipy_tree
+        else:
+            # getattr: an index pickled before this tree existed has no such attribute.
+            full_tree = getattr(self, "_scipy_full_tree", None)
+            if full_tree is None:
+                full_tree = cKDTree(self._points, leafsize=self.leaf_size)
+                self._scipy_full_tree = full_tree
+            tree = full_tree
+        return exact_nearest(tree, self._points, self._buffer_points[: self.n_buffered], q, int(k))
+
+    def _check_point(self, point: FloatArray, lengths: tuple[int, ...], what: str) -> FloatArray:
+        """The query point, of one of ``lengths`` numbers, as a contiguous float array."""
         q = np.asarray(point)
-        if q.shape != (self.k,) or not np.issubdtype(q.dtype, np.number):
+        if q.ndim != 1 or q.shape[0] not in lengths or not np.issubdtype(q.dtype, np.number):
+            want = " or ".join(str(n) for n in lengths)
             raise BallIndexError(
-                f"CompiledBallIndex.{what}: point must be {self.k} numbers, got shape {q.shape}"
+                f"CompiledBallIndex.{what}: point must be {want} numbers, got shape {q.shape}"
             )
         q = np.ascontiguousarray(q, dtype=np.float64)
         if not np.all(np.isfinite(q)):
             raise BallIndexError(f"CompiledBallIndex.{what}: point is not finite: {q}")
+        return q
+
+    def _check_query(self, point: FloatArray, radius: float, what: str) -> tuple[FloatArray, float]:
+        """The query point as a contiguous float array and the radius, checked."""
+        q = self._check_point(point, (self.k,), what)
         r = float(radius)
         if not (np.isfinite(r) and r >= 0.0):
             raise BallIndexError(

@@ -35,18 +35,28 @@ from interpnav.types import (
     N_ATTRIBUTES,
     FloatArray,
     IntArray,
+    InterpnavError,
 )
 
 __all__ = [
     "AttributeScaler",
     "BufferedIndex",
+    "NeighbourhoodError",
     "data_driven_delta",
+    "exact_nearest",
     "split_ball",
+    "squared_distances",
 ]
 
 _THETA = ATTRIBUTE_INDEX["theta"]
 #: Below this the data are taken as not varying in an attribute (unit of the attribute).
 _MIN_SCALE = 1e-9
+#: Relative widening of a cKDTree radius before the exact test, far above the few ulps by which
+#: scipy's rounding can differ from ours (dimensionless).
+_SUPERSET_RELATIVE = 1e-9
+#: Absolute widening of it, so squares that underflow to 0 are still candidates (normalized
+#: units).
+_SUPERSET_ABSOLUTE = 1e-150
 
 
 def _robust_scale(values: FloatArray) -> float:
@@ -157,25 +167,124 @@ class BufferedIndex:
         return np.sort(inside) if ordered else inside
 
     def nearest(self, point: FloatArray, k: int) -> IntArray:
-        """Indices of the ``k`` samples nearest ``point`` (fewer if the index is smaller)."""
-        k = min(k, len(self))
-        n_tree = self._tree_points.shape[0]
-        distance, index = self._tree.query(point, k=min(k, n_tree))
-        distance = np.atleast_1d(np.asarray(distance, dtype=np.float64))
-        index = np.atleast_1d(np.asarray(index, dtype=np.int64))
-        if self.n_buffered:
-            distance = np.concatenate([distance, self._buffer_distances(point)])
-            index = np.concatenate([index, np.arange(self.n_buffered, dtype=np.int64) + n_tree])
-            # Stable sort on (distance, index) keeps the choice among equidistant samples fixed.
-            order = np.lexsort((index, distance))[:k]
-            index = index[order]
-        return np.sort(index[:k])
+        """Indices of the ``k`` samples nearest ``point`` (all of them if the index is smaller).
+
+        Parameters
+        ----------
+        point : array of shape (k_dim,)
+            The query point, normalized (dimensionless), in the index's coordinates.
+        k : int
+            How many samples, >= 1.
+
+        Returns
+        -------
+        int array of shape (min(k, len(self)),)
+            Ascending indices of the first ``k`` samples ordered by squared distance (summed
+            coordinate by coordinate in column order, float64), then index: see
+            :func:`exact_nearest`.
+
+        Notes
+        -----
+        cKDTree's own distances round differently and its choice among equidistant samples
+        follows its traversal, so its ``query`` alone would let ties and last-ulp differences
+        decide which samples are in; the set here is fixed by the arithmetic above, the one
+        :meth:`interpnav.monitor.ball_index.CompiledBallIndex.nearest` follows too.
+        """
+        return exact_nearest(self._tree, self._tree_points, self._buffer_points, point, k)
 
     def kth_distance(self, points: FloatArray, k: int) -> FloatArray:
         """Distance from each of ``points`` (shape (m, k_dim)) to its ``k``-th nearest sample."""
         k = min(k, self._tree_points.shape[0])
         distance, _ = self._tree.query(points, k=[k])
         return np.asarray(distance[:, 0], dtype=np.float64)
+
+
+class NeighbourhoodError(InterpnavError):
+    """Bad input to a neighbourhood query."""
+
+
+def squared_distances(points: FloatArray, query: FloatArray, n_coords: int) -> FloatArray:
+    """Squared distances of ``points`` (m, >= n_coords) to ``query`` (>= n_coords,) in the first
+    ``n_coords`` coordinates, summed coordinate by coordinate in column order (float64), the
+    arithmetic of every exact neighbourhood query; shape (m,), dimensionless."""
+    total = np.zeros(points.shape[0])
+    for j in range(n_coords):
+        d = points[:, j] - query[j]
+        total += d * d
+    return total
+
+
+def exact_nearest(
+    tree: cKDTree,
+    tree_points: FloatArray,
+    buffer_points: FloatArray,
+    point: FloatArray,
+    k: int,
+) -> IntArray:
+    """The ``k`` nearest samples by one exact definition, with a cKDTree for candidates.
+
+    Samples are ordered by (squared distance in the tree's ``n_coords = tree.m`` leading
+    coordinates, summed in column order in float64 as :func:`squared_distances` does; then
+    row); the first ``k`` (all, if fewer) are returned. cKDTree finds candidates only: the
+    ``k + 1`` it calls nearest bound the ``k``-th key, and when its ``(k + 1)``-th distance
+    is not clearly beyond that bound (a tie, or a difference within a relative 1e-9, far above
+    scipy's rounding), its ball of the widened bound supplies every sample that could be in.
+
+    Parameters
+    ----------
+    tree : cKDTree
+        Built on ``tree_points[:, :n_coords]``.
+    tree_points : array of shape (n_tree, >= n_coords)
+        Normalized coordinates (dimensionless) of rows ``0 .. n_tree - 1``.
+    buffer_points : array of shape (n_buffer, >= n_coords)
+        Those of rows ``n_tree .. n_tree + n_buffer - 1``, searched by brute force.
+    point : array of shape (>= n_coords,)
+        The query point; its first ``n_coords`` coordinates are used.
+    k : int
+        How many samples, >= 1.
+
+    Returns
+    -------
+    int array of shape (min(k, n_tree + n_buffer),)
+        Ascending rows.
+    """
+    if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+        raise NeighbourhoodError(f"nearest: k must be an integer >= 1, got {k!r}")
+    n_coords = int(tree.m)
+    q = np.asarray(point, dtype=np.float64)
+    if q.ndim != 1 or q.shape[0] < n_coords:
+        raise NeighbourhoodError(
+            f"nearest: point must be {n_coords} numbers, got shape {np.shape(point)}"
+        )
+    if not np.all(np.isfinite(q[:n_coords])):
+        raise NeighbourhoodError(f"nearest: point is not finite: {q}")
+    q = np.ascontiguousarray(q[:n_coords])
+    n_tree = int(tree_points.shape[0])
+    n_buffer = int(buffer_points.shape[0])
+    n_kept = min(int(k), n_tree + n_buffer)
+    buffer_sq = squared_distances(buffer_points, q, n_coords)
+    buffer_rows = np.arange(n_tree, n_tree + n_buffer, dtype=np.int64)
+    n_asked = min(n_kept + 1, n_tree)
+    tree_rows = np.zeros(0, dtype=np.int64)
+    if n_asked > 0:
+        distance, index = tree.query(q, k=n_asked)
+        scipy_distance = np.atleast_1d(np.asarray(distance, dtype=np.float64))
+        tree_rows = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        if n_asked < n_tree:
+            # Some tree rows were not returned: they are all at least the last returned
+            # distance away (by scipy's rounding), and any sample whose key could be among the
+            # k smallest lies within the bound below (by ours).
+            known_sq = np.concatenate(
+                [squared_distances(tree_points[tree_rows], q, n_coords), buffer_sq]
+            )
+            bound_sq = float(np.partition(known_sq, n_kept - 1)[n_kept - 1])
+            radius = math.sqrt(bound_sq) * (1.0 + _SUPERSET_RELATIVE) + _SUPERSET_ABSOLUTE
+            if not scipy_distance[-1] > radius:
+                tree_rows = np.asarray(tree.query_ball_point(q, radius), dtype=np.int64)
+    rows = np.concatenate([tree_rows, buffer_rows])
+    dist_sq = np.concatenate([squared_distances(tree_points[tree_rows], q, n_coords), buffer_sq])
+    kept = rows[np.lexsort((rows, dist_sq))[:n_kept]]
+    return np.sort(kept)
 
 
 def data_driven_delta(
