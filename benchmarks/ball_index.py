@@ -19,7 +19,21 @@ computes them) and samples of the data set moved by a small normal step. Every a
 index is checked against ``split_ball`` on a cKDTree superset (radius ``1.25 delta``), which is
 what the monitor computes today. Everything runs on one core.
 
-Writes ``benchmarks/results/ball_index.json`` and prints a table.
+The k-nearest fallback (a local or correction set with fewer than ``min_local_size`` samples
+within ``delta`` takes the ``min_local_size`` nearest instead) is timed at the default leaf size
+on the same data, in the full space (9 coordinates) and the human space (7), with
+``k = min_local_size``: :meth:`CompiledBallIndex.nearest` against ``BufferedIndex.nearest``,
+both the exact one (cKDTree candidates, the set fixed by (column-order squared sum, row)) and
+the former one (``cKDTree.query`` alone: scipy's rounding and its choice among ties), in
+rotating order. Query sets: the crowd's and the near-sample points, and the ``sparse`` ones
+among those and dataset samples moved by a larger step (``WIDE_NOISE``), whose ball in that
+space holds fewer than k samples (where the monitor does fall back). Every answer is compared:
+the compiled and exact ones must be identical, the former one's disagreements are counted and
+classed (the same sorted squared distances within 1e-12 relative: a tie or a rounding
+difference, not a different neighbour); the first queries of each set are also checked
+against a brute-force lexsort over every sample.
+
+Writes ``benchmarks/results/ball_index.json`` and prints two tables.
 """
 
 from __future__ import annotations
@@ -51,7 +65,11 @@ from interpnav.experiments.run import builtin_library  # noqa: E402
 from interpnav.monitor import InterferenceMonitor  # noqa: E402
 from interpnav.monitor.attributes import attributes_batch  # noqa: E402
 from interpnav.monitor.ball_index import CompiledBallIndex  # noqa: E402
-from interpnav.monitor.neighbourhood import split_ball  # noqa: E402
+from interpnav.monitor.neighbourhood import (  # noqa: E402
+    BufferedIndex,
+    split_ball,
+    squared_distances,
+)
 from interpnav.types import FloatArray, IntArray  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results" / "ball_index.json"
@@ -59,8 +77,16 @@ RESULTS = Path(__file__).resolve().parent / "results" / "ball_index.json"
 N_HUMAN = 7
 #: Step added to dataset samples to make query points (normalized units, per coordinate).
 SAMPLE_NOISE = 0.05
+#: A larger step, for query points off the data where few samples lie within ``delta``
+#: (normalized units, per coordinate).
+WIDE_NOISE = 0.6
 #: Leaf sizes timed; the first is the default.
 LEAF_SIZES = (32, 16, 64)
+#: Queries of each k-nearest set also checked against a brute-force scan of every sample.
+N_BRUTE_CHECKED = 40
+#: Relative difference of sorted squared distances below which two k-nearest sets differ only
+#: by a tie or by rounding (dimensionless).
+TIE_RELATIVE = 1e-12
 
 
 def crowd_queries(monitor: InterferenceMonitor, n_humans: int, n_snapshots: int) -> FloatArray:
@@ -149,6 +175,82 @@ def time_queries(
     }
 
 
+def ckdtree_nearest(index: BufferedIndex, point: FloatArray, k: int) -> IntArray:
+    """``BufferedIndex.nearest`` before the exact definition: ``cKDTree.query``'s own k
+    nearest (its rounding, its choice among equidistant samples), sorted; no buffer here."""
+    assert index.n_buffered == 0
+    _, rows = index._tree.query(point, k=min(k, len(index)))
+    return np.sort(np.atleast_1d(np.asarray(rows, dtype=np.int64)))
+
+
+def brute_nearest(points: FloatArray, q: FloatArray, k: int, n_coords: int) -> IntArray:
+    """The definition: lexsort of (column-order squared sum, row) over every sample."""
+    dist_sq = squared_distances(points, q, n_coords)
+    return np.sort(np.lexsort((np.arange(points.shape[0]), dist_sq))[:k])
+
+
+def time_nearest(
+    index: CompiledBallIndex,
+    buffered: BufferedIndex,
+    points: FloatArray,
+    queries: FloatArray,
+    k: int,
+    human_space: bool,
+) -> dict[str, Any]:
+    """The three k-nearest answers on every query (rotating which goes first), latencies in ms,
+    and how often they agree."""
+    n_coords = N_HUMAN if human_space else points.shape[1]
+    latencies: dict[str, list[float]] = {"compiled": [], "exact": [], "ckdtree": []}
+    answers: dict[str, IntArray] = {}
+    compiled_vs_exact = 0
+    old_differs = 0
+    old_differs_on_ties = 0
+    brute_identical = 0
+    n_brute = 0
+    names = ("compiled", "exact", "ckdtree")
+    for i, q in enumerate(queries):
+        human_q = q[:n_coords]
+        for turn in range(3):
+            name = names[(i + turn) % 3]
+            started = time.perf_counter()
+            if name == "compiled":
+                answers[name] = index.nearest(q, k, human_space=human_space)
+            elif name == "exact":
+                answers[name] = buffered.nearest(human_q, k)
+            else:
+                answers[name] = ckdtree_nearest(buffered, human_q, k)
+            latencies[name].append((time.perf_counter() - started) * 1e3)
+        compiled_vs_exact += bool(np.array_equal(answers["compiled"], answers["exact"]))
+        if not np.array_equal(answers["ckdtree"], answers["exact"]):
+            old_differs += 1
+            old_sq = np.sort(squared_distances(points[answers["ckdtree"]], q, n_coords))
+            new_sq = np.sort(squared_distances(points[answers["exact"]], q, n_coords))
+            scale = max(float(new_sq[-1]), np.finfo(np.float64).tiny)
+            old_differs_on_ties += bool(np.max(np.abs(old_sq - new_sq)) <= TIE_RELATIVE * scale)
+        if i < N_BRUTE_CHECKED:
+            n_brute += 1
+            brute_identical += bool(
+                np.array_equal(answers["compiled"], brute_nearest(points, q, k, n_coords))
+            )
+    stats = {name: percentiles(values) for name, values in latencies.items()}
+    return {
+        "queries": int(queries.shape[0]),
+        "k": k,
+        "compiled_ms": stats["compiled"],
+        "exact_buffered_ms": stats["exact"],
+        "ckdtree_query_ms": stats["ckdtree"],
+        "speedup_vs_exact_p50": stats["exact"]["p50"] / stats["compiled"]["p50"],
+        "speedup_vs_exact_p95": stats["exact"]["p95"] / stats["compiled"]["p95"],
+        "speedup_vs_ckdtree_p50": stats["ckdtree"]["p50"] / stats["compiled"]["p50"],
+        "speedup_vs_ckdtree_p95": stats["ckdtree"]["p95"] / stats["compiled"]["p95"],
+        "exact_over_ckdtree_p50": stats["exact"]["p50"] / stats["ckdtree"]["p50"],
+        "compiled_identical_to_exact": f"{compiled_vs_exact}/{queries.shape[0]}",
+        "compiled_identical_to_brute_force": f"{brute_identical}/{n_brute}",
+        "ckdtree_differs_from_exact": old_differs,
+        "ckdtree_differs_only_by_ties_or_rounding": old_differs_on_ties,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark; print the table; write the JSON."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
@@ -171,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
             "load_average_at_start": os.getloadavg(),
         },
         "cases": [],
+        "nearest": [],
     }
     # Compile (or load from numba's disk cache) before any timing.
     warm = rng.normal(size=(2000, 9))
@@ -186,6 +289,7 @@ def main(argv: list[str] | None = None) -> int:
         crowd = crowd_queries(monitor, 10, n_snapshots)
         picked = points[rng.choice(size, size=n_sample_queries, replace=False)]
         near_samples = picked + rng.normal(0.0, SAMPLE_NOISE, size=picked.shape)
+        off_samples = picked + rng.normal(0.0, WIDE_NOISE, size=picked.shape)
 
         started = time.perf_counter()
         cKDTree(points[:, :N_HUMAN])
@@ -237,15 +341,91 @@ def main(argv: list[str] | None = None) -> int:
                     flush=True,
                 )
             results["cases"].append(case)
+            if leaf_size == LEAF_SIZES[0]:
+                results["nearest"].extend(
+                    nearest_cases(
+                        index, monitor, points, size, radius, crowd, near_samples, off_samples
+                    )
+                )
             del index
         del monitor, samples, points
     results["elapsed_s"] = time.perf_counter() - started_all
     print()
     print(table(results))
+    print()
+    print(nearest_table(results))
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
     return 0
+
+
+def nearest_cases(
+    index: CompiledBallIndex,
+    monitor: InterferenceMonitor,
+    points: FloatArray,
+    size: int,
+    radius: float,
+    crowd: FloatArray,
+    near_samples: FloatArray,
+    off_samples: FloatArray,
+) -> list[dict[str, Any]]:
+    """The k-nearest rows of one data size: both spaces, the three query sets, printed."""
+    k = monitor.min_local_size
+    rows = []
+    both = np.concatenate([crowd, near_samples, off_samples])
+    for human_space, buffered in ((False, monitor.index_), (True, monitor.human_index_)):
+        space = "human" if human_space else "full"
+        # Where the monitor falls back: fewer than k samples within delta in this space.
+        ball_sizes = np.array(
+            [
+                index.query(q, radius)[1] if human_space else index.query_full(q, radius).size
+                for q in both
+            ]
+        )
+        sparse = both[ball_sizes < k]
+        for name, queries in (("crowd", crowd), ("near_samples", near_samples), ("sparse", sparse)):
+            if queries.shape[0] == 0:
+                continue
+            row = time_nearest(index, buffered, points, queries, k, human_space)
+            row.update({"samples": size, "space": space, "query_set": name})
+            rows.append(row)
+            print(
+                f"{size:>9,} samples nearest {space:>5} {name:>12}: compiled p50 "
+                f"{row['compiled_ms']['p50']:.3f} p95 {row['compiled_ms']['p95']:.3f} ms | "
+                f"exact p50 {row['exact_buffered_ms']['p50']:.3f} p95 "
+                f"{row['exact_buffered_ms']['p95']:.3f} | cKDTree p50 "
+                f"{row['ckdtree_query_ms']['p50']:.3f} p95 {row['ckdtree_query_ms']['p95']:.3f} "
+                f"| x{row['speedup_vs_exact_p50']:.1f} | identical "
+                f"{row['compiled_identical_to_exact']}, brute "
+                f"{row['compiled_identical_to_brute_force']}, cKDTree differs "
+                f"{row['ckdtree_differs_from_exact']} "
+                f"(ties {row['ckdtree_differs_only_by_ties_or_rounding']})",
+                flush=True,
+            )
+    return rows
+
+
+def nearest_table(results: dict[str, Any]) -> str:
+    """The markdown table of the k-nearest rows."""
+    lines = [
+        "| samples | space | queries | n | compiled p50 ms | p95 ms | exact p50 ms | p95 ms "
+        "| cKDTree p50 ms | p95 ms | speed-up vs exact p50 | p95 | compiled = exact "
+        "| = brute force | cKDTree differs (ties) |",
+        "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|",
+    ]
+    for row in results["nearest"]:
+        ours, exact, old = row["compiled_ms"], row["exact_buffered_ms"], row["ckdtree_query_ms"]
+        lines.append(
+            f"| {row['samples']:,} | {row['space']} | {row['query_set']} | {row['queries']} | "
+            f"{ours['p50']:.3f} | {ours['p95']:.3f} | {exact['p50']:.3f} | {exact['p95']:.3f} | "
+            f"{old['p50']:.3f} | {old['p95']:.3f} | {row['speedup_vs_exact_p50']:.1f}x | "
+            f"{row['speedup_vs_exact_p95']:.1f}x | {row['compiled_identical_to_exact']} | "
+            f"{row['compiled_identical_to_brute_force']} | "
+            f"{row['ckdtree_differs_from_exact']} "
+            f"({row['ckdtree_differs_only_by_ties_or_rounding']}) |"
+        )
+    return "\n".join(lines)
 
 
 def table(results: dict[str, Any]) -> str:

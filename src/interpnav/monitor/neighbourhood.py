@@ -207,11 +207,10 @@ def squared_distances(points: FloatArray, query: FloatArray, n_coords: int) -> F
     """Squared distances of ``points`` (m, >= n_coords) to ``query`` (>= n_coords,) in the first
     ``n_coords`` coordinates, summed coordinate by coordinate in column order (float64), the
     arithmetic of every exact neighbourhood query; shape (m,), dimensionless."""
-    total = np.zeros(points.shape[0])
-    for j in range(n_coords):
-        d = points[:, j] - query[j]
-        total += d * d
-    return total
+    diff = points[:, :n_coords] - query[:n_coords]
+    # A cumulative sum adds strictly left to right (unlike np.sum's pairwise reduction): the
+    # column-order sum, in 4 array operations rather than 2 per coordinate.
+    return np.asarray(np.cumsum(diff * diff, axis=1)[:, -1], dtype=np.float64)
 
 
 def exact_nearest(
@@ -263,28 +262,29 @@ def exact_nearest(
     n_buffer = int(buffer_points.shape[0])
     n_kept = min(int(k), n_tree + n_buffer)
     buffer_sq = squared_distances(buffer_points, q, n_coords)
-    buffer_rows = np.arange(n_tree, n_tree + n_buffer, dtype=np.int64)
     n_asked = min(n_kept + 1, n_tree)
     tree_rows = np.zeros(0, dtype=np.int64)
+    tree_sq = np.zeros(0)
     if n_asked > 0:
         distance, index = tree.query(q, k=n_asked)
-        scipy_distance = np.atleast_1d(np.asarray(distance, dtype=np.float64))
         tree_rows = np.atleast_1d(np.asarray(index, dtype=np.int64))
+        tree_sq = squared_distances(tree_points[tree_rows], q, n_coords)
         if n_asked < n_tree:
-            # Some tree rows were not returned: they are all at least the last returned
-            # distance away (by scipy's rounding), and any sample whose key could be among the
-            # k smallest lies within the bound below (by ours).
-            known_sq = np.concatenate(
-                [squared_distances(tree_points[tree_rows], q, n_coords), buffer_sq]
-            )
+            # The tree rows not returned are at least the last returned distance away (by
+            # scipy's rounding); a sample whose key could be among the k smallest lies within
+            # the bound below (by ours).
+            known_sq = np.concatenate([tree_sq, buffer_sq]) if n_buffer else tree_sq
             bound_sq = float(np.partition(known_sq, n_kept - 1)[n_kept - 1])
             radius = math.sqrt(bound_sq) * (1.0 + _SUPERSET_RELATIVE) + _SUPERSET_ABSOLUTE
-            if not scipy_distance[-1] > radius:
+            if not float(np.atleast_1d(distance)[-1]) > radius:
                 tree_rows = np.asarray(tree.query_ball_point(q, radius), dtype=np.int64)
-    rows = np.concatenate([tree_rows, buffer_rows])
-    dist_sq = np.concatenate([squared_distances(tree_points[tree_rows], q, n_coords), buffer_sq])
-    kept = rows[np.lexsort((rows, dist_sq))[:n_kept]]
-    return np.sort(kept)
+                tree_sq = squared_distances(tree_points[tree_rows], q, n_coords)
+    if n_buffer:
+        rows = np.concatenate([tree_rows, np.arange(n_tree, n_tree + n_buffer, dtype=np.int64)])
+        dist_sq = np.concatenate([tree_sq, buffer_sq])
+    else:
+        rows, dist_sq = tree_rows, tree_sq
+    return np.sort(rows[np.lexsort((rows, dist_sq))[:n_kept]])
 
 
 def data_driven_delta(
