@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -291,43 +291,69 @@ def leaf_rules(
     interfering = tree.interfering.tolist()
     n_samples = tree.n_samples.tolist()
     rules: dict[int, Rule] = {}
-    # (node, lower and upper bound per column, columns in order of first test)
-    infinite = (-math.inf, math.inf)
-    stack: list[tuple[int, dict[int, tuple[float, float]], tuple[int, ...]]] = []
+    # (node, the conditions of its box in order of first test, column -> position in them).
+    # A child shares its parent's conditions but the one on the split column, so each edge
+    # walked makes one Condition, not each leaf one per constrained column.
+    stack: list[tuple[int, tuple[Condition, ...], dict[int, int]]] = []
     if walk and walk[0]:
-        stack.append((0, {}, ()))
+        stack.append((0, (), {}))
     while stack:
-        node, bounds, order = stack.pop()
+        node, conditions, position = stack.pop()
         if left[node] == -1:
-            rules[node] = Rule(
-                conditions=tuple(
-                    Condition(
-                        attribute=feature_names[column],
-                        lower=bounds[column][0],
-                        upper=bounds[column][1],
-                        lower_inclusive=False,
-                        upper_inclusive=bounds[column][1] != math.inf,
-                    )
-                    for column in order
-                ),
+            rules[node] = _frozen(
+                Rule,
+                conditions=conditions,
                 interfering=bool(interfering[node]),
                 leaf_id=node,
                 n_samples=int(n_samples[node]),
+                note="",
             )
             continue
         column = feature[node]
         cut = threshold[node]
-        lower, upper = bounds.get(column, infinite)
-        child_order = order if column in bounds else (*order, column)
-        if walk[right[node]]:
-            right_bounds = dict(bounds)
-            right_bounds[column] = (max(lower, cut), upper)
-            stack.append((right[node], right_bounds, child_order))
-        if walk[left[node]]:
-            left_bounds = dict(bounds)
-            left_bounds[column] = (lower, min(upper, cut))
-            stack.append((left[node], left_bounds, child_order))
+        at = position.get(column)
+        if at is None:
+            lower, upper = -math.inf, math.inf
+            child_position = {**position, column: len(conditions)}
+        else:
+            lower, upper = conditions[at].lower, conditions[at].upper
+            child_position = position
+        name = feature_names[column]
+        for child, child_lower, child_upper in (
+            (right[node], max(lower, cut), upper),
+            (left[node], lower, min(upper, cut)),
+        ):
+            if not walk[child]:
+                continue
+            condition = _frozen(
+                Condition,
+                attribute=name,
+                lower=child_lower,
+                upper=child_upper,
+                lower_inclusive=False,
+                upper_inclusive=child_upper != math.inf,
+            )
+            if at is None:
+                child_conditions = (*conditions, condition)
+            else:
+                child_conditions = (*conditions[:at], condition, *conditions[at + 1 :])
+            stack.append((child, child_conditions, child_position))
     return rules
+
+
+_FrozenT = TypeVar("_FrozenT")
+
+
+def _frozen(cls: type[_FrozenT], **fields: Any) -> _FrozenT:
+    """``cls(**fields)`` for a frozen dataclass given every field.
+
+    A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``; filling
+    the instance's ``__dict__`` makes the same object in about half the time, and a decision
+    makes a few hundred rules and conditions. Equal to the constructed object (tests compare).
+    """
+    instance = object.__new__(cls)
+    instance.__dict__.update(fields)
+    return instance
 
 
 def apply_rows(tree: TreeArrays, rows: FloatArray) -> np.ndarray:
