@@ -24,13 +24,14 @@ same.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 
-from interpnav.monitor.rules import Rule
+from interpnav.monitor.rules import Condition, Rule
 from interpnav.types import FloatArray, TrainingGrid
 
 __all__ = [
@@ -107,15 +108,23 @@ def grid_target(
 
     Ties in distance go to the higher velocity, then to the lower lane.
     """
-    # Plain Python: a grid has a few dozen commands, fewer than numpy's per-call overhead.
+    velocity_conditions = tuple(c for c in rule.conditions if c.attribute == "v_r")
+    lane_conditions = tuple(c for c in rule.conditions if c.attribute == "lane")
+    return _grid_target(velocity_conditions, lane_conditions, grid, current)
+
+
+@functools.lru_cache(maxsize=4096)
+def _grid_target(
+    velocity_conditions: tuple[Condition, ...],
+    lane_conditions: tuple[Condition, ...],
+    grid: TrainingGrid,
+    current: tuple[float, float],
+) -> tuple[float, float] | None:
+    # Memoized: the thresholds of correction trees lie between grid values, so the same few
+    # boxes come back decision after decision (every argument is immutable).
     # A leaf box is a product of intervals, so velocities and lanes are filtered apart.
-    velocities: tuple[float, ...] | list[float] = grid.velocities
-    lanes: tuple[float, ...] | list[float] = grid.lanes
-    for c in rule.conditions:
-        if c.attribute == "v_r":
-            velocities = [v for v in velocities if c.contains(v)]
-        elif c.attribute == "lane":
-            lanes = [lane for lane in lanes if c.contains(lane)]
+    velocities = [v for v in grid.velocities if all(c.contains(v) for c in velocity_conditions)]
+    lanes = [lane for lane in grid.lanes if all(c.contains(lane) for c in lane_conditions)]
     inside = [(v, lane) for v in velocities for lane in lanes]
     if not inside:
         return None
