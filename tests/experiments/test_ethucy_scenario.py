@@ -104,6 +104,10 @@ def test_cli_runs_and_benches_a_recorded_scene(
     assert status == 0
     trials = (bench / "trials.csv").read_text().splitlines()
     assert len(trials) == 3  # header + 2 trials
+    # The table states the time limit the trials ran with, not the base world's.
+    limit_s = recorded_scenario(scene).build(0).world.config.time_limit_s
+    assert limit_s != pytest.approx(scenario.config.world.time_limit_s)
+    assert f"success = goal reached within {limit_s:.1f} s" in (bench / "table.md").read_text()
     assert main(["run", "eth-ucy"]) == 2
     assert "needs --scene" in capsys.readouterr().err
 

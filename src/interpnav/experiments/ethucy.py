@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from interpnav.config import replace
+from interpnav.config import WorldConfig, replace
 from interpnav.experiments.recorded import load_scene, recorded_humans
 from interpnav.io.ethucy import Recording, crossing_line
 from interpnav.scenarios import Scenario, ScenarioError, Scene, load_scenario
@@ -110,6 +110,11 @@ class RecordedScenario(Scenario):
             )
             return factor * length / self.config.planner.nominal_speed_mps
         return self.config.world.time_limit_s
+
+    @property
+    def world_config(self) -> WorldConfig:
+        """The world configuration with every run's time limit, :attr:`duration_s`."""
+        return replace(self.config.world, time_limit_s=self.duration_s)
 
     def resolve(self, seed: int) -> tuple[float, FloatArray, FloatArray]:
         """The window start (s) and the robot's start and goal (m) of one seed."""
