@@ -729,7 +729,7 @@ class InterferenceMonitor:
             point = self.scaler_.embed(row[None, :])[0]
         local = self._ball_index.query_full(point, self.delta_)
         if local.size < self.min_local_size:
-            return self.index_.nearest(point, self.min_local_size), True
+            return self._ball_index.nearest(point, self.min_local_size), True
         return local, False
 
     def _neighbourhoods(
@@ -747,10 +747,10 @@ class InterferenceMonitor:
         counts, size, local = self._ball_index.query(point, self.delta_)
         local_expanded = local.size < self.min_local_size
         if local_expanded:
-            local = self.index_.nearest(point, self.min_local_size)
+            local = self._ball_index.nearest(point, self.min_local_size)
         correction_expanded = size < self.min_local_size
         if correction_expanded:
-            members = self.human_index_.nearest(human_point, self.min_local_size)
+            members = self._ball_index.nearest(point, self.min_local_size, human_space=True)
             correction = self._correction_set_of(members)
         elif self.min_samples_leaf != 1:
             correction = self._correction_set_of(self.human_index_.ball(human_point, self.delta_))
