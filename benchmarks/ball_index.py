@@ -277,7 +277,11 @@ def main(argv: list[str] | None = None) -> int:
     }
     # Compile (or load from numba's disk cache) before any timing.
     warm = rng.normal(size=(2000, 9))
-    CompiledBallIndex(warm, np.zeros(2000, dtype=np.int64), 2, N_HUMAN).query(warm[0], 1.0)
+    warm_index = CompiledBallIndex(warm, np.zeros(2000, dtype=np.int64), 2, N_HUMAN)
+    warm_index.query(warm[0], 1.0)
+    warm_index.query_full(warm[0], 1.0)
+    warm_index.nearest(warm[0], 50)
+    warm_index.nearest(warm[0], 50, human_space=True)
 
     for size in sizes:
         samples = resampled(base, size, rng)
