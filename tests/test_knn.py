@@ -296,7 +296,8 @@ def test_bad_nearest_input_is_named(
     ("k", "point", "message"),
     [
         (0, np.zeros(3), "k must be"),
-        (2, np.zeros(2), "point must be"),
+        (2, np.zeros(2), "point must be 3"),
+        (2, np.zeros(4), "point must be 3"),
         (2, np.full(3, np.inf), "finite"),
     ],
 )

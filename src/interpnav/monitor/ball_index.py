@@ -383,14 +383,14 @@ class CompiledBallIndex:
         """The ``k`` samples nearest ``point``, by one exact definition.
 
         Samples are ordered by their squared distance to ``point`` (summed coordinate by
-        coordinate in column order, in float64, over all ``k`` coordinates, or over the first
-        ``n_human`` in the human space), then by row; the first ``k`` are taken (all, if the
-        index holds fewer). :meth:`interpnav.monitor.neighbourhood.BufferedIndex.nearest`
+        coordinate in column order, in float64, over all ``self.k`` coordinates, or over the
+        first ``n_human`` in the human space), then by row; the first ``k`` are taken (all, if
+        the index holds fewer). :meth:`interpnav.monitor.neighbourhood.BufferedIndex.nearest`
         gives the same set, so the fast monitor and the reference pipeline agree on ties.
 
         Parameters
         ----------
-        point : array of shape (k,), or (n_human,) when ``human_space``
+        point : array of shape (self.k,), or (n_human,) when ``human_space``
             The query point, normalized (dimensionless); in the human space a full point is
             accepted too and its first ``n_human`` coordinates are used.
         k : int
@@ -402,6 +402,14 @@ class CompiledBallIndex:
         -------
         int array of shape (min(k, len(self)),)
             Ascending rows (insertion order, buffer included).
+
+        Notes
+        -----
+        The numba kernel walks the index's own tree (nearer child first, a bounded heap of
+        (squared distance, row) keys, a node pruned when its box is strictly farther than the
+        k-th key). The numpy path asks scipy KD trees for candidates
+        (:func:`~interpnav.monitor.neighbourhood.exact_nearest`); its full-space tree is built
+        on the first full-space call.
         """
         n_coords = self.n_human if human_space else self.k
         lengths = (self.n_human, self.k) if human_space else (self.k,)

@@ -237,8 +237,8 @@ def exact_nearest(
         Normalized coordinates (dimensionless) of rows ``0 .. n_tree - 1``.
     buffer_points : array of shape (n_buffer, >= n_coords)
         Those of rows ``n_tree .. n_tree + n_buffer - 1``, searched by brute force.
-    point : array of shape (>= n_coords,)
-        The query point; its first ``n_coords`` coordinates are used.
+    point : array of shape (n_coords,)
+        The query point, normalized (dimensionless).
     k : int
         How many samples, >= 1.
 
@@ -251,13 +251,13 @@ def exact_nearest(
         raise NeighbourhoodError(f"nearest: k must be an integer >= 1, got {k!r}")
     n_coords = int(tree.m)
     q = np.asarray(point, dtype=np.float64)
-    if q.ndim != 1 or q.shape[0] < n_coords:
+    if q.shape != (n_coords,):
         raise NeighbourhoodError(
             f"nearest: point must be {n_coords} numbers, got shape {np.shape(point)}"
         )
-    if not np.all(np.isfinite(q[:n_coords])):
+    if not np.all(np.isfinite(q)):
         raise NeighbourhoodError(f"nearest: point is not finite: {q}")
-    q = np.ascontiguousarray(q[:n_coords])
+    q = np.ascontiguousarray(q)
     n_tree = int(tree_points.shape[0])
     n_buffer = int(buffer_points.shape[0])
     n_kept = min(int(k), n_tree + n_buffer)
