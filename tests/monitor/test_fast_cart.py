@@ -128,6 +128,23 @@ def test_split_ball_kernel_equals_numpy_form_and_brute_force() -> None:
     assert 0 < full.size < human.size < candidates.size
 
 
+def test_radix_argsort_is_a_stable_argsort() -> None:
+    from interpnav.monitor._kernels import radix_argsort
+
+    rng = np.random.default_rng(7)
+    cases = [np.zeros(0, np.uint32), np.array([5], np.uint32), np.full(40, 9, np.uint32)]
+    for n in (2, 17, 300, 1000):
+        cases.append(rng.integers(0, 2**32, size=n, dtype=np.uint32))  # every byte varies
+        cases.append(rng.integers(0, 4, size=n, dtype=np.uint32) << np.uint32(24))  # ties
+        cases.append(np.uint32(0x3F800000) + rng.integers(0, 300, size=n, dtype=np.uint32))
+    for keys in cases:
+        expected = np.argsort(keys, kind="stable")
+        out = np.empty(keys.size, dtype=np.int64)
+        scratch = (np.empty(keys.size, np.uint32), np.empty(keys.size, np.int64))
+        radix_argsort(keys.copy(), out, *scratch)
+        np.testing.assert_array_equal(out, expected)
+
+
 def test_importing_the_package_does_not_import_numba() -> None:
     import subprocess
     import sys

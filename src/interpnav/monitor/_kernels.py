@@ -60,6 +60,49 @@ def _add_node(
 
 
 @njit(cache=True, nogil=True)
+def radix_argsort(
+    keys: np.ndarray, out: np.ndarray, spare_keys: np.ndarray, spare_samples: np.ndarray
+) -> None:
+    """``out[:] = np.argsort(keys, kind="stable")`` for uint32 ``keys`` (n,): least significant
+    byte first, counting sort per byte, a byte every key shares skipped. ``keys`` is overwritten;
+    ``spare_keys`` and ``spare_samples`` are scratch of the same length."""
+    n = keys.size
+    for i in range(n):
+        out[i] = i
+    if n == 0:
+        return
+    counts = np.empty(256, dtype=np.int64)
+    source_keys, source_samples = keys, out
+    target_keys, target_samples = spare_keys, spare_samples
+    in_out = True
+    for shift in range(0, 32, 8):
+        for b in range(256):
+            counts[b] = 0
+        for i in range(n):
+            counts[(source_keys[i] >> shift) & 0xFF] += 1
+        if counts[(source_keys[0] >> shift) & 0xFF] == n:
+            continue
+        total = 0
+        for b in range(256):
+            c = counts[b]
+            counts[b] = total
+            total += c
+        for i in range(n):
+            key = source_keys[i]
+            b = (key >> shift) & 0xFF
+            position = counts[b]
+            counts[b] = position + 1
+            target_keys[position] = key
+            target_samples[position] = source_samples[i]
+        source_keys, target_keys = target_keys, source_keys
+        source_samples, target_samples = target_samples, source_samples
+        in_out = not in_out
+    if not in_out:
+        for i in range(n):
+            out[i] = source_samples[i]
+
+
+@njit(cache=True, nogil=True)
 def grow(
     x: np.ndarray,
     y: np.ndarray,
@@ -75,21 +118,25 @@ def grow(
     # Every feature's sample order is sorted once; a split partitions each of them stably, so
     # every node's samples sit at [start, end) of every row, sorted by that row's feature.
     order = np.empty((n_features, n), dtype=np.int64)
-    # Sorting (order-preserving bits of the float32 value, sample) keys is about twice as fast
-    # as an argsort; which of two equal values comes first cannot matter (see fast_cart).
+    # Order-preserving bits of each float32 value, sorted stably (ties by sample, which cannot
+    # matter, see fast_cart) by a byte-wise radix sort: ~1.5x faster than sorting
+    # (bits, sample) keys with np.sort at local-set sizes, where the sort is half the fit.
     bits = x.view(np.uint32)
-    keys = np.empty(n, dtype=np.uint64)
+    keys = np.empty(n, dtype=np.uint32)
+    spare_keys = np.empty(n, dtype=np.uint32)
+    spare_samples = np.empty(n, dtype=np.int64)
+    sorted_samples = np.empty(n, dtype=np.int64)
     for f in range(n_features):
         for i in range(n):
-            b = np.uint64(bits[i, f])
-            if b & np.uint64(0x80000000):
-                b = b ^ np.uint64(0xFFFFFFFF)
+            b = bits[i, f]
+            if b & np.uint32(0x80000000):
+                b = b ^ np.uint32(0xFFFFFFFF)
             else:
-                b = b | np.uint64(0x80000000)
-            keys[i] = (b << np.uint64(32)) | np.uint64(i)
-        keys.sort()
+                b = b | np.uint32(0x80000000)
+            keys[i] = b
+        radix_argsort(keys, sorted_samples, spare_keys, spare_samples)
         for i in range(n):
-            order[f, i] = np.int64(keys[i] & np.uint64(0xFFFFFFFF))
+            order[f, i] = sorted_samples[i]
     scratch = np.empty(n, dtype=np.int64)
     values = np.empty(n, dtype=np.float32)
     goes_left = np.zeros(n, dtype=np.bool_)
