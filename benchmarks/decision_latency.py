@@ -18,6 +18,12 @@ ratio of medians is the speed-up, and the decisions are compared for identity. T
 correction (``correction="whatif"``) is timed the same way. Everything runs on one core
 (BLAS/OpenMP threads set to 1 before numpy is imported).
 
+Python's cyclic garbage collector runs whenever enough objects have been allocated, and a full
+collection walks every live object of the process (~180,000 here once numba, scikit-learn and
+a fitted monitor are loaded: tens of ms). So for 10 humans the same decisions are timed again
+with ``gc.freeze()`` after setup (what a real-time loop would do: the objects alive after
+setup are never scanned again), and the cost of one full collection is recorded.
+
 Writes ``benchmarks/results/decision_latency.json`` and prints a table.
 """
 
@@ -34,6 +40,7 @@ for _variable in (
     os.environ[_variable] = "1"
 
 import argparse  # noqa: E402
+import gc  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
@@ -68,6 +75,9 @@ RUN_LENGTH_M = 16.0
 JITTER_POSITION_M = 0.02
 JITTER_HEADING_DEG = 1.0
 JITTER_SPEED_MPS = 0.02
+
+#: The human count whose decisions are timed again with the collector frozen after setup.
+GC_FROZEN_HUMANS = 10
 
 Snapshot = tuple[RobotState, tuple[TrackedHuman, ...], LaneFrame]
 
@@ -286,6 +296,26 @@ def main(argv: list[str] | None = None) -> int:
                 }
             )
             row = results["cases"][-1]
+            if n_humans == GC_FROZEN_HUMANS:
+                gc.collect()
+                gc.freeze()
+                try:
+                    _, frozen = run_decisions(monitor, snapshots[n_humans])
+                finally:
+                    gc.unfreeze()
+                row["latency_gc_frozen_ms"] = percentiles(frozen)
+                started = time.perf_counter()
+                gc.collect()
+                row["full_gc_collection_ms"] = (time.perf_counter() - started) * 1e3
+                print(
+                    f"{size:>9,} samples {n_humans:>2} humans, gc.freeze() after setup: p50 "
+                    f"{row['latency_gc_frozen_ms']['p50']:6.2f} p95 "
+                    f"{row['latency_gc_frozen_ms']['p95']:6.2f} p99 "
+                    f"{row['latency_gc_frozen_ms']['p99']:6.2f} max "
+                    f"{row['latency_gc_frozen_ms']['max']:6.2f} ms | one full collection "
+                    f"{row['full_gc_collection_ms']:.0f} ms",
+                    flush=True,
+                )
             print(
                 f"{size:>9,} samples {n_humans:>2} humans: p50 {row['latency_ms']['p50']:6.2f} "
                 f"p95 {row['latency_ms']['p95']:6.2f} p99 {row['latency_ms']['p99']:6.2f} "
@@ -338,6 +368,19 @@ def table(results: dict[str, Any]) -> str:
             f"{c['reference_latency_ms']['p50']:.2f} | {c['speedup_p50']:.1f}x | "
             f"{c['identical_to_reference']} |"
         )
+    lines += [
+        "",
+        f"| {GC_FROZEN_HUMANS} humans, gc.freeze() after setup: samples | p50 ms | p95 ms "
+        "| p99 ms | max ms | one full collection ms |",
+        "|---:|---:|---:|---:|---:|---:|",
+    ]
+    for c in results["cases"]:
+        if "latency_gc_frozen_ms" in c:
+            lat = c["latency_gc_frozen_ms"]
+            lines.append(
+                f"| {c['samples']:,} | {lat['p50']:.2f} | {lat['p95']:.2f} | {lat['p99']:.2f} "
+                f"| {lat['max']:.2f} | {c['full_gc_collection_ms']:.0f} |"
+            )
     lines += ["", "| what-if: samples | humans | p50 ms | p95 ms | p99 ms | max ms |"]
     lines.append("|---:|---:|---:|---:|---:|---:|")
     for w in results["whatif"]:
