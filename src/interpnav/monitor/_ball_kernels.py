@@ -195,6 +195,53 @@ def build_tree(
     return packed, rows, nodes, boxes, hist
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _add_box_sq(
+    boxes: np.ndarray, node: int, q: np.ndarray, first: int, last: int, total: float
+) -> float:
+    """``total`` plus the squared distance of ``q`` to the box of ``node`` in coordinates
+    ``[first, last)``, added in column order (so, by monotone rounding, never more than any of
+    the box's points' sums over the same coordinates)."""
+    for j in range(first, last):
+        a = boxes[node, 0, j]
+        b = boxes[node, 1, j]
+        x = q[j]
+        if x < a:
+            d = a - x
+            total += d * d
+        elif x > b:
+            d = x - b
+            total += d * d
+    return total
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _add_leaf_sq(
+    packed: np.ndarray, base: int, m: int, q: np.ndarray, first: int, last: int, out: np.ndarray
+) -> None:
+    """``out[:m] +=`` the squared differences of a leaf's ``m`` points (block at ``base``) from
+    ``q`` in coordinates ``[first, last)``: coordinate by coordinate, the same sums in the same
+    order as one point at a time, in a loop the compiler vectorizes."""
+    for j in range(first, last):
+        x = q[j]
+        offset = base + j * m
+        for i in range(m):
+            d = packed[offset + i] - x
+            out[i] += d * d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _add_row_sq(
+    points: np.ndarray, i: int, q: np.ndarray, first: int, last: int, total: float
+) -> float:
+    """``total`` plus the squared differences of row ``i`` of ``points`` from ``q`` in
+    coordinates ``[first, last)``, in column order (the buffer's rows)."""
+    for j in range(first, last):
+        d = points[i, j] - q[j]
+        total += d * d
+    return total
+
+
 @njit(cache=True, nogil=True)
 def query_ball(
     packed: np.ndarray,
@@ -244,17 +291,7 @@ def query_ball(
         inside = (flag & 1) != 0
         outside_full = (flag & 2) != 0
         if not (inside and outside_full):
-            near = 0.0
-            for j in range(n_human):
-                a = boxes[node, 0, j]
-                b = boxes[node, 1, j]
-                x = q[j]
-                if x < a:
-                    d = a - x
-                    near += d * d
-                elif x > b:
-                    d = x - b
-                    near += d * d
+            near = _add_box_sq(boxes, node, q, 0, n_human, 0.0)
             if near > radius_sq:
                 continue
             if not inside:
@@ -265,17 +302,7 @@ def query_ball(
                     far += max(da * da, db * db)
                 inside = far <= radius_sq
             if not outside_full:
-                for j in range(n_human, k):
-                    a = boxes[node, 0, j]
-                    b = boxes[node, 1, j]
-                    x = q[j]
-                    if x < a:
-                        d = a - x
-                        near += d * d
-                    elif x > b:
-                        d = x - b
-                        near += d * d
-                outside_full = near > radius_sq
+                outside_full = _add_box_sq(boxes, node, q, n_human, k, near) > radius_sq
         s = nodes[node, 0]
         e = nodes[node, 1]
         if inside and outside_full:
@@ -293,26 +320,14 @@ def query_ball(
             top += 2
             continue
         m = e - s
-        # Coordinate by coordinate over the leaf's points: the same sums in the same order as
-        # one point at a time, in a loop the compiler vectorizes.
         for i in range(m):
             human_sq[i] = 0.0
         base = (k + 1) * s
-        for j in range(n_human):
-            x = q[j]
-            offset = base + j * m
-            for i in range(m):
-                d = packed[offset + i] - x
-                human_sq[i] += d * d
+        _add_leaf_sq(packed, base, m, q, 0, n_human, human_sq)
         if not outside_full:
             for i in range(m):
                 full_sq[i] = human_sq[i]
-            for j in range(n_human, k):
-                x = q[j]
-                offset = base + j * m
-                for i in range(m):
-                    d = packed[offset + i] - x
-                    full_sq[i] += d * d
+            _add_leaf_sq(packed, base, m, q, n_human, k, full_sq)
         for i in range(m):
             # Branch-free: about half the points of a scanned leaf are inside, which a branch
             # would mispredict often.
@@ -328,17 +343,11 @@ def query_ball(
     if n_full <= capacity:
         full[:n_full].sort()
     for i in range(n_buffer):
-        total = 0.0
-        for j in range(n_human):
-            d = buffer_points[i, j] - q[j]
-            total += d * d
+        total = _add_row_sq(buffer_points, i, q, 0, n_human, 0.0)
         if total <= radius_sq:
             counts[buffer_codes[i]] += 1
             size += 1
-            for j in range(n_human, k):
-                d = buffer_points[i, j] - q[j]
-                total += d * d
-            if total <= radius_sq:
+            if _add_row_sq(buffer_points, i, q, n_human, k, total) <= radius_sq:
                 if n_full < capacity:
                     full[n_full] = n_tree + i
                 n_full += 1
@@ -397,18 +406,7 @@ def query_full_ball(
     while top > 0:
         top -= 1
         node = st_node[top]
-        near = 0.0
-        for j in range(k):
-            a = boxes[node, 0, j]
-            b = boxes[node, 1, j]
-            x = q[j]
-            if x < a:
-                d = a - x
-                near += d * d
-            elif x > b:
-                d = x - b
-                near += d * d
-        if near > radius_sq:
+        if _add_box_sq(boxes, node, q, 0, k, 0.0) > radius_sq:
             continue
         child = nodes[node, 2]
         if child >= 0:
@@ -420,13 +418,7 @@ def query_full_ball(
         m = nodes[node, 1] - s
         for i in range(m):
             full_sq[i] = 0.0
-        base = (k + 1) * s
-        for j in range(k):
-            x = q[j]
-            offset = base + j * m
-            for i in range(m):
-                d = packed[offset + i] - x
-                full_sq[i] += d * d
+        _add_leaf_sq(packed, (k + 1) * s, m, q, 0, k, full_sq)
         for i in range(m):
             if full_sq[i] <= radius_sq:
                 if n_full < capacity:
@@ -435,11 +427,7 @@ def query_full_ball(
     if n_full <= capacity:
         full[:n_full].sort()
     for i in range(n_buffer):
-        total = 0.0
-        for j in range(k):
-            d = buffer_points[i, j] - q[j]
-            total += d * d
-        if total <= radius_sq:
+        if _add_row_sq(buffer_points, i, q, 0, k, 0.0) <= radius_sq:
             if n_full < capacity:
                 full[n_full] = n_tree + i
             n_full += 1
@@ -450,18 +438,7 @@ def query_full_ball(
 def _box_distance_sq(boxes: np.ndarray, node: int, q: np.ndarray, n_coords: int) -> float:
     """Squared distance of ``q`` to the box of ``node`` in the first ``n_coords`` coordinates,
     summed in column order (so, by monotone rounding, at most any of its points' sums)."""
-    near = 0.0
-    for j in range(n_coords):
-        a = boxes[node, 0, j]
-        b = boxes[node, 1, j]
-        x = q[j]
-        if x < a:
-            d = a - x
-            near += d * d
-        elif x > b:
-            d = x - b
-            near += d * d
-    return near
+    return _add_box_sq(boxes, node, q, 0, n_coords, 0.0)
 
 
 @njit(cache=True, nogil=True)
@@ -575,21 +552,12 @@ def query_knn(
         m = nodes[node, 1] - s
         for i in range(m):
             dist_sq[i] = 0.0
-        base = (k + 1) * s
-        for j in range(n_coords):
-            x = q[j]
-            offset = base + j * m
-            for i in range(m):
-                d = packed[offset + i] - x
-                dist_sq[i] += d * d
+        _add_leaf_sq(packed, (k + 1) * s, m, q, 0, n_coords, dist_sq)
         for i in range(m):
             if size < capacity or dist_sq[i] <= heap_sq[0]:
                 size = _heap_offer(heap_sq, heap_rows, size, dist_sq[i], rows[s + i])
     for i in range(n_buffer):
-        total = 0.0
-        for j in range(n_coords):
-            d = buffer_points[i, j] - q[j]
-            total += d * d
+        total = _add_row_sq(buffer_points, i, q, 0, n_coords, 0.0)
         if size < capacity or total <= heap_sq[0]:
             size = _heap_offer(heap_sq, heap_rows, size, total, n_tree + i)
     out = heap_rows[:size].copy()
