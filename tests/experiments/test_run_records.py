@@ -244,3 +244,27 @@ def test_learning_on_disk_grows_the_dataset(tmp_path: Path) -> None:
     added = after.samples.subset(np.arange(before, len(after)))
     assert set(np.unique(added.source)) <= {"threshold_violation", "out_of_bounds"}
     assert math.isfinite(record.metrics.min_distance_m)
+
+
+def test_the_collector_is_frozen_during_an_episode_only() -> None:
+    import gc
+
+    scenario = load_scenario("baseline")
+    dataset = scenario_dataset(scenario, small_library_path())
+    frozen_during: list[int] = []
+    run_episode(
+        scenario,
+        make_planner("dt", scenario, dataset),
+        seed=0,
+        on_decision=lambda _: frozen_during.append(gc.get_freeze_count()),
+    )
+    assert frozen_during and min(frozen_during) > 0
+    assert gc.get_freeze_count() == 0
+    # A caller's own freeze is theirs to undo: the episode leaves it in place.
+    gc.freeze()
+    try:
+        run_episode(scenario, make_planner("straight", scenario), seed=0)
+        # (Frozen objects may still be freed by reference counting: the count only drops.)
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()

@@ -13,6 +13,7 @@ builds the planner a run asks for by name.
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import json
 import os
@@ -370,29 +371,40 @@ def run_episode(
         if learning == "disk" and len(batch) and learn_path is not None:
             append(learn_path, batch)
 
-    while not (world.terminated or world.truncated):
-        output = planner.act(observation)
-        step = len(outputs)
-        outputs.append(output)
-        if len(output.learned):
-            samples_added += len(output.learned)
-            pending.append(output.learned)
-            violation = bool(np.any(output.learned.source == "threshold_violation"))
-            if violation or sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
-                flush()
-        if output.decision is not None and (record_decisions or on_decision is not None):
-            record = decision_record(step, observation.time, output, observation.robot, frame)
-            if record_decisions:
-                decisions.append(record)
-            if on_decision is not None:
-                on_decision(record)
-        observation = world.step(output.command).observation
-    finish = getattr(planner, "finish", None)
-    if callable(finish):
-        final: SampleBatch = finish(observation)
-        samples_added += len(final)
-        pending.append(final)
-    flush()
+    # A full cyclic garbage collection walks every live object (with a fitted monitor,
+    # numba and scikit-learn loaded, ~180,000: 60-200 ms) and lands inside whichever decision
+    # allocates at that moment; frozen, the objects made before the episode are left out of
+    # it until the episode ends. (A caller who froze them already keeps them frozen.)
+    freeze = gc.get_freeze_count() == 0
+    if freeze:
+        gc.freeze()
+    try:
+        while not (world.terminated or world.truncated):
+            output = planner.act(observation)
+            step = len(outputs)
+            outputs.append(output)
+            if len(output.learned):
+                samples_added += len(output.learned)
+                pending.append(output.learned)
+                violation = bool(np.any(output.learned.source == "threshold_violation"))
+                if violation or sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
+                    flush()
+            if output.decision is not None and (record_decisions or on_decision is not None):
+                record = decision_record(step, observation.time, output, observation.robot, frame)
+                if record_decisions:
+                    decisions.append(record)
+                if on_decision is not None:
+                    on_decision(record)
+            observation = world.step(output.command).observation
+        finish = getattr(planner, "finish", None)
+        if callable(finish):
+            final: SampleBatch = finish(observation)
+            samples_added += len(final)
+            pending.append(final)
+        flush()
+    finally:
+        if freeze:
+            gc.unfreeze()
 
     episode = world.episode()
     metrics = episode_metrics(episode)
