@@ -1115,11 +1115,10 @@ class InterferenceMonitor:
         Which command is chosen does not depend on the order the humans are asked in, only
         on how many predictions it takes: the people who rejected a cheaper command are asked
         first, those who rejected one in the nearest lane before the others (then the nearest
-        speed, then the latest), then the rest as they were last reordered: every rejecter
-        moved to the front when found, before them those predicted interfering at the current
-        command (``interfering_now``, one per human), then the order given. In the crowds of
-        ``benchmarks/decision_latency.py`` this asks ~20% fewer questions than the latest
-        rejecter first (p95 34 against 47 per decision with 25 commands). A rejection's
+        speed, then the latest), then those predicted interfering at the current command
+        (``interfering_now``, one per human), then the rest in the order given. In the crowds
+        of ``benchmarks/decision_latency.py`` this asks ~20% fewer questions than asking the
+        latest rejecter first (p95 34 against 47 per decision with 25 commands). A rejection's
         predictions are listed in the order asked; an admissible option's in the order given.
         What-if predictions carry their explanation, not counterfactuals.
         """
@@ -1158,7 +1157,7 @@ class InterferenceMonitor:
         )
         points = self.scaler_.embed(rows)
         ids = [int(h.human_id) for h in humans]
-        # Humans in the order they are asked: blockers move to the front as they are found.
+        # Who is asked after the people who rejected a cheaper command.
         asking = [j for j in range(n) if interfering_now[j]]
         asking += [j for j in range(n) if not interfering_now[j]]
         options: list[WhatIfOption] = []
@@ -1198,8 +1197,6 @@ class InterferenceMonitor:
                 )
             )
             rejections.append((lane, v, k, blocker))
-            asking.remove(blocker)
-            asking.insert(0, blocker)
         return options
 
     # ------------------------------------------------------------------ decision
