@@ -607,7 +607,26 @@ class InterferenceMonitor:
                 rng=self._rng_,
             )
         )
+        self._warm_up()
         return self
+
+    def _warm_up(self) -> None:
+        """Run every compiled kernel of a decision once, on the fitted data.
+
+        The first call of a numba kernel in a process loads its machine code from numba's disk
+        cache; a robot's first decision with someone in range, the one that matters, paid
+        ~50 ms for it (the demo's, measured). Pure: nothing fitted or drawn changes.
+        """
+        point = self.scaler_.embed(self._attributes[:1])[0]
+        self._ball_index.query(point, self.delta_)
+        self._ball_index.query_full(point, self.delta_)
+        self._ball_index.nearest(point, 1)
+        self._ball_index.nearest(point, 1, human_space=True)
+        two_rows = np.zeros((2, N_ATTRIBUTES))
+        two_rows[1] = 1.0
+        both = np.array([False, True])
+        self._fit_local_tree(two_rows, both)
+        self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
 
     def _cell_codes(self, attributes: FloatArray) -> IntArray:
         """One integer per distinct (v_r, lane) pair, new pairs numbered as they are met."""
