@@ -20,7 +20,7 @@ from interpnav.monitor import (
     score_leaf,
 )
 from interpnav.monitor.correction import make_candidate
-from interpnav.monitor.monitor import _fit_tree
+from interpnav.monitor.fast_cart import fit_gini_tree
 from interpnav.types import TrainingGrid
 
 GRID = TrainingGrid()
@@ -165,10 +165,14 @@ def test_merged_rows_grow_the_same_correction_tree(seed: int, n: int, max_depth:
     # equally good splits differently in the raw and the merged data (with 1/7, 1/13, 1/40 it
     # can: seed 197, n 20, depth 1 splits on the other feature).
     weight = rng.choice([1 / 8, 1 / 16, 1 / 32], n)
-    raw = _fit_tree(x, y, max_depth=max_depth, min_samples_leaf=1, seed=3, sample_weight=weight)
+    raw = fit_gini_tree(
+        x, y, max_depth=max_depth, min_samples_leaf=1, random_state=3, sample_weight=weight
+    )
     mx, my, mw, count = _merge_rows(x, y, weight)
     assert count.sum() == n and mw.sum() == pytest.approx(weight.sum())
-    merged = _fit_tree(mx, my, max_depth=max_depth, min_samples_leaf=1, seed=3, sample_weight=mw)
+    merged = fit_gini_tree(
+        mx, my, max_depth=max_depth, min_samples_leaf=1, random_state=3, sample_weight=mw
+    )
     # Raw sums can leave a pure node with impurity 3e-16 > eps, which scikit-learn then splits
     # into same-class leaves; apart from such splits the trees agree.
     grid = np.array(GRID.commands())

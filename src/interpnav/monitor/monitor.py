@@ -129,30 +129,6 @@ def _check_attributes(values: object, what: str) -> FloatArray:
     return array
 
 
-def _fit_tree(
-    x: FloatArray,
-    y: BoolArray,
-    *,
-    max_depth: int | None,
-    min_samples_leaf: int,
-    seed: int,
-    sample_weight: FloatArray | None = None,
-) -> DecisionTreeClassifier:
-    """A Gini CART tree; callers guarantee both classes are present and finite input.
-
-    Grown by the compiled kernel, weighted or not (node for node scikit-learn's tree; see
-    :mod:`interpnav.monitor.fast_cart`).
-    """
-    return fit_gini_tree(
-        x,
-        y,
-        max_depth=max_depth,
-        min_samples_leaf=min_samples_leaf,
-        random_state=seed,
-        sample_weight=sample_weight,
-    )
-
-
 @functools.lru_cache(maxsize=4096)
 def _unit_total(n: int) -> float:
     """``1 / n`` added up ``n`` times in order: a human's total weight in the correction tree."""
@@ -785,24 +761,24 @@ class InterferenceMonitor:
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
         """The local CART tree of a two-class local set (compiled; scikit-learn's tree)."""
-        return _fit_tree(
+        return fit_gini_tree(
             x,
             y,
             max_depth=self.max_depth,
             min_samples_leaf=self.min_samples_leaf,
-            seed=self.tree_seed_,
+            random_state=self.tree_seed_,
         )
 
     def _fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray
     ) -> DecisionTreeClassifier:
         """The weighted correction tree on ``(v_r, lane)`` rows (compiled; scikit-learn's)."""
-        return _fit_tree(
+        return fit_gini_tree(
             x,
             y,
             max_depth=self.max_depth,
             min_samples_leaf=self.min_samples_leaf,
-            seed=self.tree_seed_,
+            random_state=self.tree_seed_,
             sample_weight=weight,
         )
 
