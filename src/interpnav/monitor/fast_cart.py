@@ -58,7 +58,6 @@ from __future__ import annotations
 import functools
 import importlib.util
 import platform
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -119,20 +118,13 @@ def compiled_cart_available() -> bool:
 
 
 @functools.cache
-def _kernel() -> Callable[..., Any]:
-    """The numba kernel, compiled (or loaded from numba's disk cache) on first use."""
-    # Imported here, not at module level, so that importing interpnav never imports numba.
-    from interpnav.monitor import _kernels
+def _kernels() -> Any:
+    """The numba kernels' module, imported (their code compiled or loaded from numba's disk
+    cache on first call) only when a compiled fit is first asked for, so that importing
+    interpnav never imports numba."""
+    from interpnav.monitor import _kernels as kernels
 
-    return _kernels.grow
-
-
-@functools.cache
-def _weighted_kernel() -> Callable[..., Any]:
-    """The numba kernel for weighted fits, compiled (or loaded from cache) on first use."""
-    from interpnav.monitor import _kernels
-
-    return _kernels.grow_weighted
+    return kernels
 
 
 def _node_dtype() -> np.dtype[Any]:
@@ -225,12 +217,12 @@ def fit_gini_tree(
     nodes = np.empty(capacity, dtype=_NODE_DTYPE)
     values = np.empty((capacity, 1, 2), dtype=np.float64)
     if weights is None:
-        node_count, depth_seen = _kernel()(
+        node_count, depth_seen = _kernels().grow(
             x32, labels, depth_limit, int(min_samples_leaf), seed, nodes, values
         )
     else:
         # min_weight_fraction_leaf is 0, so scikit-learn's min_weight_leaf is 0 * sum(w) = 0.
-        node_count, depth_seen = _weighted_kernel()(
+        node_count, depth_seen = _kernels().grow_weighted(
             x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed, nodes, values
         )
     n_features = x32.shape[1]
