@@ -53,19 +53,17 @@ class ReferenceMonitor(InterferenceMonitor):
         return self._neighbourhoods(row)[:2]
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
-        tree = DecisionTreeClassifier(
-            criterion="gini",
-            max_depth=self.max_depth,
-            min_samples_leaf=self.min_samples_leaf,
-            random_state=self.tree_seed_,
-        )
-        with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
-            tree.fit(x, y)
-        return tree
+        return self._sklearn_tree(x, y, None)
 
     def _fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray
     ) -> DecisionTreeClassifier:
+        return self._sklearn_tree(x, y, weight)
+
+    def _sklearn_tree(
+        self, x: FloatArray, y: BoolArray, weight: FloatArray | None
+    ) -> DecisionTreeClassifier:
+        """A scikit-learn Gini tree with the monitor's parameters, fitted the plain way."""
         tree = DecisionTreeClassifier(
             criterion="gini",
             max_depth=self.max_depth,
