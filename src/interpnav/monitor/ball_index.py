@@ -38,15 +38,11 @@ from types import ModuleType
 import numpy as np
 from scipy.spatial import cKDTree
 
-from interpnav.monitor.neighbourhood import exact_nearest
+from interpnav.monitor.neighbourhood import MIN_REBUILD_BUFFER, buffer_outgrown, exact_nearest
 from interpnav.types import FloatArray, IntArray, InterpnavError
 
 __all__ = ["BallIndexError", "CompiledBallIndex"]
 
-#: Smallest buffer that triggers a rebuild (samples).
-_MIN_REBUILD_BUFFER = 1024
-#: Fraction of the tree's samples the buffer may reach before a rebuild.
-_REBUILD_FRACTION = 0.01
 #: Room for the full-space ball at first (samples; grown on demand).
 _INITIAL_FULL_CAPACITY = 4096
 #: Relative widening of the numpy path's scipy ball, far above the few ulps by which scipy's
@@ -168,8 +164,8 @@ class CompiledBallIndex:
         self.leaf_size = int(leaf_size)
         self.n_codes = max(int(n_codes), int(code_array.max()) + 1)
         self._kernel = _kernels() if compiled else None
-        self._buffer_points = np.empty((_MIN_REBUILD_BUFFER, k))
-        self._buffer_codes = np.empty(_MIN_REBUILD_BUFFER, dtype=np.int64)
+        self._buffer_points = np.empty((MIN_REBUILD_BUFFER, k))
+        self._buffer_codes = np.empty(MIN_REBUILD_BUFFER, dtype=np.int64)
         self.n_buffered = 0
         self.rebuilds = 0
         # Where the compiled query writes the full-space ball; it grows when a ball outgrows it.
@@ -260,7 +256,7 @@ class CompiledBallIndex:
         self._buffer_points[self.n_buffered : needed] = array
         self._buffer_codes[self.n_buffered : needed] = code_array
         self.n_buffered = needed
-        if self.n_buffered > max(_MIN_REBUILD_BUFFER, int(_REBUILD_FRACTION * self.n_tree)):
+        if buffer_outgrown(self.n_buffered, self.n_tree):
             self._rebuild()
 
     def _rebuild(self) -> None:

@@ -39,9 +39,11 @@ from interpnav.types import (
 )
 
 __all__ = [
+    "MIN_REBUILD_BUFFER",
     "AttributeScaler",
     "BufferedIndex",
     "NeighbourhoodError",
+    "buffer_outgrown",
     "data_driven_delta",
     "exact_nearest",
     "split_ball",
@@ -49,6 +51,8 @@ __all__ = [
 ]
 
 _THETA = ATTRIBUTE_INDEX["theta"]
+#: Smallest buffer of added samples that is merged into a rebuilt tree (samples).
+MIN_REBUILD_BUFFER = 1024
 #: Below this the data are taken as not varying in an attribute (unit of the attribute).
 _MIN_SCALE = 1e-9
 #: Relative widening of a cKDTree radius before the exact test, far above the few ulps by which
@@ -145,7 +149,7 @@ class BufferedIndex:
     def add(self, points: FloatArray) -> None:
         """Append normalized points of shape (m, k)."""
         self._buffer_points = np.concatenate([self._buffer_points, points])
-        if self.n_buffered > max(1024, self._tree_points.shape[0] // 100):
+        if buffer_outgrown(self.n_buffered, self._tree_points.shape[0]):
             self._tree_points = np.concatenate([self._tree_points, self._buffer_points])
             self._buffer_points = np.zeros((0, self._tree_points.shape[1]))
             self._tree = cKDTree(self._tree_points)
@@ -197,6 +201,13 @@ class BufferedIndex:
         k = min(k, self._tree_points.shape[0])
         distance, _ = self._tree.query(points, k=[k])
         return np.asarray(distance[:, 0], dtype=np.float64)
+
+
+def buffer_outgrown(n_buffered: int, n_indexed: int) -> bool:
+    """Whether ``n_buffered`` samples added since the last build should be merged into a new
+    tree over ``n_indexed``: more than ``max(MIN_REBUILD_BUFFER, 1 %`` of them), so one
+    addition never costs a rebuild and a long run only a few."""
+    return n_buffered > max(MIN_REBUILD_BUFFER, n_indexed // 100)
 
 
 class NeighbourhoodError(InterpnavError):
