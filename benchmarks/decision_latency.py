@@ -191,14 +191,15 @@ def rss_bytes() -> int:
 
 
 def index_nbytes(monitor: InterferenceMonitor) -> int:
-    """Bytes of the numpy arrays the fitted monitor holds for its data and indices."""
+    """Bytes of the numpy arrays the fitted monitor holds for its data and indices (the KD
+    trees only the reference pipeline uses are counted when the monitor has built them)."""
     arrays = [
         monitor._attributes,
         monitor._labels,
         monitor._cell_code,
     ]
     total = sum(int(a.nbytes) for a in arrays) + monitor._ball_index.nbytes
-    for index in (monitor.index_, monitor.human_index_):
+    for index in monitor._kd_indices or ():
         tree = index._tree
         total += int(index._tree_points.nbytes)
         total += int(tree.indices.nbytes)

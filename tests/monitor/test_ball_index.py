@@ -131,6 +131,10 @@ def test_added_samples_with_and_without_rebuild(compiled: bool) -> None:
         assert index.rebuilds == rebuilds
         assert len(index) == points.shape[0]
         assert index.n_codes == n_codes
+        # What the index holds, tree and buffer, is what it was given, in insertion order.
+        held_points, held_codes = index.points()
+        np.testing.assert_array_equal(held_points, points)
+        np.testing.assert_array_equal(held_codes, codes)
         for q in queries:
             for r in (0.0, 1.0, 2.5):
                 assert_same(index, q, r, brute_force(points, codes, n_codes, n_human, q, r))

@@ -264,10 +264,14 @@ def test_record_violation_and_additions_reach_the_local_sets() -> None:
     assert monitor.n_samples_ == 3040
     after = monitor.predict(observation)[0]
     assert after.local_set_size == before + 40
-    # Enough additions to merge the buffer into the KD tree: the ball is the brute-force one.
+    # Decisions walk the compiled index: the KD trees are built only when asked for, from
+    # every sample so far.
+    assert monitor._kd_indices is None
+    assert len(monitor.index_) == len(monitor.human_index_) == 3040
+    # Enough additions to merge the buffers into the trees: the ball is the brute-force one.
     extra = synthetic_samples(2000, 9)
     monitor.add_samples(extra)
-    assert monitor.index_.rebuilds == 1
+    assert monitor.index_.rebuilds == 1 and monitor._ball_index.rebuilds == 1
     # A fresh point: the 40 identical additions would make the nearest ones a tie.
     point = monitor.scaler_.embed(synthetic_samples(1, 77).attributes)[0]
     all_points = monitor.scaler_.embed(monitor.attributes_)

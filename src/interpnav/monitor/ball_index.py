@@ -259,7 +259,15 @@ class CompiledBallIndex:
         if buffer_outgrown(self.n_buffered, self.n_tree):
             self._rebuild()
 
-    def _rebuild(self) -> None:
+    def points(self) -> tuple[FloatArray, IntArray]:
+        """Every sample's coordinates and code, in insertion order (a copy).
+
+        Returns
+        -------
+        points : array of shape (len(self), k)
+            The normalized coordinates exactly as they were given (dimensionless).
+        codes : int array of shape (len(self),)
+        """
         if self._kernel is not None:
             tree_points, tree_codes = self._kernel.unpack_tree(
                 self._packed, self._rows, self._nodes, self.k
@@ -268,7 +276,10 @@ class CompiledBallIndex:
             tree_points, tree_codes = self._points, self._codes
         points = np.concatenate([tree_points, self._buffer_points[: self.n_buffered]])
         codes = np.concatenate([tree_codes, self._buffer_codes[: self.n_buffered]])
-        self._build(points, codes)
+        return points, codes
+
+    def _rebuild(self) -> None:
+        self._build(*self.points())
         self.rebuilds += 1
 
     def query(self, point: FloatArray, radius: float) -> tuple[IntArray, int, IntArray]:

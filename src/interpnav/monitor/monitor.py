@@ -561,8 +561,7 @@ class InterferenceMonitor:
         self.n_samples_ = len(samples)
         self.scaler_ = AttributeScaler.fit(samples.attributes)
         full = self.scaler_.embed(samples.attributes)
-        self.index_ = BufferedIndex(full)
-        self.human_index_ = BufferedIndex(np.ascontiguousarray(full[:, :_N_HUMAN_COORDS]))
+        self._kd_indices: tuple[BufferedIndex, BufferedIndex] | None = None
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
         self._cell_code = self._cell_codes(self._attributes)
@@ -576,7 +575,8 @@ class InterferenceMonitor:
             float(self.delta)
             if self.delta is not None
             else data_driven_delta(
-                self.index_,
+                # A KD tree for this alone: the decisions walk the compiled index.
+                BufferedIndex(full),
                 full,
                 target_size=TARGET_LOCAL_SIZE,
                 n_probes=_DELTA_PROBES,
@@ -626,12 +626,38 @@ class InterferenceMonitor:
         """Every sample's label, shape (n_samples_,)."""
         return self._labels[: self.n_samples_]
 
+    @property
+    def index_(self) -> BufferedIndex:
+        """A KD tree over every sample's normalized coordinates, full space; built on first use.
+
+        The decisions do not use it (they walk the compiled index): the reference pipeline,
+        :meth:`correction_set` and ``min_samples_leaf > 1`` do, so a monitor that needs
+        neither does not hold it in memory nor rebuild it as samples are added.
+        """
+        return self._kd()[0]
+
+    @property
+    def human_index_(self) -> BufferedIndex:
+        """The KD tree of :attr:`index_` in the human-side coordinates; built on first use."""
+        return self._kd()[1]
+
+    def _kd(self) -> tuple[BufferedIndex, BufferedIndex]:
+        self._check_fitted()
+        if self._kd_indices is None:
+            # The compiled index keeps the coordinates exactly as embedded at fit and addition.
+            full, _ = self._ball_index.points()
+            self._kd_indices = (
+                BufferedIndex(full),
+                BufferedIndex(np.ascontiguousarray(full[:, :_N_HUMAN_COORDS])),
+            )
+        return self._kd_indices
+
     def _check_fitted(self) -> None:
-        if not hasattr(self, "index_"):
+        if not hasattr(self, "_ball_index"):
             raise MonitorError("the InterferenceMonitor is not fitted; call fit(samples) first")
 
     def add_samples(self, samples: SampleBatch) -> None:
-        """Grow the in-memory dataset and both indices (no full rebuild per addition).
+        """Grow the in-memory dataset and its indices (no full rebuild per addition).
 
         Parameters
         ----------
@@ -661,8 +687,9 @@ class InterferenceMonitor:
         self._labels[self.n_samples_ : needed] = samples.interfering
         self._cell_code[self.n_samples_ : needed] = new_codes
         self.n_samples_ = needed
-        self.index_.add(embedded)
-        self.human_index_.add(np.ascontiguousarray(embedded[:, :_N_HUMAN_COORDS]))
+        if self._kd_indices is not None:
+            self._kd_indices[0].add(embedded)
+            self._kd_indices[1].add(np.ascontiguousarray(embedded[:, :_N_HUMAN_COORDS]))
         self._ball_index.add(embedded, 2 * new_codes + samples.interfering)
 
     def record_violation(

@@ -18,13 +18,22 @@ counterfactuals, correction), which a test checks on recorded observations; the 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Self
 
 import numpy as np
 import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.monitor.monitor import CorrectionSet, InterferenceMonitor
-from interpnav.types import ATTRIBUTE_INDEX, ROBOT_ATTRIBUTES, BoolArray, FloatArray, IntArray
+from interpnav.types import (
+    ATTRIBUTE_INDEX,
+    ROBOT_ATTRIBUTES,
+    BoolArray,
+    FloatArray,
+    IntArray,
+    SampleBatch,
+    TrainingGrid,
+)
 
 __all__ = ["ReferenceMonitor"]
 
@@ -33,6 +42,13 @@ _ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
 
 class ReferenceMonitor(InterferenceMonitor):
     """The monitor computed the plain way (same parameters, same decisions, slower)."""
+
+    def fit(self, samples: SampleBatch, grid: TrainingGrid | None = None) -> Self:
+        """:meth:`InterferenceMonitor.fit`, and the two KD trees built now, not at the first
+        decision (which would then pay for them)."""
+        super().fit(samples, grid)
+        _ = self.index_, self.human_index_
+        return self
 
     def _neighbourhoods(
         self, row: FloatArray, point: FloatArray | None = None
