@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from interpnav.monitor.fast_cart import compiled_cart_available, fit_gini_tree
+from interpnav.monitor.fast_cart import compiled_cart_available, fit_gini_tree, repeated_sum
 
 pytestmark = pytest.mark.skipif(
     not compiled_cart_available(),
@@ -143,6 +143,20 @@ def test_radix_argsort_is_a_stable_argsort() -> None:
         scratch = (np.empty(keys.size, np.uint32), np.empty(keys.size, np.int64))
         radix_argsort(keys.copy(), out, *scratch)
         np.testing.assert_array_equal(out, expected)
+
+
+def test_repeated_sum_is_the_sequential_sum() -> None:
+    from interpnav.monitor._kernels import repeated_sum as compiled_sum
+
+    # 1/n added n times drifts from 1 by a few ulps, differently from a pairwise sum: the
+    # value reported as a human's weight is the sequential one.
+    drifted = 0
+    for n in (1, 2, 3, 7, 10, 333, 4999, 5001, 12345):
+        expected = float(np.cumsum(np.full(n, 1.0 / n))[-1])
+        assert repeated_sum(1.0 / n, n) == expected == compiled_sum(1.0 / n, n)
+        drifted += expected != 1.0
+    assert drifted > 0
+    assert repeated_sum(0.1, 0) == 0.0 and repeated_sum(0.25, 4) == 1.0
 
 
 def test_importing_the_package_does_not_import_numba() -> None:

@@ -23,7 +23,7 @@ attributes[:, 6] = rng.choice([0.2, 0.6, 1.0], size=400)
 attributes[:, 7] = rng.choice([-1.0, 0.0, 1.0], size=400)
 samples = SampleBatch.from_attributes(attributes, attributes[:, 0] > 0)
 kernels = [_ball_kernels.query_ball, _ball_kernels.query_full_ball, _ball_kernels.query_knn,
-           _kernels.grow, _kernels.grow_weighted]
+           _kernels.grow, _kernels.grow_weighted, _kernels.repeated_sum]
 before = [len(k.signatures) for k in kernels]
 InterferenceMonitor(random_state=0).fit(samples)
 print(json.dumps({"before": before, "after": [len(k.signatures) for k in kernels]}))
@@ -36,5 +36,5 @@ def test_fit_loads_every_kernel_a_decision_calls() -> None:
         [sys.executable, "-c", _PROGRAM], capture_output=True, text=True, check=True, timeout=300
     )
     loaded = json.loads(done.stdout.strip().splitlines()[-1])
-    assert loaded["before"] == [0, 0, 0, 0, 0]
+    assert loaded["before"] == [0, 0, 0, 0, 0, 0]
     assert all(n >= 1 for n in loaded["after"])

@@ -20,6 +20,15 @@ _RAND_R_MAX = 2147483647
 
 
 @njit(cache=True, nogil=True)
+def repeated_sum(value: float, n: int) -> float:
+    """``value`` added to 0.0 ``n`` times, in order (no fastmath: LLVM keeps the order)."""
+    total = 0.0
+    for _ in range(n):
+        total += value
+    return total
+
+
+@njit(cache=True, nogil=True)
 def _gini(c0: float, c1: float, w: float) -> float:
     sq = 0.0
     sq += c0 * c0

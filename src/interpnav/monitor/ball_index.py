@@ -33,6 +33,7 @@ nearest samples :func:`~interpnav.monitor.neighbourhood.exact_nearest`): slower,
 from __future__ import annotations
 
 import functools
+import math
 from types import ModuleType
 
 import numpy as np
@@ -450,22 +451,37 @@ class CompiledBallIndex:
 
     def _check_point(self, point: FloatArray, lengths: tuple[int, ...], what: str) -> FloatArray:
         """The query point, of one of ``lengths`` numbers, as a contiguous float array."""
-        q = np.asarray(point)
-        if q.ndim != 1 or q.shape[0] not in lengths or not np.issubdtype(q.dtype, np.number):
-            want = " or ".join(str(n) for n in lengths)
-            raise BallIndexError(
-                f"CompiledBallIndex.{what}: point must be {want} numbers, got shape {q.shape}"
-            )
-        q = np.ascontiguousarray(q, dtype=np.float64)
-        if not np.all(np.isfinite(q)):
+        q = point
+        # The monitor's own points (contiguous float64 rows) skip the conversions: a what-if
+        # decision asks ~40 queries, and the general path cost ~12 us each.
+        if not (
+            isinstance(q, np.ndarray)
+            and q.dtype == np.float64
+            and q.ndim == 1
+            and q.flags.c_contiguous
+        ):
+            q = np.asarray(point)
+            if q.ndim != 1 or not np.issubdtype(q.dtype, np.number):
+                raise self._shape_error(q, lengths, what)
+            q = np.ascontiguousarray(q, dtype=np.float64)
+        if q.shape[0] not in lengths:
+            raise self._shape_error(q, lengths, what)
+        if not np.isfinite(q).all():
             raise BallIndexError(f"CompiledBallIndex.{what}: point is not finite: {q}")
         return q
+
+    @staticmethod
+    def _shape_error(q: np.ndarray, lengths: tuple[int, ...], what: str) -> BallIndexError:
+        want = " or ".join(str(n) for n in lengths)
+        return BallIndexError(
+            f"CompiledBallIndex.{what}: point must be {want} numbers, got shape {q.shape}"
+        )
 
     def _check_query(self, point: FloatArray, radius: float, what: str) -> tuple[FloatArray, float]:
         """The query point as a contiguous float array and the radius, checked."""
         q = self._check_point(point, (self.k,), what)
         r = float(radius)
-        if not (np.isfinite(r) and r >= 0.0):
+        if not (math.isfinite(r) and r >= 0.0):
             raise BallIndexError(
                 f"CompiledBallIndex.{what}: radius must be finite and >= 0, got {radius}"
             )

@@ -44,7 +44,7 @@ from interpnav.monitor.correction import (
     make_candidate,
     rank_candidates,
 )
-from interpnav.monitor.fast_cart import fit_gini_tree
+from interpnav.monitor.fast_cart import fit_gini_tree, repeated_sum
 from interpnav.monitor.neighbourhood import (
     AttributeScaler,
     BufferedIndex,
@@ -132,7 +132,7 @@ def _check_attributes(values: object, what: str) -> FloatArray:
 @functools.lru_cache(maxsize=4096)
 def _unit_total(n: int) -> float:
     """``1 / n`` added up ``n`` times in order: a human's total weight in the correction tree."""
-    return float(np.cumsum(np.full(n, 1.0 / n))[-1])
+    return repeated_sum(1.0 / n, n)
 
 
 @dataclass(frozen=True, eq=False)
@@ -603,6 +603,7 @@ class InterferenceMonitor:
         both = np.array([False, True])
         self._fit_local_tree(two_rows, both)
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
+        repeated_sum(1.0, 1)
 
     def _cell_codes(self, attributes: FloatArray) -> IntArray:
         """One integer per distinct (v_r, lane) pair, new pairs numbered as they are met."""
@@ -850,7 +851,7 @@ class InterferenceMonitor:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
         x = self.attributes_[indices]
         y = self.interfering_[indices]
-        attributes = tuple(float(v) for v in row)
+        attributes = tuple(row.tolist())
         n_interfering = int(np.count_nonzero(y))
         if n_interfering in (0, y.size):
             interfering = n_interfering > 0
@@ -895,7 +896,7 @@ class InterferenceMonitor:
                 note=f"no split separates the {y.size} local samples ({n_interfering} interfering)",
             )
         interfering = explanation.interfering
-        true_column = int(np.flatnonzero(tree.classes_)[0])
+        true_column = tree.classes_.tolist().index(True)
         value = tree.tree_.value[leaf, 0, :]
         opposite = tuple(rule for rule in rules.values() if rule.interfering != interfering)
         prediction = Prediction(
