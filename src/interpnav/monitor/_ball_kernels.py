@@ -381,6 +381,7 @@ def query_full_ball(
     rows: np.ndarray,
     nodes: np.ndarray,
     boxes: np.ndarray,
+    roots: np.ndarray,
     buffer_points: np.ndarray,
     n_buffer: int,
     q: np.ndarray,
@@ -391,9 +392,11 @@ def query_full_ball(
     """The number of samples within the ball in all coordinates, whose original rows go to
     ``full`` ascending when it has room for them all (as in :func:`query_ball`).
 
-    Nodes are pruned by their box distance over all coordinates; a point's squared distance
-    is summed in column order, so (adding non-negative terms never decreases a rounded sum)
-    the members are exactly :func:`query_ball`'s full-space ones.
+    The arrays may hold several trees (a forest: one per group of samples, the groups'
+    positions consecutive), walked one after the other from the nodes ``roots``; a single tree
+    is ``roots = [0]``. Nodes are pruned by their box distance over all coordinates; a point's
+    squared distance is summed in column order, so (adding non-negative terms never decreases
+    a rounded sum) the members are exactly :func:`query_ball`'s full-space ones.
     """
     k = boxes.shape[2]
     n_tree = rows.size
@@ -401,29 +404,30 @@ def query_full_ball(
     n_full = 0
     full_sq = np.empty(leaf_size, dtype=np.float64)
     st_node = np.empty(_STACK_DEPTH, dtype=np.int64)
-    st_node[0] = 0
-    top = 1
-    while top > 0:
-        top -= 1
-        node = st_node[top]
-        if _add_box_sq(boxes, node, q, 0, k, 0.0) > radius_sq:
-            continue
-        child = nodes[node, 2]
-        if child >= 0:
-            st_node[top] = child + 1
-            st_node[top + 1] = child
-            top += 2
-            continue
-        s = nodes[node, 0]
-        m = nodes[node, 1] - s
-        for i in range(m):
-            full_sq[i] = 0.0
-        _add_leaf_sq(packed, (k + 1) * s, m, q, 0, k, full_sq)
-        for i in range(m):
-            if full_sq[i] <= radius_sq:
-                if n_full < capacity:
-                    full[n_full] = rows[s + i]
-                n_full += 1
+    for root in roots:
+        st_node[0] = root
+        top = 1
+        while top > 0:
+            top -= 1
+            node = st_node[top]
+            if _add_box_sq(boxes, node, q, 0, k, 0.0) > radius_sq:
+                continue
+            child = nodes[node, 2]
+            if child >= 0:
+                st_node[top] = child + 1
+                st_node[top + 1] = child
+                top += 2
+                continue
+            s = nodes[node, 0]
+            m = nodes[node, 1] - s
+            for i in range(m):
+                full_sq[i] = 0.0
+            _add_leaf_sq(packed, (k + 1) * s, m, q, 0, k, full_sq)
+            for i in range(m):
+                if full_sq[i] <= radius_sq:
+                    if n_full < capacity:
+                        full[n_full] = rows[s + i]
+                    n_full += 1
     if n_full <= capacity:
         full[:n_full].sort()
     for i in range(n_buffer):
@@ -496,6 +500,7 @@ def query_knn(
     rows: np.ndarray,
     nodes: np.ndarray,
     boxes: np.ndarray,
+    roots: np.ndarray,
     buffer_points: np.ndarray,
     n_buffer: int,
     q: np.ndarray,
@@ -511,6 +516,7 @@ def query_knn(
     skipped only when its box's squared distance is ``>`` the worst kept one once the heap is
     full: every point in it then has a larger sum (monotone rounding) and so a larger key; a
     box merely equal to it may hold an equally distant point of a lower row, which would win.
+    A forest (see :func:`query_full_ball`) is walked tree by tree, the nearest root box first.
     """
     n_tree = rows.size
     k = boxes.shape[2]
@@ -522,40 +528,44 @@ def query_knn(
     # Each expansion pops one entry and pushes two, so the stack holds at most depth + 1.
     st_node = np.empty(_STACK_DEPTH, dtype=np.int64)
     st_bound = np.empty(_STACK_DEPTH, dtype=np.float64)
-    st_node[0] = 0
-    st_bound[0] = 0.0
-    top = 1
-    while top > 0:
-        top -= 1
-        node = st_node[top]
-        if size == capacity and st_bound[top] > heap_sq[0]:
-            continue
-        child = nodes[node, 2]
-        if child >= 0:
-            left = _box_distance_sq(boxes, child, q, n_coords)
-            right = _box_distance_sq(boxes, child + 1, q, n_coords)
-            if left <= right:
-                near_node, near_bound, far_node, far_bound = child, left, child + 1, right
-            else:
-                near_node, near_bound, far_node, far_bound = child + 1, right, child, left
-            # The farther child goes below, so the nearer one is walked first.
-            if not (size == capacity and far_bound > heap_sq[0]):
-                st_node[top] = far_node
-                st_bound[top] = far_bound
-                top += 1
-            if not (size == capacity and near_bound > heap_sq[0]):
-                st_node[top] = near_node
-                st_bound[top] = near_bound
-                top += 1
-            continue
-        s = nodes[node, 0]
-        m = nodes[node, 1] - s
-        for i in range(m):
-            dist_sq[i] = 0.0
-        _add_leaf_sq(packed, (k + 1) * s, m, q, 0, n_coords, dist_sq)
-        for i in range(m):
-            if size < capacity or dist_sq[i] <= heap_sq[0]:
-                size = _heap_offer(heap_sq, heap_rows, size, dist_sq[i], rows[s + i])
+    root_bound = np.empty(roots.size, dtype=np.float64)
+    for t in range(roots.size):
+        root_bound[t] = _box_distance_sq(boxes, roots[t], q, n_coords)
+    for t in np.argsort(root_bound, kind="mergesort"):
+        st_node[0] = roots[t]
+        st_bound[0] = root_bound[t]
+        top = 1
+        while top > 0:
+            top -= 1
+            node = st_node[top]
+            if size == capacity and st_bound[top] > heap_sq[0]:
+                continue
+            child = nodes[node, 2]
+            if child >= 0:
+                left = _box_distance_sq(boxes, child, q, n_coords)
+                right = _box_distance_sq(boxes, child + 1, q, n_coords)
+                if left <= right:
+                    near_node, near_bound, far_node, far_bound = child, left, child + 1, right
+                else:
+                    near_node, near_bound, far_node, far_bound = child + 1, right, child, left
+                # The farther child goes below, so the nearer one is walked first.
+                if not (size == capacity and far_bound > heap_sq[0]):
+                    st_node[top] = far_node
+                    st_bound[top] = far_bound
+                    top += 1
+                if not (size == capacity and near_bound > heap_sq[0]):
+                    st_node[top] = near_node
+                    st_bound[top] = near_bound
+                    top += 1
+                continue
+            s = nodes[node, 0]
+            m = nodes[node, 1] - s
+            for i in range(m):
+                dist_sq[i] = 0.0
+            _add_leaf_sq(packed, (k + 1) * s, m, q, 0, n_coords, dist_sq)
+            for i in range(m):
+                if size < capacity or dist_sq[i] <= heap_sq[0]:
+                    size = _heap_offer(heap_sq, heap_rows, size, dist_sq[i], rows[s + i])
     for i in range(n_buffer):
         total = _add_row_sq(buffer_points, i, q, 0, n_coords, 0.0)
         if size < capacity or total <= heap_sq[0]:

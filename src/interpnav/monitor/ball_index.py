@@ -46,6 +46,11 @@ __all__ = ["BallIndexError", "CompiledBallIndex"]
 
 #: Room for the full-space ball at first (samples; grown on demand).
 _INITIAL_FULL_CAPACITY = 4096
+#: Samples sharing their non-human coordinates get a tree of their own, for the full-space
+#: ball, when they are at least this many times the leaf size; smaller groups share one tree.
+_MIN_GROUP_LEAVES = 8
+#: The root of a single tree, for the kernel that walks a forest.
+_SINGLE_ROOT = np.zeros(1, dtype=np.int64)
 #: Relative widening of the numpy path's scipy ball, far above the few ulps by which scipy's
 #: rounding can differ from ours (dimensionless).
 _SUPERSET_RELATIVE = 1e-9
@@ -123,6 +128,11 @@ class CompiledBallIndex:
         Most points in a leaf (>= 1).
     compiled : bool
         Use the numba kernels when numba is installed; otherwise the numpy path.
+    full_space_forest : bool
+        Also build, at every (re)build, the per-group forest :meth:`query_full` and the
+        full-space :meth:`nearest` walk (see :meth:`_build_forest`): ~3.4x faster queries
+        for a second build (~60% of the first's time) and ~60% more memory. Off, they walk
+        the single tree; the answers are the same.
 
     Notes
     -----
@@ -131,8 +141,10 @@ class CompiledBallIndex:
 
     The tree splits on the human coordinates only: splitting on ``v_r`` and ``lane`` too (so
     that whole nodes fall outside the full ball) made the human boxes looser and the query
-    about 1.8x slower on the monitor's data (1M samples). A query reuses one output array, so
-    one index must not be queried from several threads at once.
+    about 1.8x slower on the monitor's data (1M samples). The full-space ball alone
+    (:meth:`query_full`) walks a second structure, one tree per ``(v_r, lane)`` group (see
+    :meth:`_build_forest`), where the robot coordinates prune whole trees. A query reuses one
+    output array, so one index must not be queried from several threads at once.
     """
 
     def __init__(
@@ -144,6 +156,7 @@ class CompiledBallIndex:
         leaf_size: int = 32,
         *,
         compiled: bool = True,
+        full_space_forest: bool = False,
     ) -> None:
         array = _check_points(points, None, "__init__")
         n, k = array.shape
@@ -165,6 +178,7 @@ class CompiledBallIndex:
         self.leaf_size = int(leaf_size)
         self.n_codes = max(int(n_codes), int(code_array.max()) + 1)
         self._kernel = _kernels() if compiled else None
+        self.full_space_forest = bool(full_space_forest)
         self._buffer_points = np.empty((MIN_REBUILD_BUFFER, k))
         self._buffer_codes = np.empty(MIN_REBUILD_BUFFER, dtype=np.int64)
         self.n_buffered = 0
@@ -206,6 +220,7 @@ class CompiledBallIndex:
                 self._hist,
             ) = self._kernel.build_tree(points, codes, self.n_codes, self.n_human, self.leaf_size)
             self._n_tree = int(points.shape[0])
+            self._build_forest(points, codes)
         else:
             self._points, self._codes = points, codes
             self._n_tree = int(points.shape[0])
@@ -213,6 +228,71 @@ class CompiledBallIndex:
             self._scipy_tree = cKDTree(points[:, : self.n_human], leafsize=self.leaf_size)
             # The full-space tree only the full-space nearest needs, built on its first call.
             self._scipy_full_tree: cKDTree | None = None
+            self._forest: tuple[np.ndarray, ...] | None = None
+
+    def _build_forest(self, points: FloatArray, codes: IntArray) -> None:
+        """The forest the full-space ball alone walks: one tree per group of samples that
+        share their non-human coordinates (the monitor's ``(v_r, lane)`` cells), split on the
+        human ones.
+
+        The single tree splits on the human coordinates only, so every node mixes all
+        ``(v_r, lane)`` values and the full-space ball prunes no better than the human-space
+        one (~0.27 ms a query at 1M samples); within a group the box in ``(v_r, lane)`` is a
+        point, so a whole tree whose cell is out of reach is skipped at its root, and the
+        others prune in all coordinates (~0.08 ms, measured on what-if queries). Groups too
+        small to be worth a tree share one. Nothing is built when fewer than two groups are
+        large enough: then the single tree serves.
+        """
+        self._forest = None
+        kernel = self._kernel
+        # getattr: an index pickled before the option existed has no such attribute.
+        if kernel is None or self.n_human == self.k or not getattr(self, "full_space_forest", 0):
+            return
+        # Groups by sorting (numpy's unique over rows took ~2 s at 1M samples, this ~0.15 s).
+        robot = points[:, self.n_human :]
+        order = np.lexsort(robot.T[::-1])
+        ordered = robot[order]
+        starts = np.ones(order.size, dtype=np.bool_)
+        starts[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+        group = np.empty(order.size, dtype=np.int64)
+        group[order] = np.cumsum(starts) - 1
+        sizes = np.bincount(group)
+        large = sizes >= _MIN_GROUP_LEAVES * self.leaf_size
+        if np.count_nonzero(large) < 2:
+            return
+        # Every small group goes to one shared tree, numbered after the large ones.
+        tree_of_group = np.where(large, np.cumsum(large) - 1, np.count_nonzero(large))
+        tree_of_sample = tree_of_group[group]
+        parts: list[tuple[np.ndarray, ...]] = []
+        roots = []
+        n_before = 0
+        nodes_before = 0
+        for tree in range(int(tree_of_sample.max()) + 1):
+            members = np.flatnonzero(tree_of_sample == tree)
+            packed, rows, nodes, boxes, _ = kernel.build_tree(
+                points[members], codes[members], self.n_codes, self.n_human, self.leaf_size
+            )
+            # One set of arrays for all trees: positions and node numbers shifted by those of
+            # the trees before, rows back to insertion order.
+            nodes[:, :2] += n_before
+            nodes[nodes[:, 2] >= 0, 2] += nodes_before
+            parts.append((packed, members[rows], nodes, boxes))
+            roots.append(nodes_before)
+            n_before += members.size
+            nodes_before += nodes.shape[0]
+        self._forest = (
+            np.concatenate([part[0] for part in parts]),
+            np.concatenate([part[1] for part in parts]),
+            np.concatenate([part[2] for part in parts]),
+            np.concatenate([part[3] for part in parts]),
+            np.array(roots, dtype=np.int64),
+        )
+
+    @property
+    def n_forest_trees(self) -> int:
+        """Trees the full-space ball walks (1: the single tree, or the numpy path)."""
+        forest = getattr(self, "_forest", None)
+        return 1 if forest is None else int(forest[4].size)
 
     def __len__(self) -> int:
         return self._n_tree + self.n_buffered
@@ -228,6 +308,7 @@ class CompiledBallIndex:
         names = ("_points", "_packed", "_codes", "_rows", "_nodes", "_boxes", "_hist")
         arrays = [getattr(self, name) for name in names if hasattr(self, name)]
         arrays += [self._buffer_points, self._buffer_codes, self._full_rows]
+        arrays += list(getattr(self, "_forest", None) or ())
         return int(sum(a.nbytes for a in arrays))
 
     def add(self, points: FloatArray, codes: IntArray) -> None:
@@ -352,7 +433,7 @@ class CompiledBallIndex:
 
     def query_full(self, point: FloatArray, radius: float) -> IntArray:
         """The full-space ball alone: :meth:`query`'s ``full_rows``, without the human-space
-        counts (a walk pruned in all coordinates, so much smaller).
+        counts (a walk of the per-group forest, pruned in all coordinates, so much smaller).
 
         Parameters
         ----------
@@ -370,12 +451,20 @@ class CompiledBallIndex:
         if self._kernel is None:
             return self.query(q, r)[2]
         radius_sq = r * r
+        # getattr: an index pickled before the forest existed has none.
+        forest = getattr(self, "_forest", None)
+        packed, rows, nodes, boxes, roots = (
+            (self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT)
+            if forest is None
+            else forest
+        )
         while True:
             n_full = self._kernel.query_full_ball(
-                self._packed,
-                self._rows,
-                self._nodes,
-                self._boxes,
+                packed,
+                rows,
+                nodes,
+                boxes,
+                roots,
                 self._buffer_points,
                 self.n_buffered,
                 q,
@@ -425,11 +514,20 @@ class CompiledBallIndex:
         if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
             raise BallIndexError(f"CompiledBallIndex.nearest: k must be an integer >= 1, got {k!r}")
         if self._kernel is not None:
+            # The forest prunes whole (v_r, lane) groups in the full space; in the human space
+            # every group can hold neighbours, so the single tree serves there.
+            forest = None if human_space else getattr(self, "_forest", None)
+            packed, tree_rows, nodes, boxes, roots = (
+                (self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT)
+                if forest is None
+                else forest
+            )
             rows: IntArray = self._kernel.query_knn(
-                self._packed,
-                self._rows,
-                self._nodes,
-                self._boxes,
+                packed,
+                tree_rows,
+                nodes,
+                boxes,
+                roots,
                 self._buffer_points,
                 self.n_buffered,
                 np.ascontiguousarray(q),

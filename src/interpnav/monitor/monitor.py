@@ -570,6 +570,8 @@ class InterferenceMonitor:
             2 * self._cell_code + self._labels,
             2 * len(self._cell_pairs),
             _N_HUMAN_COORDS,
+            # The what-if search asks ~30 full-space balls a decision, the tree correction none.
+            full_space_forest=self.correction == "whatif",
         )
         self.delta_ = (
             float(self.delta)

@@ -1,0 +1,132 @@
+"""The per-(v_r, lane) forest of the compiled index answers exactly as the single tree does.
+
+The monitor's samples share a few ``(v_r, lane)`` values (the training grid's cells), so with
+``full_space_forest`` the full-space ball and the full-space nearest samples walk one tree per
+cell. Every case here is checked against the brute-force definitions and against the same
+index without the forest, on data with large cells, cells too small for a tree of their own
+(they share one), ties at the radius, a buffer and a rebuild.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+from interpnav.monitor.ball_index import CompiledBallIndex
+from interpnav.monitor.fast_cart import numba_available
+
+pytestmark = pytest.mark.skipif(not numba_available(), reason="the forest is a numba path")
+
+N_HUMAN = 7
+K = 9
+
+
+def cell_data(
+    rng: np.random.Generator, sizes: dict[tuple[float, float], int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Human coordinates on a half-unit lattice (exact sums, many points on the sphere) and
+    the two robot coordinates fixed per cell, ``sizes`` points per cell, shuffled."""
+    blocks = []
+    for (v, lane), n in sizes.items():
+        block = np.empty((n, K))
+        block[:, :N_HUMAN] = rng.integers(-3, 4, size=(n, N_HUMAN)) * 0.5
+        block[:, N_HUMAN] = v
+        block[:, N_HUMAN + 1] = lane
+        blocks.append(block)
+    points = np.concatenate(blocks)[rng.permutation(sum(sizes.values()))]
+    return points, rng.integers(0, 6, size=points.shape[0])
+
+
+def brute_full(points: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
+    total = np.zeros(points.shape[0])
+    for j in range(K):
+        total += (points[:, j] - q[j]) ** 2
+    return np.flatnonzero(total <= r * r)
+
+
+def brute_nearest(points: np.ndarray, q: np.ndarray, k: int) -> np.ndarray:
+    total = np.zeros(points.shape[0])
+    for j in range(K):
+        d = points[:, j] - q[j]
+        total += d * d
+    return np.sort(np.lexsort((np.arange(points.shape[0]), total))[:k])
+
+
+def queries(points: np.ndarray, rng: np.random.Generator, n: int) -> list[np.ndarray]:
+    """Queries on cells (as the what-if asks), between cells, and off the lattice."""
+    out = []
+    for i in range(n):
+        q = points[rng.integers(points.shape[0])].copy()
+        if i % 3 == 1:
+            q[N_HUMAN:] += rng.uniform(-0.6, 0.6, size=K - N_HUMAN)
+        if i % 3 == 2:
+            q[:N_HUMAN] += rng.normal(0.0, 0.3, size=N_HUMAN)
+        out.append(q)
+    return out
+
+
+SIZES = {
+    (0.0, 0.0): 700,
+    (0.0, 1.0): 500,
+    (1.0, 0.0): 400,
+    (1.0, 1.0): 300,
+    # Too small for a tree of their own (8 leaves of 16): they share one.
+    (0.5, 0.5): 60,
+    (2.0, -1.0): 20,
+}
+
+
+def test_forest_groups_large_cells_and_pools_the_small_ones() -> None:
+    points, codes = cell_data(np.random.default_rng(0), SIZES)
+    index = CompiledBallIndex(points, codes, 6, N_HUMAN, 16, full_space_forest=True)
+    assert index.n_forest_trees == 5
+    plain = CompiledBallIndex(points, codes, 6, N_HUMAN, 16)
+    assert plain.n_forest_trees == 1
+    assert index.nbytes > plain.nbytes
+    # One cell only, or continuous robot coordinates: no forest, the single tree serves.
+    one_cell, one_codes = cell_data(np.random.default_rng(1), {(0.0, 0.0): 900})
+    alone = CompiledBallIndex(one_cell, one_codes, 6, N_HUMAN, 16, full_space_forest=True)
+    assert alone.n_forest_trees == 1
+
+
+@pytest.mark.parametrize("leaf_size", [1, 16])
+def test_forest_balls_and_nearest_equal_brute_force(leaf_size: int) -> None:
+    rng = np.random.default_rng(2)
+    points, codes = cell_data(rng, SIZES)
+    index = CompiledBallIndex(points, codes, 6, N_HUMAN, leaf_size, full_space_forest=True)
+    plain = CompiledBallIndex(points, codes, 6, N_HUMAN, leaf_size)
+    found = 0
+    for q in queries(points, rng, 60):
+        for r in (0.0, 1.0, 1.5, 2.5):
+            expected = brute_full(points, q, r)
+            found += expected.size
+            np.testing.assert_array_equal(index.query_full(q, r), expected)
+            np.testing.assert_array_equal(plain.query_full(q, r), expected)
+            np.testing.assert_array_equal(index.query(q, r)[2], expected)
+        for k in (1, 7, 50):
+            expected = brute_nearest(points, q, k)
+            np.testing.assert_array_equal(index.nearest(q, k), expected)
+            np.testing.assert_array_equal(plain.nearest(q, k), expected)
+    assert found > 1000  # the balls are not empty: the comparison means something
+
+
+def test_forest_with_a_buffer_a_rebuild_and_a_pickle() -> None:
+    rng = np.random.default_rng(3)
+    points, codes = cell_data(rng, SIZES)
+    index = CompiledBallIndex(points, codes, 6, N_HUMAN, 16, full_space_forest=True)
+    # Added samples: some in the cells, some off the grid (what online learning records).
+    for m, rebuilds in ((40, 0), (1500, 1)):
+        added, added_codes = cell_data(rng, {(0.0, 1.0): m // 2, (0.37, 0.81): m - m // 2})
+        index.add(added, added_codes)
+        points = np.concatenate([points, added])
+        assert index.rebuilds == rebuilds
+        for q in queries(points, rng, 30):
+            np.testing.assert_array_equal(index.query_full(q, 1.5), brute_full(points, q, 1.5))
+            np.testing.assert_array_equal(index.nearest(q, 20), brute_nearest(points, q, 20))
+    # After the rebuild the off-grid cell is large enough for a tree of its own.
+    assert index.n_forest_trees == 6
+    copy = pickle.loads(pickle.dumps(index))
+    for q in queries(points, rng, 10):
+        np.testing.assert_array_equal(copy.query_full(q, 1.5), index.query_full(q, 1.5))
