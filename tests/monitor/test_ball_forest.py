@@ -13,7 +13,9 @@ import pickle
 
 import numpy as np
 import pytest
+from monitor_synthetic import GRID, synthetic_samples
 
+from interpnav.monitor import InterferenceMonitor
 from interpnav.monitor.ball_index import CompiledBallIndex
 from interpnav.monitor.fast_cart import numba_available
 
@@ -130,3 +132,50 @@ def test_forest_with_a_buffer_a_rebuild_and_a_pickle() -> None:
     copy = pickle.loads(pickle.dumps(index))
     for q in queries(points, rng, 10):
         np.testing.assert_array_equal(copy.query_full(q, 1.5), index.query_full(q, 1.5))
+
+
+def assert_positions(index: CompiledBallIndex, q: np.ndarray, r: float) -> int:
+    """The positions of :meth:`query_full_positions` point back at the rows it returns."""
+    rows, positions = index.query_full_positions(q, r)
+    np.testing.assert_array_equal(rows, index.query_full(q, r))
+    in_tree = rows < index.n_tree
+    np.testing.assert_array_equal(index.walk_order[positions[in_tree]], rows[in_tree])
+    np.testing.assert_array_equal(positions[~in_tree], rows[~in_tree])
+    return int(rows.size)
+
+
+@pytest.mark.parametrize("forest", [True, False])
+def test_walk_positions_address_the_rows(forest: bool) -> None:
+    rng = np.random.default_rng(4)
+    points, codes = cell_data(rng, SIZES)
+    index = CompiledBallIndex(points, codes, 6, N_HUMAN, 16, full_space_forest=forest)
+    found = sum(assert_positions(index, q, 2.0) for q in queries(points, rng, 20))
+    added, added_codes = cell_data(rng, {(0.0, 0.0): 30})
+    index.add(added, added_codes)
+    points = np.concatenate([points, added])
+    found += sum(assert_positions(index, q, 2.0) for q in queries(points, rng, 20))
+    assert index.n_buffered == 30 and found > 500
+
+
+def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
+    """The what-if monitor's copies in walk order give the local sets' rows exactly, before
+    and after additions (buffered, then a rebuild that renews the copies)."""
+    monitor = InterferenceMonitor(random_state=0, correction="whatif").fit(
+        synthetic_samples(10_000, 5), GRID
+    )
+    assert monitor._ball_index.n_forest_trees > 1
+    rng = np.random.default_rng(5)
+    checked = 0
+    for extra in (0, 40, 3000):  # 3,000 > 1% of 10,040: a rebuild
+        if extra:
+            monitor.add_samples(synthetic_samples(extra, 6 + extra))
+        rows = monitor.attributes_[rng.integers(monitor.n_samples_, size=25)]
+        for row in rows:
+            indices, _, positions = monitor._local_set(row)
+            if positions is None:  # expanded to the nearest: read by row
+                continue
+            x, y = monitor._gather(indices, positions)
+            np.testing.assert_array_equal(x, monitor.attributes_[indices])
+            np.testing.assert_array_equal(y, monitor.interfering_[indices])
+            checked += 1
+    assert monitor._ball_index.rebuilds == 1 and checked > 40

@@ -388,9 +388,12 @@ def query_full_ball(
     radius_sq: float,
     leaf_size: int,
     full: np.ndarray,
+    positions: np.ndarray,
 ) -> int:
     """The number of samples within the ball in all coordinates, whose original rows go to
-    ``full`` ascending when it has room for them all (as in :func:`query_ball`).
+    ``full`` ascending when it has room for them all (as in :func:`query_ball`), and their
+    positions in the walked arrays' order to ``positions`` (``full.size`` long; a buffered
+    sample's position is its row).
 
     The arrays may hold several trees (a forest: one per group of samples, the groups'
     positions consecutive), walked one after the other from the nodes ``roots``; a single tree
@@ -426,14 +429,20 @@ def query_full_ball(
             for i in range(m):
                 if full_sq[i] <= radius_sq:
                     if n_full < capacity:
-                        full[n_full] = rows[s + i]
+                        # Row and position in one key (both < 2**31), so one sort by row
+                        # carries the positions along.
+                        full[n_full] = (rows[s + i] << 32) | (s + i)
                     n_full += 1
     if n_full <= capacity:
         full[:n_full].sort()
+        for i in range(n_full):
+            positions[i] = full[i] & 0xFFFFFFFF
+            full[i] = full[i] >> 32
     for i in range(n_buffer):
         if _add_row_sq(buffer_points, i, q, 0, k, 0.0) <= radius_sq:
             if n_full < capacity:
                 full[n_full] = n_tree + i
+                positions[n_full] = n_tree + i
             n_full += 1
     return n_full
 

@@ -185,6 +185,7 @@ class CompiledBallIndex:
         self.rebuilds = 0
         # Where the compiled query writes the full-space ball; it grows when a ball outgrows it.
         self._full_rows = np.empty(_INITIAL_FULL_CAPACITY, dtype=np.int64)
+        self._full_positions = np.empty(_INITIAL_FULL_CAPACITY, dtype=np.int64)
         self._build(array, code_array)
 
     @property
@@ -308,6 +309,7 @@ class CompiledBallIndex:
         names = ("_points", "_packed", "_codes", "_rows", "_nodes", "_boxes", "_hist")
         arrays = [getattr(self, name) for name in names if hasattr(self, name)]
         arrays += [self._buffer_points, self._buffer_codes, self._full_rows]
+        arrays += [getattr(self, "_full_positions", np.empty(0))]
         arrays += list(getattr(self, "_forest", None) or ())
         return int(sum(a.nbytes for a in arrays))
 
@@ -447,21 +449,39 @@ class CompiledBallIndex:
         int array
             Ascending rows of the samples within ``radius`` in all ``k`` coordinates.
         """
+        return self.query_full_positions(point, radius)[0]
+
+    def query_full_positions(self, point: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
+        """:meth:`query_full`, with where each member lies in :attr:`walk_order`.
+
+        Returns
+        -------
+        rows : int array of shape (m,)
+            Ascending rows of the samples within ``radius`` in all coordinates.
+        positions : int array of shape (m,)
+            ``walk_order[positions[i]] == rows[i]`` for the samples in the tree; a buffered
+            sample's position is its row (``>= n_tree``). Data kept in walk order is read for
+            a ball from a few contiguous blocks instead of scattered rows.
+        """
         q, r = self._check_query(point, radius, "query_full")
         if self._kernel is None:
-            return self.query(q, r)[2]
+            rows = self.query(q, r)[2]
+            return rows, rows.copy()
         radius_sq = r * r
         # getattr: an index pickled before the forest existed has none.
         forest = getattr(self, "_forest", None)
-        packed, rows, nodes, boxes, roots = (
+        packed, tree_rows, nodes, boxes, roots = (
             (self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT)
             if forest is None
             else forest
         )
+        # getattr: an index pickled before positions existed has no such array.
+        if getattr(self, "_full_positions", np.empty(0)).size != self._full_rows.size:
+            self._full_positions = np.empty(self._full_rows.size, dtype=np.int64)
         while True:
             n_full = self._kernel.query_full_ball(
                 packed,
-                rows,
+                tree_rows,
                 nodes,
                 boxes,
                 roots,
@@ -471,10 +491,21 @@ class CompiledBallIndex:
                 radius_sq,
                 self.leaf_size,
                 self._full_rows,
+                self._full_positions,
             )
             if n_full <= self._full_rows.size:
-                return self._full_rows[:n_full].copy()
+                return self._full_rows[:n_full].copy(), self._full_positions[:n_full].copy()
             self._full_rows = np.empty(2 * n_full, dtype=np.int64)
+            self._full_positions = np.empty(2 * n_full, dtype=np.int64)
+
+    @property
+    def walk_order(self) -> IntArray:
+        """The tree's rows in the order :meth:`query_full_positions` counts positions in
+        (the forest's when there is one; insertion order on the numpy path). A new array
+        after every rebuild."""
+        forest = None if self._kernel is None else getattr(self, "_forest", None)
+        order: IntArray = self._rows if forest is None else forest[1]
+        return order
 
     def nearest(self, point: FloatArray, k: int, *, human_space: bool = False) -> IntArray:
         """The ``k`` samples nearest ``point``, by one exact definition.

@@ -562,6 +562,7 @@ class InterferenceMonitor:
         self.scaler_ = AttributeScaler.fit(samples.attributes)
         full = self.scaler_.embed(samples.attributes)
         self._kd_indices: tuple[BufferedIndex, BufferedIndex] | None = None
+        self._walk_copy: tuple[IntArray, FloatArray, BoolArray] | None = None
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
         self._cell_code = self._cell_codes(self._attributes)
@@ -606,6 +607,8 @@ class InterferenceMonitor:
         self._fit_local_tree(two_rows, both)
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
+        if self.correction == "whatif" and self._ball_index.compiled:
+            self._walk_copies()  # ~0.1 s at 1M samples: not at the first decision
 
     def _cell_codes(self, attributes: FloatArray) -> IntArray:
         """One integer per distinct (v_r, lane) pair, new pairs numbered as they are met."""
@@ -747,15 +750,54 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
-    def _local_set(self, row: FloatArray, point: FloatArray | None = None) -> tuple[IntArray, bool]:
-        """The local set alone (ascending dataset indices) and its 'expanded' flag; ``point``
-        is ``row`` already embedded, when the caller embedded many rows at once."""
+    def _local_set(
+        self, row: FloatArray, point: FloatArray | None = None
+    ) -> tuple[IntArray, bool, IntArray | None]:
+        """The local set alone (ascending dataset indices), its 'expanded' flag and the
+        members' positions in the index's walk order (None when not known); ``point`` is
+        ``row`` already embedded, when the caller embedded many rows at once."""
         if point is None:
             point = self.scaler_.embed(row[None, :])[0]
-        local = self._ball_index.query_full(point, self.delta_)
+        if not self._ball_index.compiled:
+            local = self._ball_index.query_full(point, self.delta_)
+            positions = None
+        else:
+            local, positions = self._ball_index.query_full_positions(point, self.delta_)
         if local.size < self.min_local_size:
-            return self._ball_index.nearest(point, self.min_local_size), True
-        return local, False
+            return self._ball_index.nearest(point, self.min_local_size), True, None
+        return local, False, positions
+
+    def _walk_copies(self) -> tuple[FloatArray, BoolArray]:
+        """Attributes and labels of the index's tree in its walk order (rebuilt with it)."""
+        order = self._ball_index.walk_order
+        # getattr: a monitor pickled before these copies existed has none.
+        copy = getattr(self, "_walk_copy", None)
+        if copy is None or copy[0] is not order:
+            copy = (order, np.ascontiguousarray(self._attributes[order]), self._labels[order])
+            self._walk_copy = copy
+        return copy[1], copy[2]
+
+    def _gather(
+        self, indices: IntArray, positions: IntArray | None
+    ) -> tuple[FloatArray, BoolArray]:
+        """The local set's attributes and labels, rows in ``indices`` order.
+
+        With the members' walk positions they are read from copies kept in the index's walk
+        order, where a ball's members lie in a few blocks: at 1M samples the scattered rows
+        cost ~40 us a what-if question, a tenth of it (measured).
+        """
+        if positions is None:
+            return self.attributes_[indices], self.interfering_[indices]
+        walk_x, walk_y = self._walk_copies()
+        # Ascending rows: the buffered samples (rows >= n_tree) come last.
+        split = int(np.searchsorted(indices, walk_x.shape[0]))
+        if split == indices.size:
+            return walk_x[positions], walk_y[positions]
+        buffered = indices[split:]
+        return (
+            np.concatenate([walk_x[positions[:split]], self._attributes[buffered]]),
+            np.concatenate([walk_y[positions[:split]], self._labels[buffered]]),
+        )
 
     def _neighbourhoods(
         self, row: FloatArray, point: FloatArray | None = None
@@ -845,14 +887,14 @@ class InterferenceMonitor:
         when given. Without ``counterfactuals`` only the explanation's rule is extracted."""
         started = _time.perf_counter()
         correction: CorrectionSet | None = None
+        positions: IntArray | None = None
         if correction_set:
             indices, expanded, correction, _ = self._neighbourhoods(row, point)
         else:
-            indices, expanded = self._local_set(row, point)
+            indices, expanded, positions = self._local_set(row, point)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
-        x = self.attributes_[indices]
-        y = self.interfering_[indices]
+        x, y = self._gather(indices, positions)
         attributes = tuple(row.tolist())
         n_interfering = int(np.count_nonzero(y))
         if n_interfering in (0, y.size):

@@ -65,8 +65,11 @@ class ReferenceMonitor(InterferenceMonitor):
             correction = self.human_index_.nearest(human_point, self.min_local_size)
         return local, local_expanded, self._correction_set_of(correction), correction_expanded
 
-    def _local_set(self, row: FloatArray, point: FloatArray | None = None) -> tuple[IntArray, bool]:
-        return self._neighbourhoods(row)[:2]
+    def _local_set(
+        self, row: FloatArray, point: FloatArray | None = None
+    ) -> tuple[IntArray, bool, IntArray | None]:
+        local, expanded = self._neighbourhoods(row)[:2]
+        return local, expanded, None
 
     def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
         return self._sklearn_tree(x, y, None)
