@@ -199,6 +199,9 @@ def index_nbytes(monitor: InterferenceMonitor) -> int:
         monitor._cell_code,
     ]
     total = sum(int(a.nbytes) for a in arrays) + monitor._ball_index.nbytes
+    # The what-if monitor's attributes and labels in the forest's order.
+    walk_copy = getattr(monitor, "_walk_copy", None)
+    total += sum(int(a.nbytes) for a in walk_copy[1:]) if walk_copy is not None else 0
     for index in monitor._kd_indices or ():
         tree = index._tree
         total += int(index._tree_points.nbytes)
@@ -335,6 +338,7 @@ def main(argv: list[str] | None = None) -> int:
                     "latency_ms": percentiles(latencies),
                     "with_interference": int(sum(d.any_interfering for d in decisions)),
                     "options_judged_mean": float(np.mean([len(d.whatif) for d in decisions])),
+                    "index_nbytes": index_nbytes(whatif_monitor),
                 }
             )
             stats = results["whatif"][-1]["latency_ms"]
@@ -382,13 +386,16 @@ def table(results: dict[str, Any]) -> str:
                 f"| {c['samples']:,} | {lat['p50']:.2f} | {lat['p95']:.2f} | {lat['p99']:.2f} "
                 f"| {lat['max']:.2f} | {c['full_gc_collection_ms']:.0f} |"
             )
-    lines += ["", "| what-if: samples | humans | p50 ms | p95 ms | p99 ms | max ms |"]
-    lines.append("|---:|---:|---:|---:|---:|---:|")
+    lines += [
+        "",
+        "| what-if: samples | humans | p50 ms | p95 ms | p99 ms | max ms | index MiB (nbytes) |",
+    ]
+    lines.append("|---:|---:|---:|---:|---:|---:|---:|")
     for w in results["whatif"]:
         lat = w["latency_ms"]
         lines.append(
             f"| {w['samples']:,} | {w['humans']} | {lat['p50']:.2f} | {lat['p95']:.2f} | "
-            f"{lat['p99']:.2f} | {lat['max']:.2f} |"
+            f"{lat['p99']:.2f} | {lat['max']:.2f} | {w['index_nbytes'] / 2**20:.0f} |"
         )
     lines += ["", "| samples | fit s | index MiB (nbytes) | fit RSS growth MiB | delta |"]
     lines.append("|---:|---:|---:|---:|---:|")

@@ -130,9 +130,10 @@ class CompiledBallIndex:
         Use the numba kernels when numba is installed; otherwise the numpy path.
     full_space_forest : bool
         Also build, at every (re)build, the per-group forest :meth:`query_full` and the
-        full-space :meth:`nearest` walk (see :meth:`_build_forest`): ~3.4x faster queries
-        for a second build (~60% of the first's time) and ~60% more memory. Off, they walk
-        the single tree; the answers are the same.
+        full-space :meth:`nearest` walk (see :meth:`_build_forest`): ~3.4x faster full-space
+        queries on the monitor's data, for a second build (~1 s more at 1M samples) and
+        nearly twice the index's memory. Off, they walk the single tree; the answers are the
+        same.
 
     Notes
     -----
