@@ -607,7 +607,7 @@ class InterferenceMonitor:
         self._fit_local_tree(two_rows, both)
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
-        if self.correction == "whatif" and self._ball_index.compiled:
+        if self._ordered_reads:
             self._walk_copies()  # ~0.1 s at 1M samples: not at the first decision
 
     def _cell_codes(self, attributes: FloatArray) -> IntArray:
@@ -758,20 +758,25 @@ class InterferenceMonitor:
         ``row`` already embedded, when the caller embedded many rows at once."""
         if point is None:
             point = self.scaler_.embed(row[None, :])[0]
-        if not self._ball_index.compiled:
-            local = self._ball_index.query_full(point, self.delta_)
-            positions = None
-        else:
+        positions: IntArray | None = None
+        if self._ordered_reads:
             local, positions = self._ball_index.query_full_positions(point, self.delta_)
+        else:
+            local = self._ball_index.query_full(point, self.delta_)
         if local.size < self.min_local_size:
             return self._ball_index.nearest(point, self.min_local_size), True, None
         return local, False, positions
 
+    @property
+    def _ordered_reads(self) -> bool:
+        """Whether local sets are read from copies in the index's walk order: with the
+        what-if's forest (memory for speed, as the forest itself), compiled."""
+        return self._ball_index.compiled and self._ball_index.full_space_forest
+
     def _walk_copies(self) -> tuple[FloatArray, BoolArray]:
         """Attributes and labels of the index's tree in its walk order (rebuilt with it)."""
         order = self._ball_index.walk_order
-        # getattr: a monitor pickled before these copies existed has none.
-        copy = getattr(self, "_walk_copy", None)
+        copy = self._walk_copy
         if copy is None or copy[0] is not order:
             copy = (order, np.ascontiguousarray(self._attributes[order]), self._labels[order])
             self._walk_copy = copy
