@@ -455,6 +455,13 @@ class CompiledBallIndex:
     def query_full_positions(self, point: FloatArray, radius: float) -> tuple[IntArray, IntArray]:
         """:meth:`query_full`, with where each member lies in :attr:`walk_order`.
 
+        Parameters
+        ----------
+        point : array of shape (k,)
+            The query point, normalized (dimensionless).
+        radius : float
+            Ball radius, dimensionless, >= 0.
+
         Returns
         -------
         rows : int array of shape (m,)
