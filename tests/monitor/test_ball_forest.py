@@ -169,6 +169,7 @@ def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
     for extra in (0, 40, 3000):  # 3,000 > 1% of 10,040: a rebuild
         if extra:
             monitor.add_samples(synthetic_samples(extra, 6 + extra))
+            monitor._ball_index.wait()  # the rebuild runs in a thread: check its structures
         rows = monitor.attributes_[rng.integers(monitor.n_samples_, size=25)]
         for row in rows:
             indices, _, positions = monitor._local_set(row)

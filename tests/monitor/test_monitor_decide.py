@@ -271,6 +271,7 @@ def test_record_violation_and_additions_reach_the_local_sets() -> None:
     # Enough additions to merge the buffers into the trees: the ball is the brute-force one.
     extra = synthetic_samples(2000, 9)
     monitor.add_samples(extra)
+    monitor._ball_index.wait()  # its rebuild runs in a thread
     assert monitor.index_.rebuilds == 1 and monitor._ball_index.rebuilds == 1
     # A fresh point: the 40 identical additions would make the nearest ones a tie.
     point = monitor.scaler_.embed(synthetic_samples(1, 77).attributes)[0]

@@ -34,7 +34,9 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -134,6 +136,12 @@ class CompiledBallIndex:
         queries on the monitor's data, for a second build (~1 s more at 1M samples) and
         nearly twice the index's memory. Off, they walk the single tree; the answers are the
         same.
+    background_rebuild : bool
+        Rebuild in a thread when the buffer outgrows the tree (compiled path only): the
+        kernels release the GIL, so :meth:`add` returns at once and queries go on against the
+        old tree and the buffer until the new structures are swapped in at the next call.
+        Answers never depend on where a sample is (tree or buffer), so they are the same; only
+        ``rebuilds`` and ``n_tree`` change later. :meth:`wait` finishes a pending rebuild.
 
     Notes
     -----
@@ -158,6 +166,7 @@ class CompiledBallIndex:
         *,
         compiled: bool = True,
         full_space_forest: bool = False,
+        background_rebuild: bool = False,
     ) -> None:
         array = _check_points(points, None, "__init__")
         n, k = array.shape
@@ -180,6 +189,9 @@ class CompiledBallIndex:
         self.n_codes = max(int(n_codes), int(code_array.max()) + 1)
         self._kernel = _kernels() if compiled else None
         self.full_space_forest = bool(full_space_forest)
+        self.background_rebuild = bool(background_rebuild)
+        # A rebuild running in a thread: (thread, its outcome, buffered samples it covers).
+        self._pending: tuple[threading.Thread, dict[str, Any], int] | None = None
         self._buffer_points = np.empty((MIN_REBUILD_BUFFER, k))
         self._buffer_codes = np.empty(MIN_REBUILD_BUFFER, dtype=np.int64)
         self.n_buffered = 0
@@ -195,6 +207,8 @@ class CompiledBallIndex:
         return self._kernel is not None
 
     def __getstate__(self) -> dict[str, object]:
+        # A thread cannot be pickled: finish a pending rebuild first.
+        self.wait()
         # A module cannot be pickled: keep whether the kernels were used, find them on load.
         state = self.__dict__.copy()
         state["_kernel"] = self._kernel is not None
@@ -214,15 +228,7 @@ class CompiledBallIndex:
         """Index ``points`` (in insertion order) in a fresh tree; empty the buffer."""
         self.n_buffered = 0
         if self._kernel is not None:
-            (
-                self._packed,
-                self._rows,
-                self._nodes,
-                self._boxes,
-                self._hist,
-            ) = self._kernel.build_tree(points, codes, self.n_codes, self.n_human, self.leaf_size)
-            self._n_tree = int(points.shape[0])
-            self._build_forest(points, codes)
+            self._install(self._structures(points, codes, self.n_codes), int(points.shape[0]))
         else:
             self._points, self._codes = points, codes
             self._n_tree = int(points.shape[0])
@@ -232,7 +238,33 @@ class CompiledBallIndex:
             self._scipy_full_tree: cKDTree | None = None
             self._forest: tuple[np.ndarray, ...] | None = None
 
-    def _build_forest(self, points: FloatArray, codes: IntArray) -> None:
+    def _structures(self, points: FloatArray, codes: IntArray, n_codes: int) -> dict[str, Any]:
+        """The compiled path's arrays for ``points`` (pure: a background rebuild calls it)."""
+        assert self._kernel is not None
+        packed, rows, nodes, boxes, hist = self._kernel.build_tree(
+            points, codes, n_codes, self.n_human, self.leaf_size
+        )
+        return {
+            "packed": packed,
+            "rows": rows,
+            "nodes": nodes,
+            "boxes": boxes,
+            "hist": hist,
+            "forest": self._forest_of(points, codes, n_codes),
+        }
+
+    def _install(self, structures: dict[str, Any], n_tree: int) -> None:
+        self._packed = structures["packed"]
+        self._rows = structures["rows"]
+        self._nodes = structures["nodes"]
+        self._boxes = structures["boxes"]
+        self._hist = structures["hist"]
+        self._forest = structures["forest"]
+        self._n_tree = n_tree
+
+    def _forest_of(
+        self, points: FloatArray, codes: IntArray, n_codes: int
+    ) -> tuple[np.ndarray, ...] | None:
         """The forest the full-space ball alone walks: one tree per group of samples that
         share their non-human coordinates (the monitor's ``(v_r, lane)`` cells), split on the
         human ones.
@@ -243,13 +275,12 @@ class CompiledBallIndex:
         point, so a whole tree whose cell is out of reach is skipped at its root, and the
         others prune in all coordinates (~0.08 ms, measured on what-if queries). Groups too
         small to be worth a tree share one. Nothing is built when fewer than two groups are
-        large enough: then the single tree serves.
+        large enough: then the single tree serves (None).
         """
-        self._forest = None
         kernel = self._kernel
         # getattr: an index pickled before the option existed has no such attribute.
         if kernel is None or self.n_human == self.k or not getattr(self, "full_space_forest", 0):
-            return
+            return None
         # Groups by sorting (numpy's unique over rows took ~2 s at 1M samples, this ~0.15 s).
         robot = points[:, self.n_human :]
         order = np.lexsort(robot.T[::-1])
@@ -261,7 +292,7 @@ class CompiledBallIndex:
         sizes = np.bincount(group)
         large = sizes >= _MIN_GROUP_LEAVES * self.leaf_size
         if np.count_nonzero(large) < 2:
-            return
+            return None
         # Every small group goes to one shared tree, numbered after the large ones.
         tree_of_group = np.where(large, np.cumsum(large) - 1, np.count_nonzero(large))
         tree_of_sample = tree_of_group[group]
@@ -272,7 +303,7 @@ class CompiledBallIndex:
         for tree in range(int(tree_of_sample.max()) + 1):
             members = np.flatnonzero(tree_of_sample == tree)
             packed, rows, nodes, boxes, _ = kernel.build_tree(
-                points[members], codes[members], self.n_codes, self.n_human, self.leaf_size
+                points[members], codes[members], n_codes, self.n_human, self.leaf_size
             )
             # One set of arrays for all trees: positions and node numbers shifted by those of
             # the trees before, rows back to insertion order.
@@ -282,7 +313,7 @@ class CompiledBallIndex:
             roots.append(nodes_before)
             n_before += members.size
             nodes_before += nodes.shape[0]
-        self._forest = (
+        return (
             np.concatenate([part[0] for part in parts]),
             np.concatenate([part[1] for part in parts]),
             np.concatenate([part[2] for part in parts]),
@@ -327,6 +358,7 @@ class CompiledBallIndex:
         array = _check_points(points, self.k, "add")
         m = array.shape[0]
         code_array = _check_codes(codes, m, "add")
+        self._swap_if_done()
         if m == 0:
             return
         self.n_codes = max(self.n_codes, int(code_array.max()) + 1)
@@ -341,8 +373,66 @@ class CompiledBallIndex:
         self._buffer_points[self.n_buffered : needed] = array
         self._buffer_codes[self.n_buffered : needed] = code_array
         self.n_buffered = needed
-        if buffer_outgrown(self.n_buffered, self.n_tree):
-            self._rebuild()
+        if self._pending is None and buffer_outgrown(self.n_buffered, self.n_tree):
+            if self.background_rebuild and self._kernel is not None:
+                self._start_rebuild()
+            else:
+                self._rebuild()
+
+    def _start_rebuild(self) -> None:
+        """Build the structures for the tree and the current buffer in a thread."""
+        kernel = self._kernel
+        assert kernel is not None
+        # Arrays the thread reads: never written again (the buffer only past n_buffered, and a
+        # grown buffer is a new array), so the main thread may go on querying and adding.
+        packed, rows, nodes = self._packed, self._rows, self._nodes
+        k, n_codes = self.k, self.n_codes
+        buffer_points, buffer_codes, n_buffered = (
+            self._buffer_points,
+            self._buffer_codes,
+            self.n_buffered,
+        )
+        outcome: dict[str, Any] = {}
+
+        def work() -> None:
+            try:
+                tree_points, tree_codes = kernel.unpack_tree(packed, rows, nodes, k)
+                points = np.concatenate([tree_points, buffer_points[:n_buffered]])
+                codes = np.concatenate([tree_codes, buffer_codes[:n_buffered]])
+                outcome["structures"] = self._structures(points, codes, n_codes)
+            except BaseException as error:  # re-raised on the caller's thread at the swap
+                outcome["error"] = error
+
+        thread = threading.Thread(target=work, name="CompiledBallIndex rebuild", daemon=True)
+        thread.start()
+        self._pending = (thread, outcome, n_buffered)
+
+    def _swap_if_done(self, *, block: bool = False) -> None:
+        """Swap in a finished background rebuild (waiting for it with ``block``)."""
+        pending = getattr(self, "_pending", None)
+        if pending is None:
+            return
+        thread, outcome, covered = pending
+        if thread.is_alive():
+            if not block:
+                return
+            thread.join()
+        self._pending = None
+        if "error" in outcome:
+            raise BallIndexError(
+                f"CompiledBallIndex: the background rebuild failed: {outcome['error']!r}"
+            ) from outcome["error"]
+        self._install(outcome["structures"], self._n_tree + covered)
+        # The samples added while it ran stay buffered.
+        remaining = self.n_buffered - covered
+        self._buffer_points[:remaining] = self._buffer_points[covered : self.n_buffered].copy()
+        self._buffer_codes[:remaining] = self._buffer_codes[covered : self.n_buffered].copy()
+        self.n_buffered = remaining
+        self.rebuilds += 1
+
+    def wait(self) -> None:
+        """Finish a pending background rebuild and swap it in (nothing when none is pending)."""
+        self._swap_if_done(block=True)
 
     def points(self) -> tuple[FloatArray, IntArray]:
         """Every sample's coordinates and code, in insertion order (a copy).
@@ -353,6 +443,7 @@ class CompiledBallIndex:
             The normalized coordinates exactly as they were given (dimensionless).
         codes : int array of shape (len(self),)
         """
+        self._swap_if_done()
         if self._kernel is not None:
             tree_points, tree_codes = self._kernel.unpack_tree(
                 self._packed, self._rows, self._nodes, self.k
@@ -364,6 +455,7 @@ class CompiledBallIndex:
         return points, codes
 
     def _rebuild(self) -> None:
+        self.wait()
         self._build(*self.points())
         self.rebuilds += 1
 
@@ -390,6 +482,7 @@ class CompiledBallIndex:
             full-space ball, a subset of the human-space one).
         """
         q, r = self._check_query(point, radius, "query")
+        self._swap_if_done()
         radius_sq = r * r
         if self._kernel is not None:
             while True:
@@ -472,6 +565,7 @@ class CompiledBallIndex:
             a ball from a few contiguous blocks instead of scattered rows.
         """
         q, r = self._check_query(point, radius, "query_full")
+        self._swap_if_done()
         if self._kernel is None:
             rows = self.query(q, r)[2]
             return rows, rows.copy()
@@ -550,6 +644,7 @@ class CompiledBallIndex:
         n_coords = self.n_human if human_space else self.k
         lengths = (self.n_human, self.k) if human_space else (self.k,)
         q = self._check_point(point, lengths, "nearest")[:n_coords]
+        self._swap_if_done()
         if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
             raise BallIndexError(f"CompiledBallIndex.nearest: k must be an integer >= 1, got {k!r}")
         if self._kernel is not None:

@@ -573,6 +573,9 @@ class InterferenceMonitor:
             _N_HUMAN_COORDS,
             # The what-if search asks ~30 full-space balls a decision, the tree correction none.
             full_space_forest=self.correction == "whatif",
+            # Learning at run time must not stall a decision for a rebuild (~0.3 s at the
+            # default library's size, ~2 s at 1M samples).
+            background_rebuild=True,
         )
         self.delta_ = (
             float(self.delta)

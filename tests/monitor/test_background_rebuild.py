@@ -1,0 +1,118 @@
+"""A rebuild in a thread leaves every answer of the compiled index as it was.
+
+The rebuild is held on an event, so queries and additions are checked while it is pending (the
+old tree plus a buffer holding the samples it covers and the newer ones), then after the swap.
+"""
+
+from __future__ import annotations
+
+import pickle
+import threading
+from typing import Any
+
+import numpy as np
+import pytest
+
+from interpnav.monitor.ball_index import BallIndexError, CompiledBallIndex
+from interpnav.monitor.fast_cart import numba_available
+
+pytestmark = pytest.mark.skipif(not numba_available(), reason="background rebuilds are compiled")
+
+N_HUMAN, K = 7, 9
+
+
+def grid_points(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Lattice human coordinates (many points exactly on the sphere) in four (v, lane) cells."""
+    points = np.empty((n, K))
+    points[:, :N_HUMAN] = rng.integers(-3, 4, size=(n, N_HUMAN)) * 0.5
+    points[:, N_HUMAN:] = rng.integers(0, 2, size=(n, 2)).astype(np.float64)
+    return points, rng.integers(0, 6, size=n)
+
+
+def brute(points: np.ndarray, codes: np.ndarray, q: np.ndarray, r: float) -> tuple[Any, ...]:
+    total = np.zeros(points.shape[0])
+    for j in range(N_HUMAN):
+        total += (points[:, j] - q[j]) ** 2
+    human = total <= r * r
+    for j in range(N_HUMAN, K):
+        total += (points[:, j] - q[j]) ** 2
+    full = np.flatnonzero(human & (total <= r * r))
+    nearest = np.sort(np.lexsort((np.arange(points.shape[0]), total))[:15])
+    return np.bincount(codes[human], minlength=6), full, nearest
+
+
+def assert_answers(index: CompiledBallIndex, points: np.ndarray, codes: np.ndarray) -> None:
+    rng = np.random.default_rng(points.shape[0])
+    for _ in range(15):
+        q = points[rng.integers(points.shape[0])] + rng.normal(0.0, 0.2, size=K)
+        counts, full, nearest = brute(points, codes, q, 1.5)
+        got_counts, size, got_full = index.query(q, 1.5)
+        np.testing.assert_array_equal(got_counts[:6], counts)
+        assert size == int(counts.sum())
+        np.testing.assert_array_equal(got_full, full)
+        np.testing.assert_array_equal(index.query_full(q, 1.5), full)
+        np.testing.assert_array_equal(index.nearest(q, 15), nearest)
+    held, held_codes = index.points()
+    np.testing.assert_array_equal(held, points)
+    np.testing.assert_array_equal(held_codes, codes)
+
+
+def held_index(points: np.ndarray, codes: np.ndarray) -> tuple[CompiledBallIndex, threading.Event]:
+    """An index whose next rebuild waits for the returned event."""
+    index = CompiledBallIndex(
+        points, codes, 6, N_HUMAN, 16, full_space_forest=True, background_rebuild=True
+    )
+    release = threading.Event()
+    structures = index._structures
+
+    def held(*args: Any) -> dict[str, Any]:
+        release.wait(timeout=60)
+        return structures(*args)
+
+    index._structures = held  # type: ignore[method-assign,assignment]
+    return index, release
+
+
+def test_answers_while_a_rebuild_runs_and_after_the_swap() -> None:
+    rng = np.random.default_rng(0)
+    points, codes = grid_points(3000, rng)
+    index, release = held_index(points, codes)
+    # Past the buffer limit (max(1024, 1%)): a rebuild starts and add returns at once.
+    more, more_codes = grid_points(1100, rng)
+    index.add(more, more_codes)
+    points, codes = np.concatenate([points, more]), np.concatenate([codes, more_codes])
+    assert index._pending is not None and index.rebuilds == 0 and index.n_tree == 3000
+    assert_answers(index, points, codes)
+    # Added while it runs: they stay buffered after the swap.
+    late, late_codes = grid_points(50, rng)
+    index.add(late, late_codes)
+    points, codes = np.concatenate([points, late]), np.concatenate([codes, late_codes])
+    assert_answers(index, points, codes)
+    release.set()
+    index.wait()
+    assert index._pending is None and index.rebuilds == 1
+    assert index.n_tree == 4100 and index.n_buffered == 50
+    assert_answers(index, points, codes)
+
+
+def test_a_failed_rebuild_is_reported_and_a_pickle_waits() -> None:
+    rng = np.random.default_rng(1)
+    points, codes = grid_points(3000, rng)
+    index = CompiledBallIndex(points, codes, 6, N_HUMAN, 16, background_rebuild=True)
+
+    def broken(*args: Any) -> dict[str, Any]:
+        raise MemoryError("no room for the new tree")
+
+    index._structures = broken  # type: ignore[method-assign,assignment]
+    index.add(*grid_points(1100, rng))
+    with pytest.raises(BallIndexError, match=r"background rebuild failed.*no room"):
+        index.wait()
+
+    index, release = held_index(points, codes)
+    more, more_codes = grid_points(1100, rng)
+    index.add(more, more_codes)
+    release.set()
+    del index._structures  # the test's hold is no part of the index
+    copy = pickle.loads(pickle.dumps(index))  # waits for the rebuild, then pickles
+    assert index.rebuilds == copy.rebuilds == 1 and copy._pending is None
+    assert_answers(copy, np.concatenate([points, more]), np.concatenate([codes, more_codes]))
