@@ -132,7 +132,7 @@ class CompiledBallIndex:
         Use the numba kernels when numba is installed; otherwise the numpy path.
     full_space_forest : bool
         Also build, at every (re)build, the per-group forest :meth:`query_full` and the
-        full-space :meth:`nearest` walk (see :meth:`_build_forest`): ~3.4x faster full-space
+        full-space :meth:`nearest` walk (see :meth:`_forest_of`): ~3.4x faster full-space
         queries on the monitor's data, for a second build (~1 s more at 1M samples) and
         nearly twice the index's memory. Off, they walk the single tree; the answers are the
         same.
@@ -152,7 +152,7 @@ class CompiledBallIndex:
     that whole nodes fall outside the full ball) made the human boxes looser and the query
     about 1.8x slower on the monitor's data (1M samples). The full-space ball alone
     (:meth:`query_full`) walks a second structure, one tree per ``(v_r, lane)`` group (see
-    :meth:`_build_forest`), where the robot coordinates prune whole trees. A query reuses one
+    :meth:`_forest_of`), where the robot coordinates prune whole trees. A query reuses one
     output array, so one index must not be queried from several threads at once.
     """
 
