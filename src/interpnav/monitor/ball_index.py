@@ -570,13 +570,7 @@ class CompiledBallIndex:
             rows = self.query(q, r)[2]
             return rows, rows.copy()
         radius_sq = r * r
-        # getattr: an index pickled before the forest existed has none.
-        forest = getattr(self, "_forest", None)
-        packed, tree_rows, nodes, boxes, roots = (
-            (self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT)
-            if forest is None
-            else forest
-        )
+        packed, tree_rows, nodes, boxes, roots = self._walked(full_space=True)
         # getattr: an index pickled before positions existed has no such array.
         if getattr(self, "_full_positions", np.empty(0)).size != self._full_rows.size:
             self._full_positions = np.empty(self._full_rows.size, dtype=np.int64)
@@ -605,9 +599,20 @@ class CompiledBallIndex:
         """The tree's rows in the order :meth:`query_full_positions` counts positions in
         (the forest's when there is one; insertion order on the numpy path). A new array
         after every rebuild."""
-        forest = None if self._kernel is None else getattr(self, "_forest", None)
-        order: IntArray = self._rows if forest is None else forest[1]
+        if self._kernel is None:
+            return self._rows
+        order: IntArray = self._walked(full_space=True)[1]
         return order
+
+    def _walked(self, *, full_space: bool) -> tuple[np.ndarray, ...]:
+        """The arrays a compiled walk reads, ``(packed, rows, nodes, boxes, roots)``: the
+        forest's for a full-space query when there is one (it prunes whole ``(v_r, lane)``
+        groups; in the human space every group can hold members), else the single tree's."""
+        # getattr: an index pickled before the forest existed has none.
+        forest = getattr(self, "_forest", None) if full_space else None
+        if forest is None:
+            return self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT
+        return tuple(forest)
 
     def nearest(self, point: FloatArray, k: int, *, human_space: bool = False) -> IntArray:
         """The ``k`` samples nearest ``point``, by one exact definition.
@@ -648,14 +653,7 @@ class CompiledBallIndex:
         if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
             raise BallIndexError(f"CompiledBallIndex.nearest: k must be an integer >= 1, got {k!r}")
         if self._kernel is not None:
-            # The forest prunes whole (v_r, lane) groups in the full space; in the human space
-            # every group can hold neighbours, so the single tree serves there.
-            forest = None if human_space else getattr(self, "_forest", None)
-            packed, tree_rows, nodes, boxes, roots = (
-                (self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT)
-                if forest is None
-                else forest
-            )
+            packed, tree_rows, nodes, boxes, roots = self._walked(full_space=not human_space)
             rows: IntArray = self._kernel.query_knn(
                 packed,
                 tree_rows,
