@@ -368,3 +368,18 @@ def test_world_keeps_robot_limits_and_far_robot_leaves_shadow_intact(
     human_speed = np.hypot(record.human_velocity[..., 0], record.human_velocity[..., 1])
     with np.errstate(invalid="ignore"):
         assert not np.any(human_speed > cap * (1 + 1e-12))
+
+
+def test_a_crossing_person_is_at_the_meeting_point_on_time() -> None:
+    meet, direction = np.array([3.0, -1.0]), np.array([0.6, 0.8])
+    on_time = HumanSpec.crossing(4, meet, direction, 1.25, 5.0, 2.0, 10.0)
+    np.testing.assert_allclose(on_time.start, [0.0, -5.0])  # 5 m back along (0.6, 0.8)
+    np.testing.assert_allclose(on_time.goal, [4.2, 0.6])
+    assert on_time.start_time_s == 6.0  # 10 s - 5 m / 1.25 m/s
+    # Due 2 s after the start: already 2.5 m away at time 0 (at least min_before_m).
+    early = HumanSpec.crossing(5, meet, direction, 1.25, 5.0, 2.0, 2.0)
+    assert early.start_time_s == 0.0
+    np.testing.assert_allclose(early.start, meet - 2.5 * direction)
+    floor = HumanSpec.crossing(6, meet, direction, 1.25, 5.0, 2.0, -1.0, min_before_m=0.5)
+    assert floor.start_time_s == 0.0
+    np.testing.assert_allclose(floor.start, meet - 0.5 * direction)

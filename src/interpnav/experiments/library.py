@@ -115,18 +115,7 @@ def _plan_human(
     speed = rng.uniform(*config.human_speed_mps)
     before_m = rng.uniform(*config.approach_distance_m)
     after_m = rng.uniform(*config.approach_distance_m)
-    start_time_s = meet_time_s - before_m / speed
-    if start_time_s < 0.0:
-        # Starting at time 0 already on the way, so as to reach the crossing on time.
-        before_m = speed * meet_time_s
-        start_time_s = 0.0
-    return HumanSpec(
-        human_id=human_id,
-        start=meet - before_m * direction,
-        goal=meet + after_m * direction,
-        preferred_speed_mps=speed,
-        start_time_s=start_time_s,
-    )
+    return HumanSpec.crossing(human_id, meet, direction, speed, before_m, after_m, meet_time_s)
 
 
 def plan_encounters(config: DatasetConfig, rng: np.random.Generator) -> list[EncounterPlan]:

@@ -334,6 +334,10 @@ class Scene:
     humans: tuple[HumanSpec, ...]
 
 
+#: A crowd member due at the line before the robot's start still walks this far to it, m.
+_MIN_APPROACH_M = 0.5
+
+
 def _crowd(
     crowd: CrowdConfig,
     start: np.ndarray,
@@ -363,18 +367,16 @@ def _crowd(
         meet_time_s = fraction * length / nominal_speed_mps + rng.uniform(
             -crowd.timing_jitter_s, crowd.timing_jitter_s
         )
-        start_time_s = meet_time_s - before_m / speed
-        if start_time_s < 0.0:
-            # Already on the way at time 0, so as to reach the crossing on time.
-            before_m = max(speed * max(meet_time_s, 0.0), 0.5)
-            start_time_s = 0.0
         people.append(
-            HumanSpec(
-                human_id=first_id + i,
-                start=meet - before_m * direction,
-                goal=meet + after_m * direction,
-                preferred_speed_mps=speed,
-                start_time_s=start_time_s,
+            HumanSpec.crossing(
+                first_id + i,
+                meet,
+                direction,
+                speed,
+                before_m,
+                after_m,
+                meet_time_s,
+                min_before_m=_MIN_APPROACH_M,
             )
         )
     return people

@@ -125,6 +125,56 @@ class HumanSpec:
             )
         object.__setattr__(self, "waypoint_times_s", times)
 
+    @classmethod
+    def crossing(
+        cls,
+        human_id: int,
+        meet: FloatArray,
+        direction: FloatArray,
+        preferred_speed_mps: float,
+        before_m: float,
+        after_m: float,
+        meet_time_s: float,
+        *,
+        min_before_m: float = 0.0,
+    ) -> HumanSpec:
+        """A person walking straight through ``meet`` along ``direction``, there at
+        ``meet_time_s``: from ``before_m`` before it to ``after_m`` after it.
+
+        Parameters
+        ----------
+        human_id : int
+            Identifier.
+        meet : array of shape (2,)
+            The point walked through, world frame, m.
+        direction : array of shape (2,)
+            Unit walking direction.
+        preferred_speed_mps : float
+            Walking speed, m/s, positive.
+        before_m, after_m : float
+            Path before and after ``meet``, m.
+        meet_time_s : float
+            When the person is at ``meet``, s.
+        min_before_m : float
+            When the start would lie before time 0, the person is already on the way at time
+            0, as far before ``meet`` as they walk by ``meet_time_s``, but at least this, m.
+
+        Returns
+        -------
+        HumanSpec
+        """
+        start_time_s = meet_time_s - before_m / preferred_speed_mps
+        if start_time_s < 0.0:
+            before_m = max(preferred_speed_mps * max(meet_time_s, 0.0), min_before_m)
+            start_time_s = 0.0
+        return cls(
+            human_id=human_id,
+            start=meet - before_m * direction,
+            goal=meet + after_m * direction,
+            preferred_speed_mps=preferred_speed_mps,
+            start_time_s=start_time_s,
+        )
+
 
 class Crowd:
     """The people of a scene, stepped together with a fixed list of forces.
