@@ -448,13 +448,6 @@ def query_full_ball(
 
 
 @njit(cache=True, nogil=True)
-def _box_distance_sq(boxes: np.ndarray, node: int, q: np.ndarray, n_coords: int) -> float:
-    """Squared distance of ``q`` to the box of ``node`` in the first ``n_coords`` coordinates,
-    summed in column order (so, by monotone rounding, at most any of its points' sums)."""
-    return _add_box_sq(boxes, node, q, 0, n_coords, 0.0)
-
-
-@njit(cache=True, nogil=True)
 def _heap_offer(
     heap_sq: np.ndarray, heap_rows: np.ndarray, size: int, dist_sq: float, row: int
 ) -> int:
@@ -539,7 +532,7 @@ def query_knn(
     st_bound = np.empty(_STACK_DEPTH, dtype=np.float64)
     root_bound = np.empty(roots.size, dtype=np.float64)
     for t in range(roots.size):
-        root_bound[t] = _box_distance_sq(boxes, roots[t], q, n_coords)
+        root_bound[t] = _add_box_sq(boxes, roots[t], q, 0, n_coords, 0.0)
     for t in np.argsort(root_bound, kind="mergesort"):
         st_node[0] = roots[t]
         st_bound[0] = root_bound[t]
@@ -551,8 +544,8 @@ def query_knn(
                 continue
             child = nodes[node, 2]
             if child >= 0:
-                left = _box_distance_sq(boxes, child, q, n_coords)
-                right = _box_distance_sq(boxes, child + 1, q, n_coords)
+                left = _add_box_sq(boxes, child, q, 0, n_coords, 0.0)
+                right = _add_box_sq(boxes, child + 1, q, 0, n_coords, 0.0)
                 if left <= right:
                     near_node, near_bound, far_node, far_bound = child, left, child + 1, right
                 else:
