@@ -203,15 +203,11 @@ def _add_box_sq(
     ``[first, last)``, added in column order (so, by monotone rounding, never more than any of
     the box's points' sums over the same coordinates)."""
     for j in range(first, last):
-        a = boxes[node, 0, j]
-        b = boxes[node, 1, j]
-        x = q[j]
-        if x < a:
-            d = a - x
-            total += d * d
-        elif x > b:
-            d = x - b
-            total += d * d
+        # Branch-free (whether q is below, inside or above the box is a coin toss at the
+        # nodes a walk visits): d is a - x below, x - b above and 0 inside, where adding
+        # 0.0 leaves the sum as it was, so the sums are the branchy form's bit for bit.
+        d = max(boxes[node, 0, j] - q[j], q[j] - boxes[node, 1, j], 0.0)
+        total += d * d
     return total
 
 
@@ -324,17 +320,26 @@ def query_ball(
             human_sq[i] = 0.0
         base = (k + 1) * s
         _add_leaf_sq(packed, base, m, q, 0, n_human, human_sq)
+        n_inside = 0
+        for i in range(m):
+            n_inside += int(human_sq[i] <= radius_sq)
+        # A third of the points scanned lie in leaves whose box meets the ball but none of
+        # whose points do (measured at 1M samples): they need no per-point counting.
+        if n_inside == 0:
+            continue
+        size += n_inside
+        if n_inside == m:
+            for c in range(hist_width):
+                counts[c] += hist[node, c]
+        else:
+            for i in range(m):
+                # Branch-free: about half the points of a leaf counted here are inside, which
+                # a branch would mispredict often.
+                counts[np.int64(packed[base + k * m + i])] += int(human_sq[i] <= radius_sq)
         if not outside_full:
             for i in range(m):
                 full_sq[i] = human_sq[i]
             _add_leaf_sq(packed, base, m, q, n_human, k, full_sq)
-        for i in range(m):
-            # Branch-free: about half the points of a scanned leaf are inside, which a branch
-            # would mispredict often.
-            inside_human = int(human_sq[i] <= radius_sq)
-            counts[np.int64(packed[base + k * m + i])] += inside_human
-            size += inside_human
-        if not outside_full:
             for i in range(m):
                 if full_sq[i] <= radius_sq and human_sq[i] <= radius_sq:
                     if n_full < capacity:
