@@ -6,7 +6,15 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from interpnav.monitor.fast_cart import compiled_cart_available, fit_gini_tree, repeated_sum
+from interpnav.monitor import fast_cart
+from interpnav.monitor.fast_cart import (
+    compiled_cart_available,
+    fit_gini_tree,
+    fit_gini_tree_arrays,
+    gather_rows,
+    repeated_sum,
+)
+from interpnav.monitor.rules import TreeArrays
 
 pytestmark = pytest.mark.skipif(
     not compiled_cart_available(),
@@ -168,3 +176,43 @@ def test_importing_the_package_does_not_import_numba() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert result.stdout.strip() == "False"
+
+
+def test_tree_arrays_from_the_kernel_equal_those_read_from_the_estimator() -> None:
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        n = int(rng.integers(2, 300))
+        x = rng.normal(size=(n, 4))
+        y = x[:, 1] + rng.normal(0.0, 0.7, n) > 0.0
+        if y.all() or not y.any():
+            continue
+        estimator, arrays = fit_gini_tree_arrays(
+            x, y, max_depth=5, min_samples_leaf=1, random_state=int(rng.integers(1000))
+        )
+        read = TreeArrays.from_estimator(estimator)
+        for name in ("children_left", "children_right", "feature", "threshold", "n_samples"):
+            np.testing.assert_array_equal(getattr(arrays, name), getattr(read, name), name)
+        np.testing.assert_array_equal(arrays.interfering, read.interfering)
+        np.testing.assert_array_equal(arrays.class_weight, read.class_weight)
+        proba = estimator.predict_proba(x)[:, 1]
+        leaves = estimator.apply(x)
+        assert [arrays.interfering_fraction(int(leaf)) for leaf in leaves] == proba.tolist()
+
+
+def test_gather_rows_reads_walk_copies_then_rows(monkeypatch: pytest.MonkeyPatch) -> None:
+    rng = np.random.default_rng(12)
+    all_x = rng.normal(size=(50, 3))
+    all_y = rng.random(50) < 0.4
+    order = rng.permutation(40)  # the first 40 rows, copied in a walk order
+    walk_x, walk_y = all_x[order], all_y[order]
+    rows = np.sort(rng.choice(50, size=20, replace=False))
+    where = np.argsort(order)  # walk position of each of the first 40 rows
+    positions = np.where(rows < 40, where[np.minimum(rows, 39)], rows)
+    results = [gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40)]
+    monkeypatch.setattr(fast_cart, "numba_available", lambda: False)
+    results.append(gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40))
+    for x, y, n_true in results:
+        np.testing.assert_array_equal(x, all_x[rows])
+        np.testing.assert_array_equal(y, all_y[rows])
+        assert n_true == np.count_nonzero(all_y[rows])
+    assert rows.max() >= 40  # some rows really were read past the copies

@@ -799,3 +799,36 @@ def split_ball(
                 out_h[n_out_h] = i
                 n_out_h += 1
     return out_c[:n_out_c].copy(), out_h[:n_out_h].copy()
+
+
+@njit(cache=True, nogil=True)
+def gather_rows(
+    walk_x: np.ndarray,
+    walk_y: np.ndarray,
+    all_x: np.ndarray,
+    all_y: np.ndarray,
+    rows: np.ndarray,
+    positions: np.ndarray,
+    n_walk: int,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Attributes (m, k) and labels (m,) of the samples ``rows`` (m,), and how many are
+    labelled True: row ``i`` is ``walk_x[positions[i]]`` when ``rows[i] < n_walk`` (copies in
+    an index's walk order), else ``all_x[rows[i]]``."""
+    m = rows.size
+    k = all_x.shape[1]
+    x = np.empty((m, k), dtype=np.float64)
+    y = np.empty(m, dtype=np.bool_)
+    n_true = 0
+    for i in range(m):
+        row = rows[i]
+        if row < n_walk:
+            source = positions[i]
+            for j in range(k):
+                x[i, j] = walk_x[source, j]
+            y[i] = walk_y[source]
+        else:
+            for j in range(k):
+                x[i, j] = all_x[row, j]
+            y[i] = all_y[row]
+        n_true += y[i]
+    return x, y, n_true

@@ -65,13 +65,16 @@ import sklearn
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.tree._tree import Tree
 
-from interpnav.types import BoolArray, FloatArray
+from interpnav.monitor.rules import TreeArrays
+from interpnav.types import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "VERIFIED_MACHINES",
     "VERIFIED_SKLEARN_VERSIONS",
     "compiled_cart_available",
     "fit_gini_tree",
+    "fit_gini_tree_arrays",
+    "gather_rows",
     "numba_available",
     "repeated_sum",
     "sklearn_rand_r_seed",
@@ -141,6 +144,57 @@ def repeated_sum(value: float, n: int) -> float:
     return float(np.cumsum(np.full(n, float(value)))[-1])
 
 
+def gather_rows(
+    walk_x: FloatArray,
+    walk_y: BoolArray,
+    all_x: FloatArray,
+    all_y: BoolArray,
+    rows: IntArray,
+    positions: IntArray,
+    n_walk: int,
+) -> tuple[FloatArray, BoolArray, int]:
+    """The training rows of a local set, read from copies in an index's walk order.
+
+    Compiled when numba is installed: numpy's fancy indexing of ~400 rows took ~15 us, a
+    tenth of a local tree's fit (measured on what-if questions).
+
+    Parameters
+    ----------
+    walk_x : array of shape (n_walk, k)
+        Attributes of the first ``n_walk`` samples, in walk order.
+    walk_y : bool array of shape (n_walk,)
+        Their labels, in the same order.
+    all_x : array of shape (n, k)
+        Attributes of every sample, by row (samples ``>= n_walk`` are read from here).
+    all_y : bool array of shape (n,)
+        Labels by row.
+    rows : int array of shape (m,)
+        The samples wanted.
+    positions : int array of shape (m,)
+        Where each of ``rows`` below ``n_walk`` lies in ``walk_x``.
+    n_walk : int
+        Number of samples the walk-order copies hold.
+
+    Returns
+    -------
+    x : array of shape (m, k)
+    y : bool array of shape (m,)
+    n_true : int
+        Number of True labels in ``y``.
+    """
+    if numba_available():
+        x, y, n_true = _kernels().gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
+        return x, y, int(n_true)
+    in_walk = rows < n_walk
+    x = np.empty((rows.size, all_x.shape[1]))
+    y = np.empty(rows.size, dtype=np.bool_)
+    x[in_walk] = walk_x[positions[in_walk]]
+    y[in_walk] = walk_y[positions[in_walk]]
+    x[~in_walk] = all_x[rows[~in_walk]]
+    y[~in_walk] = all_y[rows[~in_walk]]
+    return x, y, int(np.count_nonzero(y))
+
+
 @functools.cache
 def _kernels() -> Any:
     """The numba kernels' module, imported (their code compiled or loaded from numba's disk
@@ -173,7 +227,7 @@ def _weights_compiled_exactly(sample_weight: FloatArray, n_rows: int) -> bool:
     return smallest >= 0.0 and 0.0 < total < np.inf
 
 
-def fit_gini_tree(
+def fit_gini_tree_arrays(
     x: FloatArray,
     y: BoolArray,
     *,
@@ -182,7 +236,7 @@ def fit_gini_tree(
     random_state: int,
     compiled: bool = True,
     sample_weight: FloatArray | None = None,
-) -> DecisionTreeClassifier:
+) -> tuple[DecisionTreeClassifier, TreeArrays]:
     """A fitted Gini ``DecisionTreeClassifier``, grown by the compiled kernel when possible.
 
     Parameters
@@ -207,11 +261,14 @@ def fit_gini_tree(
 
     Returns
     -------
-    DecisionTreeClassifier
+    estimator : DecisionTreeClassifier
         Equal, node for node, to
         ``DecisionTreeClassifier(criterion="gini", max_depth=max_depth,
         min_samples_leaf=min_samples_leaf, random_state=random_state).fit(x, y,
         sample_weight=sample_weight)``.
+    arrays : TreeArrays
+        Its rule arrays, read from the kernel's node records when it grew the tree (reading
+        them back from the estimator costs ~15 us, a tenth of a local tree's fit).
     """
     estimator = DecisionTreeClassifier(
         criterion="gini",
@@ -232,7 +289,7 @@ def fit_gini_tree(
         # a tenth of a small fit.
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             estimator.fit(x32, y, sample_weight=weights, check_input=False)
-        return estimator
+        return estimator, TreeArrays.from_estimator(estimator)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
     seed = sklearn_rand_r_seed_cached(random_state)
     # The kernels write scikit-learn's node records and class fractions straight into these
@@ -265,7 +322,35 @@ def fit_gini_tree(
     estimator.n_classes_ = np.int64(2)
     estimator.max_features_ = n_features
     estimator.tree_ = tree
-    return estimator
+    return estimator, TreeArrays.from_nodes(nodes[:node_count], values[:node_count])
+
+
+def fit_gini_tree(
+    x: FloatArray,
+    y: BoolArray,
+    *,
+    max_depth: int | None,
+    min_samples_leaf: int,
+    random_state: int,
+    compiled: bool = True,
+    sample_weight: FloatArray | None = None,
+) -> DecisionTreeClassifier:
+    """The estimator of :func:`fit_gini_tree_arrays` (same parameters) alone.
+
+    Returns
+    -------
+    DecisionTreeClassifier
+        Equal, node for node, to scikit-learn's Gini tree fit on the same data.
+    """
+    return fit_gini_tree_arrays(
+        x,
+        y,
+        max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf,
+        random_state=random_state,
+        compiled=compiled,
+        sample_weight=sample_weight,
+    )[0]
 
 
 @functools.lru_cache(maxsize=64)

@@ -44,7 +44,12 @@ from interpnav.monitor.correction import (
     make_candidate,
     rank_candidates,
 )
-from interpnav.monitor.fast_cart import fit_gini_tree, repeated_sum
+from interpnav.monitor.fast_cart import (
+    fit_gini_tree,
+    fit_gini_tree_arrays,
+    gather_rows,
+    repeated_sum,
+)
 from interpnav.monitor.neighbourhood import (
     AttributeScaler,
     BufferedIndex,
@@ -787,24 +792,22 @@ class InterferenceMonitor:
 
     def _gather(
         self, indices: IntArray, positions: IntArray | None
-    ) -> tuple[FloatArray, BoolArray]:
-        """The local set's attributes and labels, rows in ``indices`` order.
+    ) -> tuple[FloatArray, BoolArray, int]:
+        """The local set's attributes and labels, rows in ``indices`` order, and how many
+        are interfering.
 
         With the members' walk positions they are read from copies kept in the index's walk
         order, where a ball's members lie in a few blocks: at 1M samples the scattered rows
         cost ~40 us a what-if question, a tenth of it (measured).
         """
         if positions is None:
-            return self.attributes_[indices], self.interfering_[indices]
+            n = self.n_samples_
+            return gather_rows(
+                self._attributes, self._labels, self._attributes, self._labels, indices, indices, n
+            )
         walk_x, walk_y = self._walk_copies()
-        # Ascending rows: the buffered samples (rows >= n_tree) come last.
-        split = int(np.searchsorted(indices, walk_x.shape[0]))
-        if split == indices.size:
-            return walk_x[positions], walk_y[positions]
-        buffered = indices[split:]
-        return (
-            np.concatenate([walk_x[positions[:split]], self._attributes[buffered]]),
-            np.concatenate([walk_y[positions[:split]], self._labels[buffered]]),
+        return gather_rows(
+            walk_x, walk_y, self._attributes, self._labels, indices, positions, walk_x.shape[0]
         )
 
     def _neighbourhoods(
@@ -839,9 +842,12 @@ class InterferenceMonitor:
         counts = np.bincount(codes, minlength=2 * len(self._cell_pairs)).astype(np.int64)
         return CorrectionSet(size=int(members.size), counts=counts, members=members)
 
-    def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
-        """The local CART tree of a two-class local set (compiled; scikit-learn's tree)."""
-        return fit_gini_tree(
+    def _fit_local_tree(
+        self, x: FloatArray, y: BoolArray
+    ) -> tuple[DecisionTreeClassifier, TreeArrays]:
+        """The local CART tree of a two-class local set (compiled; scikit-learn's tree) and
+        its rule arrays."""
+        return fit_gini_tree_arrays(
             x,
             y,
             max_depth=self.max_depth,
@@ -902,9 +908,8 @@ class InterferenceMonitor:
             indices, expanded, positions = self._local_set(row, point)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
-        x, y = self._gather(indices, positions)
+        x, y, n_interfering = self._gather(indices, positions)
         attributes = tuple(row.tolist())
-        n_interfering = int(np.count_nonzero(y))
         if n_interfering in (0, y.size):
             interfering = n_interfering > 0
             one_class = Prediction(
@@ -930,8 +935,7 @@ class InterferenceMonitor:
                 local_indices=indices,
             )
             return one_class, correction
-        tree = self._fit_local_tree(x, y)
-        arrays = TreeArrays.from_estimator(tree)
+        tree, arrays = self._fit_local_tree(x, y)
         path = leaf_path(arrays, row)
         leaf = path[-1]
         # The explanation's leaf and the leaves of the other class: the only rules reported.
@@ -948,14 +952,12 @@ class InterferenceMonitor:
                 note=f"no split separates the {y.size} local samples ({n_interfering} interfering)",
             )
         interfering = explanation.interfering
-        true_column = tree.classes_.tolist().index(True)
-        value = tree.tree_.value[leaf, 0, :]
         opposite = tuple(rule for rule in rules.values() if rule.interfering != interfering)
         prediction = Prediction(
             human_id=human_id,
             attributes=attributes,
             interfering=interfering,
-            probability=float(value[true_column] / value.sum()),
+            probability=arrays.interfering_fraction(leaf),
             explanation=explanation,
             counterfactuals=opposite,
             local_set_size=int(y.size),

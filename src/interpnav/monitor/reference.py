@@ -25,6 +25,7 @@ import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.monitor.monitor import CorrectionSet, InterferenceMonitor
+from interpnav.monitor.rules import TreeArrays
 from interpnav.types import (
     ATTRIBUTE_INDEX,
     ROBOT_ATTRIBUTES,
@@ -71,8 +72,11 @@ class ReferenceMonitor(InterferenceMonitor):
         local, expanded = self._neighbourhoods(row)[:2]
         return local, expanded, None
 
-    def _fit_local_tree(self, x: FloatArray, y: BoolArray) -> DecisionTreeClassifier:
-        return self._sklearn_tree(x, y, None)
+    def _fit_local_tree(
+        self, x: FloatArray, y: BoolArray
+    ) -> tuple[DecisionTreeClassifier, TreeArrays]:
+        tree = self._sklearn_tree(x, y, None)
+        return tree, TreeArrays.from_estimator(tree)
 
     def _fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray

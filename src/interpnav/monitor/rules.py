@@ -166,6 +166,9 @@ class TreeArrays:
         Class each node predicts.
     n_samples : int array of shape (n_nodes,)
         Training samples reaching each node.
+    class_weight : array of shape (n_nodes, 2), optional
+        Weight (or fraction) of the non-interfering and the interfering samples at each node,
+        as the tree stores it; None when not read.
     """
 
     children_left: np.ndarray
@@ -174,6 +177,15 @@ class TreeArrays:
     threshold: FloatArray
     interfering: np.ndarray
     n_samples: np.ndarray
+    class_weight: FloatArray | None = None
+
+    def interfering_fraction(self, node: int) -> float:
+        """The interfering share of ``node``'s weight (the tree's probability of interference
+        there)."""
+        if self.class_weight is None:
+            raise InterpnavError("these tree arrays were read without their class weights")
+        weight = self.class_weight[node]
+        return float(weight[1] / weight.sum())
 
     @classmethod
     def from_estimator(cls, estimator: Any) -> TreeArrays:
@@ -181,7 +193,11 @@ class TreeArrays:
         tree = estimator.tree_
         classes = np.asarray(estimator.classes_)
         # value[:, 0, :] holds per-class counts or fractions; argmax is the same for both.
-        predicted = classes[np.argmax(tree.value[:, 0, :], axis=1)]
+        value = tree.value[:, 0, :]
+        predicted = classes[np.argmax(value, axis=1)]
+        class_weight = None
+        if classes.dtype == np.bool_ and classes.tolist() == [False, True]:
+            class_weight = np.asarray(value, dtype=np.float64)
         return cls(
             children_left=np.asarray(tree.children_left),
             children_right=np.asarray(tree.children_right),
@@ -189,6 +205,33 @@ class TreeArrays:
             threshold=np.asarray(tree.threshold, dtype=np.float64),
             interfering=np.asarray(predicted, dtype=np.bool_),
             n_samples=np.asarray(tree.n_node_samples),
+            class_weight=class_weight,
+        )
+
+    @classmethod
+    def from_nodes(cls, nodes: np.ndarray, values: FloatArray) -> TreeArrays:
+        """Read scikit-learn's node records of a tree fit on boolean labels.
+
+        Parameters
+        ----------
+        nodes : structured array of shape (n_nodes,)
+            ``Tree.__getstate__()["nodes"]``: ``left_child``, ``right_child``, ``feature``,
+            ``threshold``, ``n_node_samples``, ...
+        values : array of shape (n_nodes, 1, 2)
+            Class weights (or fractions) per node, classes ``(False, True)``.
+        """
+        # A copy, not a view: the caller's records may be a larger scratch buffer.
+        nodes = nodes.copy()
+        class_weight = np.array(values[:, 0, :], dtype=np.float64)
+        # argmax's first-maximum rule: a tie predicts False, the first class.
+        return cls(
+            children_left=nodes["left_child"],
+            children_right=nodes["right_child"],
+            feature=nodes["feature"],
+            threshold=nodes["threshold"],
+            interfering=class_weight[:, 1] > class_weight[:, 0],
+            n_samples=nodes["n_node_samples"],
+            class_weight=class_weight,
         )
 
     def is_leaf(self, node: int) -> bool:
