@@ -175,13 +175,17 @@ def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
             indices, _, positions = monitor._local_set(row)
             if positions is None:  # expanded to the nearest: read by row
                 continue
-            x, y, n_interfering = monitor._gather(indices, positions)
+            x, y, n_interfering, tree, _ = monitor._local_tree(indices, positions)
             np.testing.assert_array_equal(x, monitor.attributes_[indices])
             np.testing.assert_array_equal(y, monitor.interfering_[indices])
             assert n_interfering == np.count_nonzero(monitor.interfering_[indices])
-            # And by row, as the tree-correction monitor reads them.
-            by_row = monitor._gather(indices, None)
+            assert (tree is None) == (n_interfering in (0, y.size))
+            # And by row, as the tree-correction monitor reads them: the same tree too.
+            by_row = monitor._local_tree(indices, None)
             np.testing.assert_array_equal(by_row[0], x)
             np.testing.assert_array_equal(by_row[1], y)
+            if tree is not None:
+                assert by_row[3] is not None
+                np.testing.assert_array_equal(by_row[3].tree_.threshold, tree.tree_.threshold)
             checked += 1
     assert monitor._ball_index.rebuilds == 1 and checked > 40

@@ -23,7 +23,7 @@ attributes[:, 6] = rng.choice([0.2, 0.6, 1.0], size=400)
 attributes[:, 7] = rng.choice([-1.0, 0.0, 1.0], size=400)
 samples = SampleBatch.from_attributes(attributes, attributes[:, 0] > 0)
 kernels = [_ball_kernels.query_ball, _ball_kernels.query_full_ball, _ball_kernels.query_knn,
-           _kernels.grow, _kernels.grow_weighted, _kernels.repeated_sum]
+           _kernels.fit_local_tree, _kernels.grow_weighted, _kernels.repeated_sum]
 before = [len(k.signatures) for k in kernels]
 InterferenceMonitor(random_state=0).fit(samples)
 print(json.dumps({"before": before, "after": [len(k.signatures) for k in kernels]}))

@@ -832,3 +832,55 @@ def gather_rows(
             y[i] = all_y[row]
         n_true += y[i]
     return x, y, n_true
+
+
+@njit(cache=True, nogil=True)
+def fit_local_tree(
+    walk_x: np.ndarray,
+    walk_y: np.ndarray,
+    all_x: np.ndarray,
+    all_y: np.ndarray,
+    rows: np.ndarray,
+    positions: np.ndarray,
+    n_walk: int,
+    max_depth: int,
+    min_samples_leaf: int,
+    rand_state: int,
+    nodes: np.ndarray,
+    class_fractions: np.ndarray,
+) -> tuple[Any, ...]:
+    """A local set's rows (as :func:`gather_rows`) and, when it holds both classes, its tree
+    (as :func:`grow`, into ``nodes`` and ``class_fractions``, at least ``2 m + 1`` long).
+
+    Returns the attributes (m, k), labels (m,), the number labelled True, the node count
+    (0: one class, no tree), the depth reached, and the tree's rule arrays: left and right
+    children, features, thresholds, samples per node (n_nodes,) and class weights
+    (n_nodes, 2).
+    """
+    x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
+    m, k = x.shape
+    node_count = 0
+    depth = 0
+    if 0 < n_true < m:
+        x32 = np.empty((m, k), dtype=np.float32)
+        for i in range(m):
+            for j in range(k):
+                x32[i, j] = x[i, j]
+        node_count, depth = grow(
+            x32, y, max_depth, min_samples_leaf, rand_state, nodes, class_fractions
+        )
+    left = np.empty(node_count, dtype=np.int64)
+    right = np.empty(node_count, dtype=np.int64)
+    feature = np.empty(node_count, dtype=np.int64)
+    threshold = np.empty(node_count, dtype=np.float64)
+    n_samples = np.empty(node_count, dtype=np.int64)
+    weight = np.empty((node_count, 2), dtype=np.float64)
+    for node in range(node_count):
+        left[node] = nodes[node]["left_child"]
+        right[node] = nodes[node]["right_child"]
+        feature[node] = nodes[node]["feature"]
+        threshold[node] = nodes[node]["threshold"]
+        n_samples[node] = nodes[node]["n_node_samples"]
+        weight[node, 0] = class_fractions[node, 0, 0]
+        weight[node, 1] = class_fractions[node, 0, 1]
+    return x, y, n_true, node_count, depth, left, right, feature, threshold, n_samples, weight

@@ -71,9 +71,12 @@ from interpnav.types import BoolArray, FloatArray, IntArray
 __all__ = [
     "VERIFIED_MACHINES",
     "VERIFIED_SKLEARN_VERSIONS",
+    "CompiledTreeClassifier",
+    "TreeScratch",
     "compiled_cart_available",
     "fit_gini_tree",
     "fit_gini_tree_arrays",
+    "fit_local_tree",
     "gather_rows",
     "numba_available",
     "repeated_sum",
@@ -270,12 +273,6 @@ def fit_gini_tree_arrays(
         Its rule arrays, read from the kernel's node records when it grew the tree (reading
         them back from the estimator costs ~15 us, a tenth of a local tree's fit).
     """
-    estimator = DecisionTreeClassifier(
-        criterion="gini",
-        max_depth=max_depth,
-        min_samples_leaf=min_samples_leaf,
-        random_state=random_state,
-    )
     x32 = np.ascontiguousarray(x, dtype=np.float32)
     labels = np.ascontiguousarray(y, dtype=np.bool_)
     weights = None if sample_weight is None else np.ascontiguousarray(sample_weight, np.float64)
@@ -287,6 +284,12 @@ def fit_gini_tree_arrays(
     if not use_kernel:
         # The input is validated on entry to the monitor; scikit-learn's own checks cost about
         # a tenth of a small fit.
+        estimator = DecisionTreeClassifier(
+            criterion="gini",
+            max_depth=max_depth,
+            min_samples_leaf=min_samples_leaf,
+            random_state=random_state,
+        )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             estimator.fit(x32, y, sample_weight=weights, check_input=False)
         return estimator, TreeArrays.from_estimator(estimator)
@@ -306,23 +309,172 @@ def fit_gini_tree_arrays(
         node_count, depth_seen = _kernels().grow_weighted(
             x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed, nodes, values
         )
-    n_features = x32.shape[1]
-    tree = Tree(n_features, np.array([2], dtype=np.intp), 1)
-    tree.__setstate__(
-        {
-            "max_depth": int(depth_seen),
-            "node_count": int(node_count),
-            "nodes": nodes[:node_count],
-            "values": values[:node_count],
-        }
+    grown = _compiled_estimator(max_depth, min_samples_leaf, random_state)
+    grown._grown(nodes[:node_count], values[:node_count], int(depth_seen), x32.shape[1])
+    return grown, TreeArrays.from_nodes(nodes[:node_count], values[:node_count])
+
+
+def _compiled_estimator(
+    max_depth: int | None, min_samples_leaf: int, random_state: int
+) -> CompiledTreeClassifier:
+    return CompiledTreeClassifier(
+        criterion="gini",
+        max_depth=max_depth,
+        min_samples_leaf=min_samples_leaf,
+        random_state=random_state,
     )
-    estimator.n_features_in_ = n_features
-    estimator.n_outputs_ = 1
-    estimator.classes_ = _BOOL_CLASSES.copy()
-    estimator.n_classes_ = np.int64(2)
-    estimator.max_features_ = n_features
-    estimator.tree_ = tree
-    return estimator, TreeArrays.from_nodes(nodes[:node_count], values[:node_count])
+
+
+class CompiledTreeClassifier(DecisionTreeClassifier):  # type: ignore[misc]  # sklearn: untyped
+    """A ``DecisionTreeClassifier`` the compiled kernel grew: scikit-learn's estimator in every
+    respect, except that its ``tree_`` is made from the kernel's node records when first read.
+
+    A what-if decision grows ~30 local trees whose estimators are rarely used, and making the
+    ``Tree`` (its ``__setstate__`` copies and checks the records) cost ~30 us, a fifth of the
+    fit (measured in a decision).
+    """
+
+    def _grown(self, nodes: np.ndarray, values: FloatArray, depth: int, n_features: int) -> None:
+        """Fitted from node records ``nodes`` and class fractions ``values`` (the kernel's)."""
+        self._grown_state = (nodes, values, depth)
+        self.n_features_in_ = n_features
+        self.n_outputs_ = 1
+        self.classes_ = _BOOL_CLASSES.copy()
+        self.n_classes_ = np.int64(2)
+        self.max_features_ = n_features
+
+    @property
+    def tree_(self) -> Tree:
+        """scikit-learn's fitted ``Tree``."""
+        tree: Tree | None = self.__dict__.get("_tree")
+        if tree is None:
+            if "_grown_state" not in self.__dict__:
+                raise AttributeError("tree_")  # not fitted: what check_is_fitted expects
+            nodes, values, depth = self._grown_state
+            tree = Tree(self.n_features_in_, np.array([2], dtype=np.intp), 1)
+            tree.__setstate__(
+                {
+                    "max_depth": depth,
+                    "node_count": nodes.shape[0],
+                    "nodes": nodes,
+                    "values": values,
+                }
+            )
+            self.__dict__["_tree"] = tree
+        return tree
+
+    @tree_.setter
+    def tree_(self, tree: Tree) -> None:
+        # scikit-learn's own fit assigns it.
+        self.__dict__["_tree"] = tree
+
+
+#: What :func:`fit_local_tree` returns: the local set's rows, labels, interfering count, tree
+#: and rule arrays.
+LocalTreeFit = tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]
+
+
+class TreeScratch:
+    """Buffers the compiled kernel grows trees into, reused from fit to fit (allocating the
+    node records cost ~5 us a local tree)."""
+
+    def __init__(self) -> None:
+        self.nodes = np.empty(0, dtype=_NODE_DTYPE)
+        self.values = np.empty((0, 1, 2), dtype=np.float64)
+
+    def reserve(self, n_rows: int) -> None:
+        """Room for a tree over ``n_rows`` samples (at most ``2 n_rows + 1`` nodes)."""
+        capacity = 2 * n_rows + 1
+        if self.nodes.shape[0] < capacity:
+            capacity = max(capacity, 2 * self.nodes.shape[0])
+            self.nodes = np.empty(capacity, dtype=_NODE_DTYPE)
+            self.values = np.empty((capacity, 1, 2), dtype=np.float64)
+
+
+def fit_local_tree(
+    walk_x: FloatArray,
+    walk_y: BoolArray,
+    all_x: FloatArray,
+    all_y: BoolArray,
+    rows: IntArray,
+    positions: IntArray,
+    n_walk: int,
+    *,
+    max_depth: int | None,
+    min_samples_leaf: int,
+    random_state: int,
+    scratch: TreeScratch,
+) -> tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]:
+    """A local set's rows (see :func:`gather_rows`) and, when it holds both classes, the
+    unweighted Gini tree fit on them, in one compiled call when :func:`compiled_cart_available`.
+
+    Parameters
+    ----------
+    walk_x, walk_y, all_x, all_y, rows, positions, n_walk
+        As for :func:`gather_rows`.
+    max_depth, min_samples_leaf, random_state
+        As for :func:`fit_gini_tree`.
+    scratch : TreeScratch
+        Buffers the kernel grows the tree into.
+
+    Returns
+    -------
+    x : array of shape (m, k)
+    y : bool array of shape (m,)
+    n_true : int
+        Number of True labels.
+    tree : DecisionTreeClassifier or None
+        The tree (a :class:`CompiledTreeClassifier` when compiled), None for a one-class
+        set.
+    arrays : TreeArrays or None
+        Its rule arrays (None for a one-class set).
+    """
+    if not compiled_cart_available():
+        x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
+        if n_true in (0, y.size):
+            return x, y, n_true, None, None
+        estimator, arrays = fit_gini_tree_arrays(
+            x, y, max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=random_state
+        )
+        return x, y, n_true, estimator, arrays
+    scratch.reserve(rows.size)
+    depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
+    x, y, n_true, node_count, depth, left, right, feature, threshold, n_samples, weight = (
+        _kernels().fit_local_tree(
+            walk_x,
+            walk_y,
+            all_x,
+            all_y,
+            rows,
+            positions,
+            n_walk,
+            depth_limit,
+            int(min_samples_leaf),
+            sklearn_rand_r_seed_cached(random_state),
+            scratch.nodes,
+            scratch.values,
+        )
+    )
+    if node_count == 0:
+        return x, y, int(n_true), None, None
+    tree = _compiled_estimator(max_depth, min_samples_leaf, random_state)
+    tree._grown(
+        scratch.nodes[:node_count].copy(),
+        scratch.values[:node_count].copy(),
+        int(depth),
+        x.shape[1],
+    )
+    arrays = TreeArrays(
+        children_left=left,
+        children_right=right,
+        feature=feature,
+        threshold=threshold,
+        # argmax's first-maximum rule, as TreeArrays.from_nodes.
+        interfering=weight[:, 1] > weight[:, 0],
+        n_samples=n_samples,
+        class_weight=weight,
+    )
+    return x, y, int(n_true), tree, arrays
 
 
 def fit_gini_tree(

@@ -45,9 +45,9 @@ from interpnav.monitor.correction import (
     rank_candidates,
 )
 from interpnav.monitor.fast_cart import (
+    TreeScratch,
     fit_gini_tree,
-    fit_gini_tree_arrays,
-    gather_rows,
+    fit_local_tree,
     repeated_sum,
 )
 from interpnav.monitor.neighbourhood import (
@@ -568,6 +568,7 @@ class InterferenceMonitor:
         full = self.scaler_.embed(samples.attributes)
         self._kd_indices: tuple[BufferedIndex, BufferedIndex] | None = None
         self._walk_copy: tuple[IntArray, FloatArray, BoolArray] | None = None
+        self._tree_scratch = TreeScratch()
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
         self._cell_code = self._cell_codes(self._attributes)
@@ -612,7 +613,19 @@ class InterferenceMonitor:
         two_rows = np.zeros((2, N_ATTRIBUTES))
         two_rows[1] = 1.0
         both = np.array([False, True])
-        self._fit_local_tree(two_rows, both)
+        fit_local_tree(
+            two_rows,
+            both,
+            two_rows,
+            both,
+            np.arange(2),
+            np.arange(2),
+            2,
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            random_state=self.tree_seed_,
+            scratch=self._tree_scratch,
+        )
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
         if self._ordered_reads:
@@ -790,24 +803,39 @@ class InterferenceMonitor:
             self._walk_copy = copy
         return copy[1], copy[2]
 
-    def _gather(
+    def _local_tree(
         self, indices: IntArray, positions: IntArray | None
-    ) -> tuple[FloatArray, BoolArray, int]:
-        """The local set's attributes and labels, rows in ``indices`` order, and how many
-        are interfering.
+    ) -> tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]:
+        """The local set's attributes and labels (rows in ``indices`` order), how many are
+        interfering, and its local CART tree with its rule arrays (None, None for one class).
 
-        With the members' walk positions they are read from copies kept in the index's walk
-        order, where a ball's members lie in a few blocks: at 1M samples the scattered rows
-        cost ~40 us a what-if question, a tenth of it (measured).
+        With the members' walk positions the rows are read from copies kept in the index's
+        walk order, where a ball's members lie in a few blocks: at 1M samples the scattered
+        rows cost ~40 us a what-if question, a tenth of it (measured). Gathering and growing
+        is one compiled call (scikit-learn's tree, see :func:`fit_local_tree`).
         """
         if positions is None:
-            n = self.n_samples_
-            return gather_rows(
-                self._attributes, self._labels, self._attributes, self._labels, indices, indices, n
+            walk_x, walk_y, positions, n_walk = (
+                self._attributes,
+                self._labels,
+                indices,
+                self.n_samples_,
             )
-        walk_x, walk_y = self._walk_copies()
-        return gather_rows(
-            walk_x, walk_y, self._attributes, self._labels, indices, positions, walk_x.shape[0]
+        else:
+            walk_x, walk_y = self._walk_copies()
+            n_walk = walk_x.shape[0]
+        return fit_local_tree(
+            walk_x,
+            walk_y,
+            self._attributes,
+            self._labels,
+            indices,
+            positions,
+            n_walk,
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            random_state=self.tree_seed_,
+            scratch=self._tree_scratch,
         )
 
     def _neighbourhoods(
@@ -841,19 +869,6 @@ class InterferenceMonitor:
         codes = 2 * self._cell_code[members] + self._labels[members]
         counts = np.bincount(codes, minlength=2 * len(self._cell_pairs)).astype(np.int64)
         return CorrectionSet(size=int(members.size), counts=counts, members=members)
-
-    def _fit_local_tree(
-        self, x: FloatArray, y: BoolArray
-    ) -> tuple[DecisionTreeClassifier, TreeArrays]:
-        """The local CART tree of a two-class local set (compiled; scikit-learn's tree) and
-        its rule arrays."""
-        return fit_gini_tree_arrays(
-            x,
-            y,
-            max_depth=self.max_depth,
-            min_samples_leaf=self.min_samples_leaf,
-            random_state=self.tree_seed_,
-        )
 
     def _fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray
@@ -908,7 +923,7 @@ class InterferenceMonitor:
             indices, expanded, positions = self._local_set(row, point)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
-        x, y, n_interfering = self._gather(indices, positions)
+        x, y, n_interfering, tree, arrays = self._local_tree(indices, positions)
         attributes = tuple(row.tolist())
         if n_interfering in (0, y.size):
             interfering = n_interfering > 0
@@ -935,7 +950,7 @@ class InterferenceMonitor:
                 local_indices=indices,
             )
             return one_class, correction
-        tree, arrays = self._fit_local_tree(x, y)
+        assert tree is not None and arrays is not None  # two classes: a tree was grown
         path = leaf_path(arrays, row)
         leaf = path[-1]
         # The explanation's leaf and the leaves of the other class: the only rules reported.
@@ -1129,13 +1144,15 @@ class InterferenceMonitor:
             )
             leaf_count = np.bincount(leaf_of_row, weights=fit_count, minlength=n_nodes)
             leaves = []
-            correction_rules = leaf_rules(arrays, robot_names)
+            # Only the non-interfering leaves are candidates; a rule's sample count is the
+            # pooled samples reaching it, not the merged rows the tree was grown on.
+            pooled = replace(arrays, n_samples=leaf_count.astype(np.int64))
+            correction_rules = leaf_rules(pooled, robot_names, ~arrays.interfering)
             for node, path in leaves_of(arrays).items():
                 if arrays.interfering[node]:
                     continue
                 stats = LeafStats(float(leaf_weight[node]), float(leaf_int[node]), total, n_pooled)
-                rule = replace(correction_rules[node], n_samples=int(leaf_count[node]))
-                leaves.append((rule, stats, path))
+                leaves.append((correction_rules[node], stats, path))
         scored = [
             (make_candidate(rule, stats, self.criterion, self.grid_, current), path)
             for rule, stats, path in leaves

@@ -72,11 +72,15 @@ class ReferenceMonitor(InterferenceMonitor):
         local, expanded = self._neighbourhoods(row)[:2]
         return local, expanded, None
 
-    def _fit_local_tree(
-        self, x: FloatArray, y: BoolArray
-    ) -> tuple[DecisionTreeClassifier, TreeArrays]:
+    def _local_tree(
+        self, indices: IntArray, positions: IntArray | None
+    ) -> tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]:
+        x, y = self.attributes_[indices], self.interfering_[indices]
+        n_interfering = int(np.count_nonzero(y))
+        if n_interfering in (0, y.size):
+            return x, y, n_interfering, None, None
         tree = self._sklearn_tree(x, y, None)
-        return tree, TreeArrays.from_estimator(tree)
+        return x, y, n_interfering, tree, TreeArrays.from_estimator(tree)
 
     def _fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray
