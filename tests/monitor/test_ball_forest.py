@@ -141,6 +141,10 @@ def assert_positions(index: CompiledBallIndex, q: np.ndarray, r: float) -> int:
     in_tree = rows < index.n_tree
     np.testing.assert_array_equal(index.walk_order[positions[in_tree]], rows[in_tree])
     np.testing.assert_array_equal(positions[~in_tree], rows[~in_tree])
+    # The monitor's unchecked form leaves the same answer in the index's buffers.
+    n_full = index.query_full_unchecked(q, r * r)
+    np.testing.assert_array_equal(index.last_rows[:n_full], rows)
+    np.testing.assert_array_equal(index.last_positions[:n_full], positions)
     return int(rows.size)
 
 

@@ -565,17 +565,41 @@ class CompiledBallIndex:
             a ball from a few contiguous blocks instead of scattered rows.
         """
         q, r = self._check_query(point, radius, "query_full")
-        self._swap_if_done()
         if self._kernel is None:
+            self._swap_if_done()
             rows = self.query(q, r)[2]
             return rows, rows.copy()
-        radius_sq = r * r
+        n_full = self.query_full_unchecked(q, r * r)
+        return self._full_rows[:n_full].copy(), self._full_positions[:n_full].copy()
+
+    def query_full_unchecked(self, q: FloatArray, radius_sq: float) -> int:
+        """:meth:`query_full_positions` for a caller whose point is known good, compiled only:
+        the number of members, whose rows and positions are the first that many of
+        :attr:`last_rows` and :attr:`last_positions` until the next query (no copies, no
+        checks: a what-if decision asks ~40 of these, and the checks and copies cost ~20 us
+        each).
+
+        Parameters
+        ----------
+        q : array of shape (k,)
+            Contiguous float64, finite, normalized (dimensionless).
+        radius_sq : float
+            Squared radius, finite and >= 0.
+
+        Returns
+        -------
+        int
+            Number of samples within the ball in all coordinates.
+        """
+        kernel = self._kernel
+        if kernel is None:
+            raise BallIndexError("CompiledBallIndex.query_full_unchecked: not compiled")
+        self._swap_if_done()
         packed, tree_rows, nodes, boxes, roots = self._walked(full_space=True)
-        # getattr: an index pickled before positions existed has no such array.
-        if getattr(self, "_full_positions", np.empty(0)).size != self._full_rows.size:
+        if self._full_positions.size != self._full_rows.size:
             self._full_positions = np.empty(self._full_rows.size, dtype=np.int64)
         while True:
-            n_full = self._kernel.query_full_ball(
+            n_full = kernel.query_full_ball(
                 packed,
                 tree_rows,
                 nodes,
@@ -590,9 +614,20 @@ class CompiledBallIndex:
                 self._full_positions,
             )
             if n_full <= self._full_rows.size:
-                return self._full_rows[:n_full].copy(), self._full_positions[:n_full].copy()
+                return int(n_full)
             self._full_rows = np.empty(2 * n_full, dtype=np.int64)
             self._full_positions = np.empty(2 * n_full, dtype=np.int64)
+
+    @property
+    def last_rows(self) -> IntArray:
+        """Rows of the last :meth:`query_full_unchecked` (its first ``n`` entries; a buffer
+        the next query overwrites)."""
+        return self._full_rows
+
+    @property
+    def last_positions(self) -> IntArray:
+        """Walk positions of the last :meth:`query_full_unchecked` (as :attr:`last_rows`)."""
+        return self._full_positions
 
     @property
     def walk_order(self) -> IntArray:

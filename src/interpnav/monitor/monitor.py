@@ -781,7 +781,11 @@ class InterferenceMonitor:
             point = self.scaler_.embed(row[None, :])[0]
         positions: IntArray | None = None
         if self._ordered_reads:
-            local, positions = self._ball_index.query_full_positions(point, self.delta_)
+            # The point is the embedding of a checked row: no need to check it again.
+            index = self._ball_index
+            n_local = index.query_full_unchecked(point, self.delta_ * self.delta_)
+            local = index.last_rows[:n_local].copy()
+            positions = index.last_positions[:n_local].copy()
         else:
             local = self._ball_index.query_full(point, self.delta_)
         if local.size < self.min_local_size:

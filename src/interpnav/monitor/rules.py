@@ -184,8 +184,10 @@ class TreeArrays:
         there)."""
         if self.class_weight is None:
             raise InterpnavError("these tree arrays were read without their class weights")
-        weight = self.class_weight[node]
-        return float(weight[1] / weight.sum())
+        # Plain floats: numpy's scalar arithmetic cost ~5 us a prediction; a sum of two is
+        # the same rounding either way.
+        false_weight, true_weight = self.class_weight[node].tolist()
+        return float(true_weight / (false_weight + true_weight))
 
     @classmethod
     def from_estimator(cls, estimator: Any) -> TreeArrays:
