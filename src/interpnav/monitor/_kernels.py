@@ -853,9 +853,10 @@ def fit_local_tree(
     (as :func:`grow`, into ``nodes`` and ``class_fractions``, at least ``2 m + 1`` long).
 
     Returns the attributes (m, k), labels (m,), the number labelled True, the node count
-    (0: one class, no tree), the depth reached, and the tree's rule arrays: left and right
-    children, features, thresholds, samples per node (n_nodes,) and class weights
-    (n_nodes, 2).
+    (0: one class, no tree), the depth reached, and the tree's rule arrays in two tables (few
+    arrays: boxing each returned array costs ~1 us): per node its left and right children,
+    feature and samples (n_nodes, 4), and its threshold and the weights of the two classes
+    (n_nodes, 3).
     """
     x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
     m, k = x.shape
@@ -869,18 +870,14 @@ def fit_local_tree(
         node_count, depth = grow(
             x32, y, max_depth, min_samples_leaf, rand_state, nodes, class_fractions
         )
-    left = np.empty(node_count, dtype=np.int64)
-    right = np.empty(node_count, dtype=np.int64)
-    feature = np.empty(node_count, dtype=np.int64)
-    threshold = np.empty(node_count, dtype=np.float64)
-    n_samples = np.empty(node_count, dtype=np.int64)
-    weight = np.empty((node_count, 2), dtype=np.float64)
+    links = np.empty((node_count, 4), dtype=np.int64)
+    numbers = np.empty((node_count, 3), dtype=np.float64)
     for node in range(node_count):
-        left[node] = nodes[node]["left_child"]
-        right[node] = nodes[node]["right_child"]
-        feature[node] = nodes[node]["feature"]
-        threshold[node] = nodes[node]["threshold"]
-        n_samples[node] = nodes[node]["n_node_samples"]
-        weight[node, 0] = class_fractions[node, 0, 0]
-        weight[node, 1] = class_fractions[node, 0, 1]
-    return x, y, n_true, node_count, depth, left, right, feature, threshold, n_samples, weight
+        links[node, 0] = nodes[node]["left_child"]
+        links[node, 1] = nodes[node]["right_child"]
+        links[node, 2] = nodes[node]["feature"]
+        links[node, 3] = nodes[node]["n_node_samples"]
+        numbers[node, 0] = nodes[node]["threshold"]
+        numbers[node, 1] = class_fractions[node, 0, 0]
+        numbers[node, 2] = class_fractions[node, 0, 1]
+    return x, y, n_true, node_count, depth, links, numbers

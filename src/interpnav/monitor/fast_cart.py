@@ -439,21 +439,19 @@ def fit_local_tree(
         return x, y, n_true, estimator, arrays
     scratch.reserve(rows.size)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
-    x, y, n_true, node_count, depth, left, right, feature, threshold, n_samples, weight = (
-        _kernels().fit_local_tree(
-            walk_x,
-            walk_y,
-            all_x,
-            all_y,
-            rows,
-            positions,
-            n_walk,
-            depth_limit,
-            int(min_samples_leaf),
-            sklearn_rand_r_seed_cached(random_state),
-            scratch.nodes,
-            scratch.values,
-        )
+    x, y, n_true, node_count, depth, links, numbers = _kernels().fit_local_tree(
+        walk_x,
+        walk_y,
+        all_x,
+        all_y,
+        rows,
+        positions,
+        n_walk,
+        depth_limit,
+        int(min_samples_leaf),
+        sklearn_rand_r_seed_cached(random_state),
+        scratch.nodes,
+        scratch.values,
     )
     if node_count == 0:
         return x, y, int(n_true), None, None
@@ -464,14 +462,15 @@ def fit_local_tree(
         int(depth),
         x.shape[1],
     )
+    weight = numbers[:, 1:]
     arrays = TreeArrays(
-        children_left=left,
-        children_right=right,
-        feature=feature,
-        threshold=threshold,
+        children_left=links[:, 0],
+        children_right=links[:, 1],
+        feature=links[:, 2],
+        threshold=numbers[:, 0],
         # argmax's first-maximum rule, as TreeArrays.from_nodes.
         interfering=weight[:, 1] > weight[:, 0],
-        n_samples=n_samples,
+        n_samples=links[:, 3],
         class_weight=weight,
     )
     return x, y, int(n_true), tree, arrays
