@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import pickle
 import threading
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 import pytest
+from monitor_synthetic import GRID, synthetic_samples
 
+from interpnav.monitor import InterferenceMonitor
+from interpnav.monitor import monitor as monitor_module
 from interpnav.monitor.ball_index import BallIndexError, CompiledBallIndex
 from interpnav.monitor.fast_cart import numba_available
 
@@ -116,3 +120,52 @@ def test_a_failed_rebuild_is_reported_and_a_pickle_waits() -> None:
     copy = pickle.loads(pickle.dumps(index))  # waits for the rebuild, then pickles
     assert index.rebuilds == copy.rebuilds == 1 and copy._pending is None
     assert_answers(copy, np.concatenate([points, more]), np.concatenate([codes, more_codes]))
+
+
+class _HeldThread:
+    """Stands in for the monitor's walk-copy thread: its work runs only when it is joined."""
+
+    def __init__(self, target: Any, name: str, daemon: bool) -> None:
+        self.target, self.name, self.ran = target, name, False
+
+    def start(self) -> None:
+        pass
+
+    def is_alive(self) -> bool:
+        return not self.ran
+
+    def join(self, timeout: float | None = None) -> None:
+        if not self.ran:
+            self.target()
+            self.ran = True
+
+
+def _verdicts(monitor: Any, rows: np.ndarray) -> list[tuple[Any, ...]]:
+    return [
+        (p.interfering, p.leaf_id, p.explanation.render(), p.local_indices.tolist())
+        for p in monitor.predict(rows)
+    ]
+
+
+def test_whatif_walk_copies_are_made_in_a_thread_and_read_by_row_meanwhile(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monitor = InterferenceMonitor(random_state=0, correction="whatif").fit(
+        synthetic_samples(10_000, 5), GRID
+    )
+    rows = monitor.attributes_[np.random.default_rng(8).integers(10_000, size=30)]
+    monitor.add_samples(synthetic_samples(3000, 9))  # > 1% of the tree: a rebuild
+    monitor._ball_index.wait()
+    assert monitor._ball_index.rebuilds == 1
+    monkeypatch.setattr(monitor_module, "threading", SimpleNamespace(Thread=_HeldThread))
+    pending = _verdicts(monitor, rows)  # the copies for the new order are held back
+    assert monitor._walk_copies() is None
+    state = monitor._walk_copy_pending
+    assert state is not None and state[0] is monitor._ball_index.walk_order
+    copies = monitor._walk_copies(block=True)
+    assert copies is not None and monitor._walk_copy_pending is None
+    order = monitor._ball_index.walk_order
+    np.testing.assert_array_equal(copies[0], monitor.attributes_[order])
+    np.testing.assert_array_equal(copies[1], monitor.interfering_[order])
+    assert _verdicts(monitor, rows) == pending
+    assert _verdicts(pickle.loads(pickle.dumps(monitor)), rows) == pending

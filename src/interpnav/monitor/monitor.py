@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 import time as _time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -170,6 +171,10 @@ class CorrectionSet:
         if self.members is None:
             raise MonitorError("this correction set holds counts only, not its members")
         return self.members
+
+
+#: A walk order, the thread copying the dataset into it, and where the thread puts the copy.
+_PendingCopy = tuple[IntArray, threading.Thread, dict[str, tuple[IntArray, FloatArray, BoolArray]]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -568,6 +573,7 @@ class InterferenceMonitor:
         full = self.scaler_.embed(samples.attributes)
         self._kd_indices: tuple[BufferedIndex, BufferedIndex] | None = None
         self._walk_copy: tuple[IntArray, FloatArray, BoolArray] | None = None
+        self._walk_copy_pending: _PendingCopy | None = None
         self._tree_scratch = TreeScratch()
         self._cell_of_pair: dict[tuple[float, float], int] = {}
         self._cell_pairs: list[tuple[float, float]] = []
@@ -629,7 +635,7 @@ class InterferenceMonitor:
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
         if self._ordered_reads:
-            self._walk_copies()  # ~0.1 s at 1M samples: not at the first decision
+            self._walk_copies(block=True)  # ~0.1 s at 1M samples: not at the first decision
 
     def _cell_codes(self, attributes: FloatArray) -> IntArray:
         """One integer per distinct (v_r, lane) pair, new pairs numbered as they are met."""
@@ -798,14 +804,53 @@ class InterferenceMonitor:
         what-if's forest (memory for speed, as the forest itself), compiled."""
         return self._ball_index.compiled and self._ball_index.full_space_forest
 
-    def _walk_copies(self) -> tuple[FloatArray, BoolArray]:
-        """Attributes and labels of the index's tree in its walk order (rebuilt with it)."""
+    def _walk_copies(self, *, block: bool = False) -> tuple[FloatArray, BoolArray] | None:
+        """Attributes and labels of the index's tree in its walk order, or None while the
+        copies for a new order (after a rebuild) are being made.
+
+        The copies are made in a thread (numpy's gather releases the GIL): in line, at 1M
+        samples, they took ~90 ms of the first decision after each rebuild. Meanwhile local
+        sets are read by row, with the same result. ``block`` waits for them instead.
+        """
         order = self._ball_index.walk_order
         copy = self._walk_copy
-        if copy is None or copy[0] is not order:
-            copy = (order, np.ascontiguousarray(self._attributes[order]), self._labels[order])
-            self._walk_copy = copy
+        if copy is not None and copy[0] is order:
+            return copy[1], copy[2]
+        pending = self._walk_copy_pending
+        if pending is None or pending[0] is not order:
+            # The rows of the tree are never written again (samples are only appended, and
+            # a grown dataset is a new array), so the thread may read them while we go on.
+            attributes, labels = self._attributes, self._labels
+            outcome: dict[str, tuple[IntArray, FloatArray, BoolArray]] = {}
+
+            def work() -> None:
+                outcome["copy"] = (order, np.ascontiguousarray(attributes[order]), labels[order])
+
+            thread = threading.Thread(target=work, name="interpnav walk copies", daemon=True)
+            thread.start()
+            pending = (order, thread, outcome)
+            self._walk_copy_pending = pending
+        _, thread, outcome = pending
+        if block:
+            thread.join()
+        if thread.is_alive():
+            return None
+        self._walk_copy_pending = None
+        if "copy" not in outcome:  # the thread failed (memory): copy here, raising its error
+            outcome["copy"] = (
+                order,
+                np.ascontiguousarray(self._attributes[order]),
+                self._labels[order],
+            )
+        copy = outcome["copy"]
+        self._walk_copy = copy
         return copy[1], copy[2]
+
+    def __getstate__(self) -> dict[str, Any]:
+        # A thread cannot be pickled: a pending copy is finished first.
+        if self.__dict__.get("_walk_copy_pending") is not None:
+            self._walk_copies(block=True)
+        return self.__dict__.copy()
 
     def _local_tree(
         self, indices: IntArray, positions: IntArray | None
@@ -826,8 +871,17 @@ class InterferenceMonitor:
                 self.n_samples_,
             )
         else:
-            walk_x, walk_y = self._walk_copies()
-            n_walk = walk_x.shape[0]
+            copies = self._walk_copies()
+            if copies is None:
+                walk_x, walk_y, positions, n_walk = (
+                    self._attributes,
+                    self._labels,
+                    indices,
+                    self.n_samples_,
+                )
+            else:
+                walk_x, walk_y = copies
+                n_walk = walk_x.shape[0]
         return fit_local_tree(
             walk_x,
             walk_y,
