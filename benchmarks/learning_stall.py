@@ -12,7 +12,9 @@ library (and 1M samples without ``--quick``) this replays the 10-person crowd ob
 samples (resampled from the library, sized so that the run crosses about five rebuilds) and
 times ``add_samples`` + ``decide`` together. Once with the rebuilds in a thread (the monitor's
 default: the kernels release the GIL, so on this 2-core machine the rebuild runs on the other
-core), once in line, in the same run; the decisions of the two must be identical.
+core), once in line, in the same run; the decisions of the two must be identical. Both
+corrections: a what-if monitor also copies its dataset into the rebuilt index's walk order,
+in a thread too (in line for the yardstick, before the decision).
 
 Writes ``benchmarks/results/learning_stall.json`` and prints a table.
 """
@@ -55,14 +57,20 @@ def replay(
     monitor: InterferenceMonitor,
     snapshots: list[Snapshot],
     batches: list[SampleBatch],
+    *,
+    in_line: bool,
 ) -> tuple[list[str], list[float], int]:
     """Add a batch, then decide, at every snapshot; wall time of each pair (ms), the
-    decisions' JSON (without timings) and the rebuilds the index went through."""
+    decisions' JSON (without timings) and the rebuilds the index went through. ``in_line``:
+    a what-if monitor's walk-order copies are made before the decision, not in a thread."""
     decisions = []
     latencies = []
+    ordered = monitor._ordered_reads
     for (robot, humans, frame), batch in zip(snapshots, batches, strict=True):
         started = time.perf_counter()
         monitor.add_samples(batch)
+        if in_line and ordered:
+            monitor._walk_copies(block=True)
         decision = monitor.decide(robot, humans, frame=frame)
         latencies.append((time.perf_counter() - started) * 1e3)
         decisions.append(json.dumps(comparable(decision)))
@@ -97,31 +105,39 @@ def main(argv: list[str] | None = None) -> int:
         samples = resampled(base, size, rng)
         batch_size = max(1, int(np.ceil(TARGET_REBUILDS * 0.01 * size / n_steps)))
         batches = [resampled(base, batch_size, rng) for _ in range(n_steps)]
-        case: dict[str, Any] = {"samples": size, "batch_size": batch_size}
-        runs = {}
-        for mode in ("background", "in_line"):
-            monitor = InterferenceMonitor(random_state=0).fit(samples)
-            # The index's option (the monitor always sets it): off for the yardstick.
-            monitor._ball_index.background_rebuild = mode == "background"
-            gc.collect()
-            gc.freeze()
-            decisions, latencies, rebuilds = replay(monitor, snapshots, batches)
-            gc.unfreeze()
-            runs[mode] = decisions
-            case[mode] = {"latency_ms": percentiles(latencies), "rebuilds": rebuilds}
-            del monitor
-        case["identical_decisions"] = runs["background"] == runs["in_line"]
-        case["max_ratio_in_line_over_background"] = (
-            case["in_line"]["latency_ms"]["max"] / case["background"]["latency_ms"]["max"]
-        )
-        results["cases"].append(case)
-        print(
-            f"{size:>9,} samples, +{batch_size} a step: max add+decide "
-            f"{case['background']['latency_ms']['max']:.1f} ms in a thread, "
-            f"{case['in_line']['latency_ms']['max']:.1f} ms in line "
-            f"({case['in_line']['rebuilds']} rebuilds); identical: {case['identical_decisions']}",
-            flush=True,
-        )
+        for correction in ("tree", "whatif"):
+            case: dict[str, Any] = {
+                "samples": size,
+                "correction": correction,
+                "batch_size": batch_size,
+            }
+            runs = {}
+            for mode in ("background", "in_line"):
+                monitor = InterferenceMonitor(random_state=0, correction=correction).fit(samples)
+                # The index's option (the monitor always sets it): off for the yardstick.
+                monitor._ball_index.background_rebuild = mode == "background"
+                gc.collect()
+                gc.freeze()
+                decisions, latencies, rebuilds = replay(
+                    monitor, snapshots, batches, in_line=mode == "in_line"
+                )
+                gc.unfreeze()
+                runs[mode] = decisions
+                case[mode] = {"latency_ms": percentiles(latencies), "rebuilds": rebuilds}
+                del monitor
+            case["identical_decisions"] = runs["background"] == runs["in_line"]
+            case["max_ratio_in_line_over_background"] = (
+                case["in_line"]["latency_ms"]["max"] / case["background"]["latency_ms"]["max"]
+            )
+            results["cases"].append(case)
+            print(
+                f"{size:>9,} samples, {correction} correction, +{batch_size} a step: max "
+                f"add+decide {case['background']['latency_ms']['max']:.1f} ms in a thread, "
+                f"{case['in_line']['latency_ms']['max']:.1f} ms in line "
+                f"({case['in_line']['rebuilds']} rebuilds); "
+                f"identical: {case['identical_decisions']}",
+                flush=True,
+            )
     results["elapsed_s"] = time.perf_counter() - started_all
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
@@ -134,14 +150,16 @@ def main(argv: list[str] | None = None) -> int:
 def table(results: dict[str, Any]) -> str:
     """The markdown table of a result dictionary."""
     lines = [
-        "| samples | added a step | rebuilds | rebuild | p50 ms | p99 ms | max ms | identical |",
-        "|---:|---:|---:|---|---:|---:|---:|---|",
+        "| samples | correction | added a step | rebuilds | rebuild | p50 ms | p99 ms | max ms "
+        "| identical |",
+        "|---:|---|---:|---:|---|---:|---:|---:|---|",
     ]
     for c in results["cases"]:
         for mode, label in (("background", "in a thread"), ("in_line", "in line")):
             lat = c[mode]["latency_ms"]
             lines.append(
-                f"| {c['samples']:,} | {c['batch_size']} | {c[mode]['rebuilds']} | {label} | "
+                f"| {c['samples']:,} | {c['correction']} | {c['batch_size']} | "
+                f"{c[mode]['rebuilds']} | {label} | "
                 f"{lat['p50']:.1f} | {lat['p99']:.1f} | {lat['max']:.1f} | "
                 f"{c['identical_decisions']} |"
             )
