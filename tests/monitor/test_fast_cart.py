@@ -153,6 +153,24 @@ def test_radix_argsort_is_a_stable_argsort() -> None:
         np.testing.assert_array_equal(out, expected)
 
 
+def test_few_values_argsort_is_a_stable_argsort_or_declines() -> None:
+    from interpnav.monitor._kernels import _FEW_VALUES, few_values_argsort
+
+    rng = np.random.default_rng(8)
+    sorted_count = 0
+    for n in (0, 1, 2, 17, 300):
+        for n_values in (1, 2, 3, _FEW_VALUES, _FEW_VALUES + 1, 50):
+            values = rng.integers(0, 2**32, size=n_values, dtype=np.uint32)
+            keys = values[rng.integers(0, n_values, size=n)]
+            out = np.empty(n, dtype=np.int64)
+            done = few_values_argsort(keys, out)
+            assert done == (np.unique(keys).size <= _FEW_VALUES)
+            if done:
+                np.testing.assert_array_equal(out, np.argsort(keys, kind="stable"))
+                sorted_count += 1
+    assert sorted_count >= 20
+
+
 def test_repeated_sum_is_the_sequential_sum() -> None:
     from interpnav.monitor._kernels import repeated_sum as compiled_sum
 

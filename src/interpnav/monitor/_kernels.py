@@ -111,6 +111,55 @@ def radix_argsort(
             out[i] = source_samples[i]
 
 
+#: Most distinct values a feature may take to be sorted by :func:`few_values_argsort`.
+_FEW_VALUES = 8
+
+
+@njit(cache=True, nogil=True)
+def few_values_argsort(keys: np.ndarray, out: np.ndarray) -> bool:
+    """``out[:] = np.argsort(keys, kind="stable")`` when the uint32 ``keys`` (n,) take at
+    most ``_FEW_VALUES`` distinct values (returns True), else False with ``out`` unspecified.
+
+    A local set's ``v_r`` and ``lane`` take a few grid values: one counting pass sorts them,
+    where the radix sort made three or four (~9 us a feature at ~400 samples).
+    """
+    n = keys.size
+    distinct = np.empty(_FEW_VALUES, dtype=np.uint32)
+    n_distinct = 0
+    for i in range(n):
+        key = keys[i]
+        found = False
+        for d in range(n_distinct):
+            if distinct[d] == key:
+                found = True
+                break
+        if not found:
+            if n_distinct == _FEW_VALUES:
+                return False
+            # Insertion keeps the distinct values ascending.
+            d = n_distinct
+            while d > 0 and distinct[d - 1] > key:
+                distinct[d] = distinct[d - 1]
+                d -= 1
+            distinct[d] = key
+            n_distinct += 1
+    starts = np.zeros(_FEW_VALUES + 1, dtype=np.int64)
+    for i in range(n):
+        d = 0
+        while distinct[d] != keys[i]:
+            d += 1
+        starts[d + 1] += 1
+    for d in range(n_distinct):
+        starts[d + 1] += starts[d]
+    for i in range(n):
+        d = 0
+        while distinct[d] != keys[i]:
+            d += 1
+        out[starts[d]] = i
+        starts[d] += 1
+    return True
+
+
 @njit(cache=True, nogil=True)
 def grow(
     x: np.ndarray,
@@ -143,7 +192,8 @@ def grow(
             else:
                 b = b | np.uint32(0x80000000)
             keys[i] = b
-        radix_argsort(keys, sorted_samples, spare_keys, spare_samples)
+        if not few_values_argsort(keys, sorted_samples):
+            radix_argsort(keys, sorted_samples, spare_keys, spare_samples)
         for i in range(n):
             order[f, i] = sorted_samples[i]
     scratch = np.empty(n, dtype=np.int64)
