@@ -179,17 +179,20 @@ def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
             indices, _, positions = monitor._local_set(row)
             if positions is None:  # expanded to the nearest: read by row
                 continue
-            x, y, n_interfering, tree, _ = monitor._local_tree(indices, positions)
-            np.testing.assert_array_equal(x, monitor.attributes_[indices])
-            np.testing.assert_array_equal(y, monitor.interfering_[indices])
-            assert n_interfering == np.count_nonzero(monitor.interfering_[indices])
-            assert (tree is None) == (n_interfering in (0, y.size))
+            local = monitor._local_tree(row, indices, positions)
+            np.testing.assert_array_equal(local.x, monitor.attributes_[indices])
+            np.testing.assert_array_equal(local.y, monitor.interfering_[indices])
+            assert local.n_true == np.count_nonzero(monitor.interfering_[indices])
+            assert (local.tree is None) == (local.n_true in (0, local.y.size))
             # And by row, as the tree-correction monitor reads them: the same tree too.
-            by_row = monitor._local_tree(indices, None)
-            np.testing.assert_array_equal(by_row[0], x)
-            np.testing.assert_array_equal(by_row[1], y)
-            if tree is not None:
-                assert by_row[3] is not None
-                np.testing.assert_array_equal(by_row[3].tree_.threshold, tree.tree_.threshold)
+            by_row = monitor._local_tree(row, indices, None)
+            np.testing.assert_array_equal(by_row.x, local.x)
+            np.testing.assert_array_equal(by_row.y, local.y)
+            assert by_row.path == local.path and by_row.box == local.box
+            if local.tree is not None:
+                assert by_row.tree is not None
+                np.testing.assert_array_equal(
+                    by_row.tree.tree_.threshold, local.tree.tree_.threshold
+                )
             checked += 1
     assert monitor._ball_index.rebuilds == 1 and checked > 40

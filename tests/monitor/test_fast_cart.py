@@ -234,3 +234,50 @@ def test_gather_rows_reads_walk_copies_then_rows(monkeypatch: pytest.MonkeyPatch
         np.testing.assert_array_equal(y, all_y[rows])
         assert n_true == np.count_nonzero(all_y[rows])
     assert rows.max() >= 40  # some rows really were read past the copies
+
+
+def test_local_tree_path_and_box_are_leaf_path_and_leaf_rule() -> None:
+    from interpnav.monitor.fast_cart import TreeScratch, fit_local_tree
+    from interpnav.monitor.rules import box_rule, leaf_path, leaf_rule
+
+    rng = np.random.default_rng(13)
+    names = tuple(f"a{j}" for j in range(5))
+    checked = 0
+    for _ in range(40):
+        n = int(rng.integers(4, 300))
+        x = np.round(rng.normal(size=(n, 5)), int(rng.integers(1, 4)))  # ties at thresholds
+        y = x[:, 0] + x[:, 3] + rng.normal(0.0, 0.6, n) > 0.0
+        rows = np.arange(n)
+        query = x[int(rng.integers(n))] + rng.normal(0.0, 0.3, 5) * (rng.random() < 0.5)
+        local = fit_local_tree(
+            x,
+            y,
+            x,
+            y,
+            rows,
+            rows,
+            n,
+            max_depth=int(rng.integers(1, 7)),
+            min_samples_leaf=1,
+            random_state=int(rng.integers(1000)),
+            scratch=TreeScratch(),
+            query=query,
+        )
+        if local.tree is None:
+            assert local.n_true in (0, n) and local.path == () and local.box == ()
+            continue
+        assert local.arrays is not None
+        path = leaf_path(local.arrays, query)
+        assert list(local.path) == path
+        assert path[-1] == int(local.tree.apply(query[None, :])[0])
+        leaf = path[-1]
+        rule = box_rule(
+            local.box,
+            names,
+            interfering=bool(local.arrays.interfering[leaf]),
+            leaf_id=leaf,
+            n_samples=int(local.arrays.n_samples[leaf]),
+        )
+        assert rule == leaf_rule(local.arrays, path, names)
+        checked += 1
+    assert checked > 25

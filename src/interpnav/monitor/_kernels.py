@@ -898,15 +898,19 @@ def fit_local_tree(
     rand_state: int,
     nodes: np.ndarray,
     class_fractions: np.ndarray,
+    query: np.ndarray,
 ) -> tuple[Any, ...]:
     """A local set's rows (as :func:`gather_rows`) and, when it holds both classes, its tree
-    (as :func:`grow`, into ``nodes`` and ``class_fractions``, at least ``2 m + 1`` long).
+    (as :func:`grow`, into ``nodes`` and ``class_fractions``, at least ``2 m + 1`` long) with
+    the leaf of ``query`` (k,), the observation already rounded to float32.
 
     Returns the attributes (m, k), labels (m,), the number labelled True, the node count
-    (0: one class, no tree), the depth reached, and the tree's rule arrays in two tables (few
+    (0: one class, no tree), the depth reached, the tree's rule arrays in two tables (few
     arrays: boxing each returned array costs ~1 us): per node its left and right children,
     feature and samples (n_nodes, 4), and its threshold and the weights of the two classes
-    (n_nodes, 3).
+    (n_nodes, 3); then the query's root-to-leaf path (n_path,) and its leaf's box, one row
+    ``(column, lower, upper)`` per tested column in the order first tested (as
+    :func:`interpnav.monitor.rules.leaf_rule`).
     """
     x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
     m, k = x.shape
@@ -930,4 +934,34 @@ def fit_local_tree(
         numbers[node, 0] = nodes[node]["threshold"]
         numbers[node, 1] = class_fractions[node, 0, 0]
         numbers[node, 2] = class_fractions[node, 0, 1]
-    return x, y, n_true, node_count, depth, links, numbers
+    path = np.empty(depth + 1 if node_count else 0, dtype=np.int64)
+    box = np.empty((depth if node_count else 0, 3), dtype=np.float64)
+    n_path = 0
+    n_box = 0
+    if node_count:
+        node = 0
+        path[0] = 0
+        n_path = 1
+        while links[node, 0] != -1:
+            column = links[node, 2]
+            cut = numbers[node, 0]
+            row = -1
+            for b in range(n_box):
+                if box[b, 0] == column:
+                    row = b
+                    break
+            if row < 0:
+                row = n_box
+                box[row, 0] = column
+                box[row, 1] = -np.inf
+                box[row, 2] = np.inf
+                n_box += 1
+            if query[column] <= cut:
+                node = links[node, 0]
+                box[row, 2] = min(box[row, 2], cut)
+            else:
+                node = links[node, 1]
+                box[row, 1] = max(box[row, 1], cut)
+            path[n_path] = node
+            n_path += 1
+    return x, y, n_true, node_count, depth, links, numbers, path[:n_path], box[:n_box]

@@ -58,6 +58,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import platform
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -65,13 +66,14 @@ import sklearn
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.tree._tree import Tree
 
-from interpnav.monitor.rules import TreeArrays
+from interpnav.monitor.rules import TreeArrays, leaf_box, leaf_path
 from interpnav.types import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "VERIFIED_MACHINES",
     "VERIFIED_SKLEARN_VERSIONS",
     "CompiledTreeClassifier",
+    "LocalTree",
     "TreeScratch",
     "compiled_cart_available",
     "fit_gini_tree",
@@ -369,9 +371,35 @@ class CompiledTreeClassifier(DecisionTreeClassifier):  # type: ignore[misc]  # s
         self.__dict__["_tree"] = tree
 
 
-#: What :func:`fit_local_tree` returns: the local set's rows, labels, interfering count, tree
-#: and rule arrays.
-LocalTreeFit = tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]
+@dataclass(frozen=True, eq=False)
+class LocalTree:
+    """A local set and its local tree, as :func:`fit_local_tree` gives them.
+
+    Parameters
+    ----------
+    x : array of shape (m, k)
+        The local set's attributes, rows in the order asked for.
+    y : bool array of shape (m,)
+        Their labels.
+    n_true : int
+        Number of True labels.
+    tree : DecisionTreeClassifier or None
+        The tree (a :class:`CompiledTreeClassifier` when compiled); None for a one-class set.
+    arrays : TreeArrays or None
+        Its rule arrays.
+    path : tuple of int
+        Node ids from the root to the query's leaf (empty without a tree).
+    box : tuple of (int, float, float)
+        The leaf's box, as :func:`interpnav.monitor.rules.leaf_box` gives it.
+    """
+
+    x: FloatArray
+    y: BoolArray
+    n_true: int
+    tree: DecisionTreeClassifier | None
+    arrays: TreeArrays | None
+    path: tuple[int, ...]
+    box: tuple[tuple[int, float, float], ...]
 
 
 class TreeScratch:
@@ -404,9 +432,11 @@ def fit_local_tree(
     min_samples_leaf: int,
     random_state: int,
     scratch: TreeScratch,
-) -> tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]:
+    query: FloatArray,
+) -> LocalTree:
     """A local set's rows (see :func:`gather_rows`) and, when it holds both classes, the
-    unweighted Gini tree fit on them, in one compiled call when :func:`compiled_cart_available`.
+    unweighted Gini tree fit on them with the leaf of ``query``, in one compiled call when
+    :func:`compiled_cart_available`.
 
     Parameters
     ----------
@@ -416,30 +446,27 @@ def fit_local_tree(
         As for :func:`fit_gini_tree`.
     scratch : TreeScratch
         Buffers the kernel grows the tree into.
+    query : array of shape (k,)
+        The observation whose leaf is wanted, in the columns' units.
 
     Returns
     -------
-    x : array of shape (m, k)
-    y : bool array of shape (m,)
-    n_true : int
-        Number of True labels.
-    tree : DecisionTreeClassifier or None
-        The tree (a :class:`CompiledTreeClassifier` when compiled), None for a one-class
-        set.
-    arrays : TreeArrays or None
-        Its rule arrays (None for a one-class set).
+    LocalTree
     """
     if not compiled_cart_available():
         x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
         if n_true in (0, y.size):
-            return x, y, n_true, None, None
+            return LocalTree(x, y, n_true, None, None, (), ())
         estimator, arrays = fit_gini_tree_arrays(
             x, y, max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=random_state
         )
-        return x, y, n_true, estimator, arrays
+        path = leaf_path(arrays, query)
+        return LocalTree(
+            x, y, n_true, estimator, arrays, tuple(path), tuple(leaf_box(arrays, path))
+        )
     scratch.reserve(rows.size)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
-    x, y, n_true, node_count, depth, links, numbers = _kernels().fit_local_tree(
+    x, y, n_true, node_count, depth, links, numbers, path, box = _kernels().fit_local_tree(
         walk_x,
         walk_y,
         all_x,
@@ -452,9 +479,11 @@ def fit_local_tree(
         sklearn_rand_r_seed_cached(random_state),
         scratch.nodes,
         scratch.values,
+        # As scikit-learn's trees see their input (and leaf_path rounds it).
+        np.asarray(query, dtype=np.float32).astype(np.float64),
     )
     if node_count == 0:
-        return x, y, int(n_true), None, None
+        return LocalTree(x, y, int(n_true), None, None, (), ())
     tree = _compiled_estimator(max_depth, min_samples_leaf, random_state)
     tree._grown(
         scratch.nodes[:node_count].copy(),
@@ -473,7 +502,8 @@ def fit_local_tree(
         n_samples=links[:, 3],
         class_weight=weight,
     )
-    return x, y, int(n_true), tree, arrays
+    box_rows = tuple((int(column), lower, upper) for column, lower, upper in box.tolist())
+    return LocalTree(x, y, int(n_true), tree, arrays, tuple(path.tolist()), box_rows)
 
 
 def fit_gini_tree(

@@ -46,6 +46,7 @@ from interpnav.monitor.correction import (
     rank_candidates,
 )
 from interpnav.monitor.fast_cart import (
+    LocalTree,
     TreeScratch,
     fit_gini_tree,
     fit_local_tree,
@@ -60,9 +61,8 @@ from interpnav.monitor.rules import (
     Rule,
     TreeArrays,
     apply_rows,
+    box_rule,
     class_label,
-    leaf_path,
-    leaf_rule,
     leaf_rules,
     leaves_of,
     render_disjunction,
@@ -631,6 +631,7 @@ class InterferenceMonitor:
             min_samples_leaf=self.min_samples_leaf,
             random_state=self.tree_seed_,
             scratch=self._tree_scratch,
+            query=two_rows[0],
         )
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
@@ -853,10 +854,10 @@ class InterferenceMonitor:
         return self.__dict__.copy()
 
     def _local_tree(
-        self, indices: IntArray, positions: IntArray | None
-    ) -> tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]:
+        self, row: FloatArray, indices: IntArray, positions: IntArray | None
+    ) -> LocalTree:
         """The local set's attributes and labels (rows in ``indices`` order), how many are
-        interfering, and its local CART tree with its rule arrays (None, None for one class).
+        interfering, and its local CART tree with its rule arrays and the leaf of ``row``.
 
         With the members' walk positions the rows are read from copies kept in the index's
         walk order, where a ball's members lie in a few blocks: at 1M samples the scattered
@@ -894,6 +895,7 @@ class InterferenceMonitor:
             min_samples_leaf=self.min_samples_leaf,
             random_state=self.tree_seed_,
             scratch=self._tree_scratch,
+            query=row,
         )
 
     def _neighbourhoods(
@@ -981,7 +983,14 @@ class InterferenceMonitor:
             indices, expanded, positions = self._local_set(row, point)
         if timings is not None:
             timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
-        x, y, n_interfering, tree, arrays = self._local_tree(indices, positions)
+        local = self._local_tree(row, indices, positions)
+        x, y, n_interfering, tree, arrays = (
+            local.x,
+            local.y,
+            local.n_true,
+            local.tree,
+            local.arrays,
+        )
         attributes = tuple(row.tolist())
         if n_interfering in (0, y.size):
             interfering = n_interfering > 0
@@ -1009,23 +1018,26 @@ class InterferenceMonitor:
             )
             return one_class, correction
         assert tree is not None and arrays is not None  # two classes: a tree was grown
-        path = leaf_path(arrays, row)
+        path = local.path
         leaf = path[-1]
-        # The explanation's leaf and the leaves of the other class: the only rules reported.
-        if counterfactuals:
-            wanted = arrays.interfering != arrays.interfering[leaf]
-            wanted[leaf] = True
-            rules = leaf_rules(arrays, ATTRIBUTE_NAMES, wanted)
-        else:
-            rules = {leaf: leaf_rule(arrays, path, ATTRIBUTE_NAMES)}
-        explanation = rules[leaf]
+        interfering = bool(arrays.interfering[leaf])
+        explanation = box_rule(
+            local.box,
+            ATTRIBUTE_NAMES,
+            interfering=interfering,
+            leaf_id=leaf,
+            n_samples=int(arrays.n_samples[leaf]),
+        )
         if not explanation.conditions:
             explanation = replace(
                 explanation,
                 note=f"no split separates the {y.size} local samples ({n_interfering} interfering)",
             )
-        interfering = explanation.interfering
-        opposite = tuple(rule for rule in rules.values() if rule.interfering != interfering)
+        # The leaves of the other class: the only other rules reported.
+        opposite: tuple[Rule, ...] = ()
+        if counterfactuals:
+            wanted = arrays.interfering != interfering
+            opposite = tuple(leaf_rules(arrays, ATTRIBUTE_NAMES, wanted).values())
         prediction = Prediction(
             human_id=human_id,
             attributes=attributes,
@@ -1037,7 +1049,7 @@ class InterferenceMonitor:
             local_set_expanded=expanded,
             one_class=False,
             leaf_id=int(leaf),
-            decision_path=tuple(path),
+            decision_path=path,
             tree=tree,
             local_set=x,
             local_labels=y,

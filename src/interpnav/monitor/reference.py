@@ -24,8 +24,9 @@ import numpy as np
 import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
+from interpnav.monitor.fast_cart import LocalTree
 from interpnav.monitor.monitor import CorrectionSet, InterferenceMonitor
-from interpnav.monitor.rules import TreeArrays
+from interpnav.monitor.rules import TreeArrays, leaf_box, leaf_path
 from interpnav.types import (
     ATTRIBUTE_INDEX,
     ROBOT_ATTRIBUTES,
@@ -73,14 +74,18 @@ class ReferenceMonitor(InterferenceMonitor):
         return local, expanded, None
 
     def _local_tree(
-        self, indices: IntArray, positions: IntArray | None
-    ) -> tuple[FloatArray, BoolArray, int, DecisionTreeClassifier | None, TreeArrays | None]:
+        self, row: FloatArray, indices: IntArray, positions: IntArray | None
+    ) -> LocalTree:
         x, y = self.attributes_[indices], self.interfering_[indices]
         n_interfering = int(np.count_nonzero(y))
         if n_interfering in (0, y.size):
-            return x, y, n_interfering, None, None
+            return LocalTree(x, y, n_interfering, None, None, (), ())
         tree = self._sklearn_tree(x, y, None)
-        return x, y, n_interfering, tree, TreeArrays.from_estimator(tree)
+        arrays = TreeArrays.from_estimator(tree)
+        path = leaf_path(arrays, row)
+        return LocalTree(
+            x, y, n_interfering, tree, arrays, tuple(path), tuple(leaf_box(arrays, path))
+        )
 
     def _fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray

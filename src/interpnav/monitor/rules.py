@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -21,7 +22,9 @@ __all__ = [
     "Condition",
     "Rule",
     "TreeArrays",
+    "box_rule",
     "format_number",
+    "leaf_box",
     "leaf_path",
     "leaf_rule",
     "leaves_of",
@@ -274,35 +277,62 @@ def leaves_of(tree: TreeArrays) -> dict[int, list[int]]:
     return paths
 
 
-def leaf_rule(tree: TreeArrays, path: list[int], feature_names: tuple[str, ...]) -> Rule:
-    """The box of the leaf at the end of ``path``, one merged interval per attribute."""
+def leaf_box(tree: TreeArrays, path: Sequence[int]) -> list[tuple[int, float, float]]:
+    """The box of the leaf at the end of ``path``: ``(column, lower, upper)`` per tested
+    column, in the order first tested, each interval the merge of the path's tests (a left
+    branch ``x <= t`` lowers ``upper``, a right branch ``x > t`` raises ``lower``)."""
     if not path or path[0] != 0:
-        raise InterpnavError(f"a tree path must start at the root, got {path}")
+        raise InterpnavError(f"a tree path must start at the root, got {list(path)}")
     bounds: dict[int, list[float]] = {}
-    order: list[int] = []
     for parent, child in itertools.pairwise(path):
         column = int(tree.feature[parent])
         threshold = float(tree.threshold[parent])
-        if column not in bounds:
-            bounds[column] = [-math.inf, math.inf]
-            order.append(column)
+        interval = bounds.setdefault(column, [-math.inf, math.inf])
         if child == tree.children_left[parent]:
-            bounds[column][1] = min(bounds[column][1], threshold)
+            interval[1] = min(interval[1], threshold)
         else:
-            bounds[column][0] = max(bounds[column][0], threshold)
+            interval[0] = max(interval[0], threshold)
+    return [(column, lower, upper) for column, (lower, upper) in bounds.items()]
+
+
+def box_rule(
+    box: Sequence[tuple[int, float, float]],
+    feature_names: tuple[str, ...],
+    *,
+    interfering: bool,
+    leaf_id: int,
+    n_samples: int,
+) -> Rule:
+    """The rule of a leaf box (see :func:`leaf_box`): one condition per row, the lower bound
+    exclusive and a finite upper bound inclusive, as a tree's branches are."""
     conditions = tuple(
-        Condition(
+        _frozen(
+            Condition,
             attribute=feature_names[column],
-            lower=bounds[column][0],
-            upper=bounds[column][1],
+            lower=lower,
+            upper=upper,
             lower_inclusive=False,
-            upper_inclusive=math.isfinite(bounds[column][1]),
+            upper_inclusive=math.isfinite(upper),
         )
-        for column in order
+        for column, lower, upper in box
     )
-    leaf = path[-1]
-    return Rule(
+    return _frozen(
+        Rule,
         conditions=conditions,
+        interfering=interfering,
+        leaf_id=leaf_id,
+        n_samples=n_samples,
+        note="",
+    )
+
+
+def leaf_rule(tree: TreeArrays, path: list[int], feature_names: tuple[str, ...]) -> Rule:
+    """The box of the leaf at the end of ``path``, one merged interval per attribute."""
+    leaf = path[-1] if path else -1
+    box = leaf_box(tree, path)
+    return box_rule(
+        box,
+        feature_names,
         interfering=bool(tree.interfering[leaf]),
         leaf_id=int(leaf),
         n_samples=int(tree.n_samples[leaf]),
