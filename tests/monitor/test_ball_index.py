@@ -289,3 +289,21 @@ def test_a_pickled_index_answers_as_the_original(compiled: bool) -> None:
     assert copy.compiled == index.compiled
     for q in rng.normal(size=(20, 9)):
         assert_same(copy, q, 1.5, brute_force(points, codes, 6, 7, q, 1.5))
+
+
+def test_sort_non_negative_sorts_by_the_bytes_above_low_bits() -> None:
+    from interpnav.monitor._ball_kernels import sort_non_negative
+
+    rng = np.random.default_rng(21)
+    for n in (0, 1, 2, 7, 300, 1000):
+        for high in (1, 256, 2**20, 2**40, 2**62):
+            values = rng.integers(0, high, size=n, dtype=np.int64)
+            whole = values.copy()
+            sort_non_negative(whole, 0)
+            np.testing.assert_array_equal(whole, np.sort(values))
+        # (row << 32) | position keys, rows distinct: the row half alone orders them.
+        rows = rng.permutation(3 * max(n, 1))[:n].astype(np.int64)
+        keys = (rows << 32) | rng.integers(0, 2**31, size=n)
+        by_row = keys.copy()
+        sort_non_negative(by_row, 32)
+        np.testing.assert_array_equal(by_row, np.sort(keys))

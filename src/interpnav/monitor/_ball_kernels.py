@@ -239,6 +239,47 @@ def _add_row_sq(
 
 
 @njit(cache=True, nogil=True)
+def sort_non_negative(values: np.ndarray, low_bits: int) -> None:
+    """Sort non-negative int64 ``values`` in place by ``value >> low_bits``, stably: a
+    byte-wise radix sort over the bytes above ``low_bits`` (a multiple of 8), the bytes every
+    value shares skipped. A ball's ~300 rows took ~10 us with ``ndarray.sort``."""
+    n = values.size
+    if n < 2:
+        return
+    largest = 0
+    for i in range(n):
+        largest = max(largest, values[i])
+    counts = np.empty(256, dtype=np.int64)
+    source = values
+    target = np.empty(n, dtype=np.int64)
+    in_values = True
+    shift = low_bits
+    # (A shift by 64 or more is undefined in the compiled code: stop at the last byte.)
+    while shift < 64 and (largest >> shift) > 0:
+        for b in range(256):
+            counts[b] = 0
+        for i in range(n):
+            counts[(source[i] >> shift) & 0xFF] += 1
+        if counts[(source[0] >> shift) & 0xFF] != n:
+            total = 0
+            for b in range(256):
+                c = counts[b]
+                counts[b] = total
+                total += c
+            for i in range(n):
+                value = source[i]
+                b = (value >> shift) & 0xFF
+                target[counts[b]] = value
+                counts[b] += 1
+            source, target = target, source
+            in_values = not in_values
+        shift += 8
+    if not in_values:
+        for i in range(n):
+            values[i] = source[i]
+
+
+@njit(cache=True, nogil=True)
 def query_ball(
     packed: np.ndarray,
     rows: np.ndarray,
@@ -346,7 +387,7 @@ def query_ball(
                         full[n_full] = rows[s + i]
                     n_full += 1
     if n_full <= capacity:
-        full[:n_full].sort()
+        sort_non_negative(full[:n_full], 0)
     for i in range(n_buffer):
         total = _add_row_sq(buffer_points, i, q, 0, n_human, 0.0)
         if total <= radius_sq:
@@ -439,7 +480,8 @@ def query_full_ball(
                         full[n_full] = (rows[s + i] << 32) | (s + i)
                     n_full += 1
     if n_full <= capacity:
-        full[:n_full].sort()
+        # Rows are distinct: ordering by the row half of the keys orders them wholly.
+        sort_non_negative(full[:n_full], 32)
         for i in range(n_full):
             positions[i] = full[i] & 0xFFFFFFFF
             full[i] = full[i] >> 32
