@@ -1332,8 +1332,14 @@ class InterferenceMonitor:
             blocker: int | None = None
             # Interference hinges on where the robot would be, so whoever rejected the most
             # similar command is the likeliest to reject this one.
-            similar = sorted(rejections, key=lambda r: (abs(r[0] - lane), abs(r[1] - v), -r[2]))
-            first = list(dict.fromkeys(r[3] for r in similar))
+            # Each blocker by its most similar rejection (keys are distinct: one per command).
+            nearest: dict[int, tuple[float, float, int]] = {}
+            for r_lane, r_v, r_k, r_blocker in rejections:
+                key = (abs(r_lane - lane), abs(r_v - v), -r_k)
+                held = nearest.get(r_blocker)
+                if held is None or key < held:
+                    nearest[r_blocker] = key
+            first = sorted(nearest, key=nearest.__getitem__)
             for j in first + [j for j in asking if j not in first]:
                 r = k * n + j
                 judged[j] = self._predict_row(
