@@ -902,7 +902,7 @@ def fit_local_tree(
 ) -> tuple[Any, ...]:
     """A local set's rows (as :func:`gather_rows`) and, when it holds both classes, its tree
     (as :func:`grow`, into ``nodes`` and ``class_fractions``, at least ``2 m + 1`` long) with
-    the leaf of ``query`` (k,), the observation already rounded to float32.
+    the leaf of ``query`` (k,), the observation (rounded to float32 as scikit-learn does).
 
     Returns the attributes (m, k), labels (m,), the number labelled True, the node count
     (0: one class, no tree), the depth reached, the tree's rule arrays in two tables (few
@@ -956,7 +956,8 @@ def fit_local_tree(
                 box[row, 1] = -np.inf
                 box[row, 2] = np.inf
                 n_box += 1
-            if query[column] <= cut:
+            # Rounded to float32 first, as scikit-learn's trees see their input.
+            if np.float64(np.float32(query[column])) <= cut:
                 node = links[node, 0]
                 box[row, 2] = min(box[row, 2], cut)
             else:

@@ -479,8 +479,7 @@ def fit_local_tree(
         sklearn_rand_r_seed_cached(random_state),
         scratch.nodes,
         scratch.values,
-        # As scikit-learn's trees see their input (and leaf_path rounds it).
-        np.asarray(query, dtype=np.float32).astype(np.float64),
+        np.ascontiguousarray(query, dtype=np.float64),
     )
     if node_count == 0:
         return LocalTree(x, y, int(n_true), None, None, (), ())
