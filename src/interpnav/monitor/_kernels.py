@@ -905,10 +905,8 @@ def fit_local_tree(
     the leaf of ``query`` (k,), the observation (rounded to float32 as scikit-learn does).
 
     Returns the attributes (m, k), labels (m,), the number labelled True, the node count
-    (0: one class, no tree), the depth reached, the tree's rule arrays in two tables (few
-    arrays: boxing each returned array costs ~1 us): per node its left and right children,
-    feature and samples (n_nodes, 4), and its threshold and the weights of the two classes
-    (n_nodes, 3); then the query's root-to-leaf path (n_path,) and its leaf's box, one row
+    (0: one class, no tree; the tree is in the first that many records), the depth reached,
+    the query's root-to-leaf path (n_path,) and its leaf's box, one row
     ``(column, lower, upper)`` per tested column in the order first tested (as
     :func:`interpnav.monitor.rules.leaf_rule`).
     """
@@ -924,16 +922,6 @@ def fit_local_tree(
         node_count, depth = grow(
             x32, y, max_depth, min_samples_leaf, rand_state, nodes, class_fractions
         )
-    links = np.empty((node_count, 4), dtype=np.int64)
-    numbers = np.empty((node_count, 3), dtype=np.float64)
-    for node in range(node_count):
-        links[node, 0] = nodes[node]["left_child"]
-        links[node, 1] = nodes[node]["right_child"]
-        links[node, 2] = nodes[node]["feature"]
-        links[node, 3] = nodes[node]["n_node_samples"]
-        numbers[node, 0] = nodes[node]["threshold"]
-        numbers[node, 1] = class_fractions[node, 0, 0]
-        numbers[node, 2] = class_fractions[node, 0, 1]
     path = np.empty(depth + 1 if node_count else 0, dtype=np.int64)
     box = np.empty((depth if node_count else 0, 3), dtype=np.float64)
     n_path = 0
@@ -942,9 +930,9 @@ def fit_local_tree(
         node = 0
         path[0] = 0
         n_path = 1
-        while links[node, 0] != -1:
-            column = links[node, 2]
-            cut = numbers[node, 0]
+        while nodes[node]["left_child"] != -1:
+            column = nodes[node]["feature"]
+            cut = nodes[node]["threshold"]
             row = -1
             for b in range(n_box):
                 if box[b, 0] == column:
@@ -958,11 +946,11 @@ def fit_local_tree(
                 n_box += 1
             # Rounded to float32 first, as scikit-learn's trees see their input.
             if np.float64(np.float32(query[column])) <= cut:
-                node = links[node, 0]
+                node = nodes[node]["left_child"]
                 box[row, 2] = min(box[row, 2], cut)
             else:
-                node = links[node, 1]
+                node = nodes[node]["right_child"]
                 box[row, 1] = max(box[row, 1], cut)
             path[n_path] = node
             n_path += 1
-    return x, y, n_true, node_count, depth, links, numbers, path[:n_path], box[:n_box]
+    return x, y, n_true, node_count, depth, path[:n_path], box[:n_box]

@@ -466,7 +466,7 @@ def fit_local_tree(
         )
     scratch.reserve(rows.size)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
-    x, y, n_true, node_count, depth, links, numbers, path, box = _kernels().fit_local_tree(
+    x, y, n_true, node_count, depth, path, box = _kernels().fit_local_tree(
         walk_x,
         walk_y,
         all_x,
@@ -483,24 +483,11 @@ def fit_local_tree(
     )
     if node_count == 0:
         return LocalTree(x, y, int(n_true), None, None, (), ())
+    nodes = scratch.nodes[:node_count].copy()
+    values = scratch.values[:node_count].copy()
     tree = _compiled_estimator(max_depth, min_samples_leaf, random_state)
-    tree._grown(
-        scratch.nodes[:node_count].copy(),
-        scratch.values[:node_count].copy(),
-        int(depth),
-        x.shape[1],
-    )
-    weight = numbers[:, 1:]
-    arrays = TreeArrays(
-        children_left=links[:, 0],
-        children_right=links[:, 1],
-        feature=links[:, 2],
-        threshold=numbers[:, 0],
-        # argmax's first-maximum rule, as TreeArrays.from_nodes.
-        interfering=weight[:, 1] > weight[:, 0],
-        n_samples=links[:, 3],
-        class_weight=weight,
-    )
+    tree._grown(nodes, values, int(depth), x.shape[1])
+    arrays = TreeArrays.from_nodes(nodes, values)
     box_rows = tuple((int(column), lower, upper) for column, lower, upper in box.tolist())
     return LocalTree(x, y, int(n_true), tree, arrays, tuple(path.tolist()), box_rows)
 

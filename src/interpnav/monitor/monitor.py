@@ -177,6 +177,13 @@ class CorrectionSet:
 _PendingCopy = tuple[IntArray, threading.Thread, dict[str, tuple[IntArray, FloatArray, BoolArray]]]
 
 
+def _in_walk_order(
+    order: IntArray, attributes: FloatArray, labels: BoolArray
+) -> tuple[IntArray, FloatArray, BoolArray]:
+    """The walk order with the dataset's attributes (contiguous) and labels in that order."""
+    return order, np.ascontiguousarray(attributes[order]), labels[order]
+
+
 @dataclass(frozen=True, eq=False)
 class Prediction:
     """The local tree's verdict on one (human, robot) pair, and why.
@@ -825,7 +832,7 @@ class InterferenceMonitor:
             outcome: dict[str, tuple[IntArray, FloatArray, BoolArray]] = {}
 
             def work() -> None:
-                outcome["copy"] = (order, np.ascontiguousarray(attributes[order]), labels[order])
+                outcome["copy"] = _in_walk_order(order, attributes, labels)
 
             thread = threading.Thread(target=work, name="interpnav walk copies", daemon=True)
             thread.start()
@@ -838,11 +845,7 @@ class InterferenceMonitor:
             return None
         self._walk_copy_pending = None
         if "copy" not in outcome:  # the thread failed (memory): copy here, raising its error
-            outcome["copy"] = (
-                order,
-                np.ascontiguousarray(self._attributes[order]),
-                self._labels[order],
-            )
+            outcome["copy"] = _in_walk_order(order, self._attributes, self._labels)
         copy = outcome["copy"]
         self._walk_copy = copy
         return copy[1], copy[2]
@@ -864,25 +867,16 @@ class InterferenceMonitor:
         rows cost ~40 us a what-if question, a tenth of it (measured). Gathering and growing
         is one compiled call (scikit-learn's tree, see :func:`fit_local_tree`).
         """
-        if positions is None:
+        if positions is not None and (copies := self._walk_copies()) is not None:
+            walk_x, walk_y = copies
+            n_walk = walk_x.shape[0]
+        else:  # by row (no positions, or the copies are being remade)
             walk_x, walk_y, positions, n_walk = (
                 self._attributes,
                 self._labels,
                 indices,
                 self.n_samples_,
             )
-        else:
-            copies = self._walk_copies()
-            if copies is None:
-                walk_x, walk_y, positions, n_walk = (
-                    self._attributes,
-                    self._labels,
-                    indices,
-                    self.n_samples_,
-                )
-            else:
-                walk_x, walk_y = copies
-                n_walk = walk_x.shape[0]
         return fit_local_tree(
             walk_x,
             walk_y,
