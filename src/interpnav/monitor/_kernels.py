@@ -885,6 +885,31 @@ def gather_rows(
 
 
 @njit(cache=True, nogil=True)
+def node_tables(
+    nodes: np.ndarray, class_fractions: np.ndarray, node_count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The first ``node_count`` node records and class fractions as two plain tables, every
+    field as it was: per node ``(left_child, right_child, feature, n_node_samples,
+    missing_go_to_left)`` (n_nodes, 5) and ``(threshold, fraction of class False, of class
+    True, impurity, weighted_n_node_samples)`` (n_nodes, 5). (Structured arrays cost ~6 us to
+    copy and ~1 us a field view from Python; these are the rule arrays' columns directly.)"""
+    links = np.empty((node_count, 5), dtype=np.int64)
+    numbers = np.empty((node_count, 5), dtype=np.float64)
+    for node in range(node_count):
+        links[node, 0] = nodes[node]["left_child"]
+        links[node, 1] = nodes[node]["right_child"]
+        links[node, 2] = nodes[node]["feature"]
+        links[node, 3] = nodes[node]["n_node_samples"]
+        links[node, 4] = nodes[node]["missing_go_to_left"]
+        numbers[node, 0] = nodes[node]["threshold"]
+        numbers[node, 1] = class_fractions[node, 0, 0]
+        numbers[node, 2] = class_fractions[node, 0, 1]
+        numbers[node, 3] = nodes[node]["impurity"]
+        numbers[node, 4] = nodes[node]["weighted_n_node_samples"]
+    return links, numbers
+
+
+@njit(cache=True, nogil=True)
 def fit_local_tree(
     walk_x: np.ndarray,
     walk_y: np.ndarray,
@@ -905,9 +930,9 @@ def fit_local_tree(
     the leaf of ``query`` (k,), the observation (rounded to float32 as scikit-learn does).
 
     Returns the attributes (m, k), labels (m,), the number labelled True, the node count
-    (0: one class, no tree; the tree is in the first that many records), the depth reached,
-    the query's root-to-leaf path (n_path,) and its leaf's box, one row
-    ``(column, lower, upper)`` per tested column in the order first tested (as
+    (0: one class, no tree), the depth reached, the tree as two plain tables (see
+    :func:`node_tables`), the query's root-to-leaf path (n_path,) and its leaf's box, one
+    row ``(column, lower, upper)`` per tested column in the order first tested (as
     :func:`interpnav.monitor.rules.leaf_rule`).
     """
     x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
@@ -922,6 +947,7 @@ def fit_local_tree(
         node_count, depth = grow(
             x32, y, max_depth, min_samples_leaf, rand_state, nodes, class_fractions
         )
+    links, numbers = node_tables(nodes, class_fractions, node_count)
     path = np.empty(depth + 1 if node_count else 0, dtype=np.int64)
     box = np.empty((depth if node_count else 0, 3), dtype=np.float64)
     n_path = 0
@@ -930,9 +956,9 @@ def fit_local_tree(
         node = 0
         path[0] = 0
         n_path = 1
-        while nodes[node]["left_child"] != -1:
-            column = nodes[node]["feature"]
-            cut = nodes[node]["threshold"]
+        while links[node, 0] != -1:
+            column = links[node, 2]
+            cut = numbers[node, 0]
             row = -1
             for b in range(n_box):
                 if box[b, 0] == column:
@@ -946,11 +972,11 @@ def fit_local_tree(
                 n_box += 1
             # Rounded to float32 first, as scikit-learn's trees see their input.
             if np.float64(np.float32(query[column])) <= cut:
-                node = nodes[node]["left_child"]
+                node = links[node, 0]
                 box[row, 2] = min(box[row, 2], cut)
             else:
-                node = nodes[node]["right_child"]
+                node = links[node, 1]
                 box[row, 1] = max(box[row, 1], cut)
             path[n_path] = node
             n_path += 1
-    return x, y, n_true, node_count, depth, path[:n_path], box[:n_box]
+    return x, y, n_true, node_count, depth, links, numbers, path[:n_path], box[:n_box]

@@ -311,9 +311,10 @@ def fit_gini_tree_arrays(
         node_count, depth_seen = _kernels().grow_weighted(
             x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed, nodes, values
         )
+    links, numbers = _kernels().node_tables(nodes, values, node_count)
     grown = _compiled_estimator(max_depth, min_samples_leaf, random_state)
-    grown._grown(nodes[:node_count], values[:node_count], int(depth_seen), x32.shape[1])
-    return grown, TreeArrays.from_nodes(nodes[:node_count], values[:node_count])
+    grown._grown(links, numbers, int(depth_seen), x32.shape[1])
+    return grown, TreeArrays.from_tables(links, numbers)
 
 
 def _compiled_estimator(
@@ -336,9 +337,9 @@ class CompiledTreeClassifier(DecisionTreeClassifier):  # type: ignore[misc]  # s
     fit (measured in a decision).
     """
 
-    def _grown(self, nodes: np.ndarray, values: FloatArray, depth: int, n_features: int) -> None:
-        """Fitted from node records ``nodes`` and class fractions ``values`` (the kernel's)."""
-        self._grown_state = (nodes, values, depth)
+    def _grown(self, links: np.ndarray, numbers: FloatArray, depth: int, n_features: int) -> None:
+        """Fitted from the kernel's node tables (see ``_kernels.node_tables``)."""
+        self._grown_state = (links, numbers, depth)
         self.n_features_in_ = n_features
         self.n_outputs_ = 1
         self.classes_ = _BOOL_CLASSES.copy()
@@ -352,15 +353,23 @@ class CompiledTreeClassifier(DecisionTreeClassifier):  # type: ignore[misc]  # s
         if tree is None:
             if "_grown_state" not in self.__dict__:
                 raise AttributeError("tree_")  # not fitted: what check_is_fitted expects
-            nodes, values, depth = self._grown_state
+            links, numbers, depth = self._grown_state
+            n_nodes = links.shape[0]
+            nodes = np.zeros(n_nodes, dtype=_NODE_DTYPE)
+            for column, name in enumerate(
+                ("left_child", "right_child", "feature", "n_node_samples", "missing_go_to_left")
+            ):
+                nodes[name] = links[:, column]
+            for column, name in (
+                (0, "threshold"),
+                (3, "impurity"),
+                (4, "weighted_n_node_samples"),
+            ):
+                nodes[name] = numbers[:, column]
+            values = np.ascontiguousarray(numbers[:, 1:3]).reshape(n_nodes, 1, 2)
             tree = Tree(self.n_features_in_, np.array([2], dtype=np.intp), 1)
             tree.__setstate__(
-                {
-                    "max_depth": depth,
-                    "node_count": nodes.shape[0],
-                    "nodes": nodes,
-                    "values": values,
-                }
+                {"max_depth": depth, "node_count": n_nodes, "nodes": nodes, "values": values}
             )
             self.__dict__["_tree"] = tree
         return tree
@@ -466,7 +475,7 @@ def fit_local_tree(
         )
     scratch.reserve(rows.size)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
-    x, y, n_true, node_count, depth, path, box = _kernels().fit_local_tree(
+    x, y, n_true, node_count, depth, links, numbers, path, box = _kernels().fit_local_tree(
         walk_x,
         walk_y,
         all_x,
@@ -483,11 +492,9 @@ def fit_local_tree(
     )
     if node_count == 0:
         return LocalTree(x, y, int(n_true), None, None, (), ())
-    nodes = scratch.nodes[:node_count].copy()
-    values = scratch.values[:node_count].copy()
     tree = _compiled_estimator(max_depth, min_samples_leaf, random_state)
-    tree._grown(nodes, values, int(depth), x.shape[1])
-    arrays = TreeArrays.from_nodes(nodes, values)
+    tree._grown(links, numbers, int(depth), x.shape[1])
+    arrays = TreeArrays.from_tables(links, numbers)
     box_rows = tuple((int(column), lower, upper) for column, lower, upper in box.tolist())
     return LocalTree(x, y, int(n_true), tree, arrays, tuple(path.tolist()), box_rows)
 

@@ -214,28 +214,26 @@ class TreeArrays:
         )
 
     @classmethod
-    def from_nodes(cls, nodes: np.ndarray, values: FloatArray) -> TreeArrays:
-        """Read scikit-learn's node records of a tree fit on boolean labels.
+    def from_tables(cls, links: np.ndarray, numbers: FloatArray) -> TreeArrays:
+        """Read a tree fit on boolean labels from the compiled kernel's node tables.
 
         Parameters
         ----------
-        nodes : structured array of shape (n_nodes,)
-            ``Tree.__getstate__()["nodes"]``: ``left_child``, ``right_child``, ``feature``,
-            ``threshold``, ``n_node_samples``, ...
-        values : array of shape (n_nodes, 1, 2)
-            Class weights (or fractions) per node, classes ``(False, True)``.
+        links : int array of shape (n_nodes, >= 4)
+            Per node: left child, right child, feature, samples (then anything).
+        numbers : array of shape (n_nodes, >= 3)
+            Per node: threshold, fraction (or weight) of class False, of class True (then
+            anything).
         """
-        # A copy, not a view: the caller's records may be a larger scratch buffer.
-        nodes = nodes.copy()
-        class_weight = np.array(values[:, 0, :], dtype=np.float64)
-        # argmax's first-maximum rule: a tie predicts False, the first class.
+        class_weight = numbers[:, 1:3]
         return cls(
-            children_left=nodes["left_child"],
-            children_right=nodes["right_child"],
-            feature=nodes["feature"],
-            threshold=nodes["threshold"],
+            children_left=links[:, 0],
+            children_right=links[:, 1],
+            feature=links[:, 2],
+            threshold=numbers[:, 0],
+            # argmax's first-maximum rule: a tie predicts False, the first class.
             interfering=class_weight[:, 1] > class_weight[:, 0],
-            n_samples=nodes["n_node_samples"],
+            n_samples=links[:, 3],
             class_weight=class_weight,
         )
 
