@@ -596,7 +596,9 @@ class CompiledBallIndex:
             raise BallIndexError("CompiledBallIndex.query_full_unchecked: not compiled")
         self._swap_if_done()
         packed, tree_rows, nodes, boxes, roots = self._walked(full_space=True)
-        if self._full_positions.size != self._full_rows.size:
+        # getattr: an index pickled before positions existed has no such array.
+        positions = getattr(self, "_full_positions", None)
+        if positions is None or positions.size != self._full_rows.size:
             self._full_positions = np.empty(self._full_rows.size, dtype=np.int64)
         while True:
             n_full = kernel.query_full_ball(
