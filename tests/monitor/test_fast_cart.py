@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
-from interpnav.monitor import fast_cart
 from interpnav.monitor.fast_cart import (
     compiled_cart_available,
     fit_gini_tree,
@@ -217,7 +216,9 @@ def test_tree_arrays_from_the_kernel_equal_those_read_from_the_estimator() -> No
         assert [arrays.interfering_fraction(int(leaf)) for leaf in leaves] == proba.tolist()
 
 
-def test_gather_rows_reads_walk_copies_then_rows(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_gather_rows_reads_walk_copies_then_rows() -> None:
+    from interpnav.monitor._kernels import gather_rows as compiled_gather_rows
+
     rng = np.random.default_rng(12)
     all_x = rng.normal(size=(50, 3))
     all_y = rng.random(50) < 0.4
@@ -226,9 +227,10 @@ def test_gather_rows_reads_walk_copies_then_rows(monkeypatch: pytest.MonkeyPatch
     rows = np.sort(rng.choice(50, size=20, replace=False))
     where = np.argsort(order)  # walk position of each of the first 40 rows
     positions = np.where(rows < 40, where[np.minimum(rows, 39)], rows)
-    results = [gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40)]
-    monkeypatch.setattr(fast_cart, "numba_available", lambda: False)
-    results.append(gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40))
+    results = [
+        gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40),
+        compiled_gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40),
+    ]
     for x, y, n_true in results:
         np.testing.assert_array_equal(x, all_x[rows])
         np.testing.assert_array_equal(y, all_y[rows])

@@ -160,8 +160,8 @@ def gather_rows(
 ) -> tuple[FloatArray, BoolArray, int]:
     """The training rows of a local set, read from copies in an index's walk order.
 
-    Compiled when numba is installed: numpy's fancy indexing of ~400 rows took ~15 us, a
-    tenth of a local tree's fit (measured on what-if questions).
+    The numpy form of the compiled path's gather (``_kernels.gather_rows``, which
+    :func:`fit_local_tree` runs inside its one compiled call), for when that path is off.
 
     Parameters
     ----------
@@ -187,9 +187,6 @@ def gather_rows(
     n_true : int
         Number of True labels in ``y``.
     """
-    if numba_available():
-        x, y, n_true = _kernels().gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
-        return x, y, int(n_true)
     in_walk = rows < n_walk
     x = np.empty((rows.size, all_x.shape[1]))
     y = np.empty(rows.size, dtype=np.bool_)
