@@ -626,20 +626,9 @@ class InterferenceMonitor:
         two_rows = np.zeros((2, N_ATTRIBUTES))
         two_rows[1] = 1.0
         both = np.array([False, True])
-        fit_local_tree(
-            two_rows,
-            both,
-            two_rows,
-            both,
-            np.arange(2),
-            np.arange(2),
-            2,
-            max_depth=self.max_depth,
-            min_samples_leaf=self.min_samples_leaf,
-            random_state=self.tree_seed_,
-            scratch=self._tree_scratch,
-            query=two_rows[0],
-        )
+        # The local tree's kernel, as a decision calls it (loading it does not need two
+        # classes: the whole kernel's machine code is loaded at its first call).
+        self._local_tree(self._attributes[0], np.zeros(1, dtype=np.int64), None)
         self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
         if self._ordered_reads:
