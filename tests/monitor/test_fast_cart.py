@@ -7,9 +7,10 @@ import pytest
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.monitor.fast_cart import (
+    TreeScratch,
     compiled_cart_available,
     fit_gini_tree,
-    fit_gini_tree_arrays,
+    fit_local_tree,
     gather_rows,
     repeated_sum,
 )
@@ -203,9 +204,23 @@ def test_tree_arrays_from_the_kernel_equal_those_read_from_the_estimator() -> No
         y = x[:, 1] + rng.normal(0.0, 0.7, n) > 0.0
         if y.all() or not y.any():
             continue
-        estimator, arrays = fit_gini_tree_arrays(
-            x, y, max_depth=5, min_samples_leaf=1, random_state=int(rng.integers(1000))
+        rows = np.arange(n)
+        local = fit_local_tree(
+            x,
+            y,
+            x,
+            y,
+            rows,
+            rows,
+            n,
+            max_depth=5,
+            min_samples_leaf=1,
+            random_state=int(rng.integers(1000)),
+            scratch=TreeScratch(),
+            query=x[0],
         )
+        estimator, arrays = local.tree, local.arrays
+        assert estimator is not None and arrays is not None
         read = TreeArrays.from_estimator(estimator)
         for name in ("children_left", "children_right", "feature", "threshold", "n_samples"):
             np.testing.assert_array_equal(getattr(arrays, name), getattr(read, name), name)
@@ -239,7 +254,6 @@ def test_gather_rows_reads_walk_copies_then_rows() -> None:
 
 
 def test_local_tree_path_and_box_are_leaf_path_and_leaf_rule() -> None:
-    from interpnav.monitor.fast_cart import TreeScratch, fit_local_tree
     from interpnav.monitor.rules import box_rule, leaf_path, leaf_rule
 
     rng = np.random.default_rng(13)

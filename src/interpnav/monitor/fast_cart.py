@@ -58,6 +58,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import platform
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -77,7 +78,6 @@ __all__ = [
     "TreeScratch",
     "compiled_cart_available",
     "fit_gini_tree",
-    "fit_gini_tree_arrays",
     "fit_local_tree",
     "gather_rows",
     "numba_available",
@@ -229,7 +229,7 @@ def _weights_compiled_exactly(sample_weight: FloatArray, n_rows: int) -> bool:
     return smallest >= 0.0 and 0.0 < total < np.inf
 
 
-def fit_gini_tree_arrays(
+def fit_gini_tree(
     x: FloatArray,
     y: BoolArray,
     *,
@@ -238,7 +238,7 @@ def fit_gini_tree_arrays(
     random_state: int,
     compiled: bool = True,
     sample_weight: FloatArray | None = None,
-) -> tuple[DecisionTreeClassifier, TreeArrays]:
+) -> DecisionTreeClassifier:
     """A fitted Gini ``DecisionTreeClassifier``, grown by the compiled kernel when possible.
 
     Parameters
@@ -263,14 +263,11 @@ def fit_gini_tree_arrays(
 
     Returns
     -------
-    estimator : DecisionTreeClassifier
+    DecisionTreeClassifier
         Equal, node for node, to
         ``DecisionTreeClassifier(criterion="gini", max_depth=max_depth,
         min_samples_leaf=min_samples_leaf, random_state=random_state).fit(x, y,
-        sample_weight=sample_weight)``.
-    arrays : TreeArrays
-        Its rule arrays, read from the kernel's node records when it grew the tree (reading
-        them back from the estimator costs ~15 us, a tenth of a local tree's fit).
+        sample_weight=sample_weight)`` (a :class:`CompiledTreeClassifier` when compiled).
     """
     x32 = np.ascontiguousarray(x, dtype=np.float32)
     labels = np.ascontiguousarray(y, dtype=np.bool_)
@@ -291,7 +288,7 @@ def fit_gini_tree_arrays(
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             estimator.fit(x32, y, sample_weight=weights, check_input=False)
-        return estimator, TreeArrays.from_estimator(estimator)
+        return estimator
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
     seed = sklearn_rand_r_seed_cached(random_state)
     # The kernels write scikit-learn's node records and class fractions straight into these
@@ -311,7 +308,7 @@ def fit_gini_tree_arrays(
     links, numbers = _kernels().node_tables(nodes, values, node_count)
     grown = _compiled_estimator(max_depth, min_samples_leaf, random_state)
     grown._grown(links, numbers, int(depth_seen), x32.shape[1])
-    return grown, TreeArrays.from_tables(links, numbers)
+    return grown
 
 
 def _compiled_estimator(
@@ -407,6 +404,24 @@ class LocalTree:
     path: tuple[int, ...]
     box: tuple[tuple[int, float, float], ...]
 
+    @classmethod
+    def grown_by(
+        cls,
+        x: FloatArray,
+        y: BoolArray,
+        query: FloatArray,
+        fit: Callable[[FloatArray, BoolArray], DecisionTreeClassifier],
+    ) -> LocalTree:
+        """The local set ``x, y`` with the tree ``fit`` grows on it (none for one class) and
+        the leaf of ``query``: the uncompiled form of :func:`fit_local_tree`."""
+        n_true = int(np.count_nonzero(y))
+        if n_true in (0, y.size):
+            return cls(x, y, n_true, None, None, (), ())
+        estimator = fit(x, y)
+        arrays = TreeArrays.from_estimator(estimator)
+        path = leaf_path(arrays, query)
+        return cls(x, y, n_true, estimator, arrays, tuple(path), tuple(leaf_box(arrays, path)))
+
 
 class TreeScratch:
     """Buffers the compiled kernel grows trees into, reused from fit to fit (allocating the
@@ -460,15 +475,18 @@ def fit_local_tree(
     LocalTree
     """
     if not compiled_cart_available():
-        x, y, n_true = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
-        if n_true in (0, y.size):
-            return LocalTree(x, y, n_true, None, None, (), ())
-        estimator, arrays = fit_gini_tree_arrays(
-            x, y, max_depth=max_depth, min_samples_leaf=min_samples_leaf, random_state=random_state
-        )
-        path = leaf_path(arrays, query)
-        return LocalTree(
-            x, y, n_true, estimator, arrays, tuple(path), tuple(leaf_box(arrays, path))
+        x, y, _ = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
+        return LocalTree.grown_by(
+            x,
+            y,
+            query,
+            lambda x, y: fit_gini_tree(
+                x,
+                y,
+                max_depth=max_depth,
+                min_samples_leaf=min_samples_leaf,
+                random_state=random_state,
+            ),
         )
     scratch.reserve(rows.size)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
@@ -494,34 +512,6 @@ def fit_local_tree(
     arrays = TreeArrays.from_tables(links, numbers)
     box_rows = tuple((int(column), lower, upper) for column, lower, upper in box.tolist())
     return LocalTree(x, y, int(n_true), tree, arrays, tuple(path.tolist()), box_rows)
-
-
-def fit_gini_tree(
-    x: FloatArray,
-    y: BoolArray,
-    *,
-    max_depth: int | None,
-    min_samples_leaf: int,
-    random_state: int,
-    compiled: bool = True,
-    sample_weight: FloatArray | None = None,
-) -> DecisionTreeClassifier:
-    """The estimator of :func:`fit_gini_tree_arrays` (same parameters) alone.
-
-    Returns
-    -------
-    DecisionTreeClassifier
-        Equal, node for node, to scikit-learn's Gini tree fit on the same data.
-    """
-    return fit_gini_tree_arrays(
-        x,
-        y,
-        max_depth=max_depth,
-        min_samples_leaf=min_samples_leaf,
-        random_state=random_state,
-        compiled=compiled,
-        sample_weight=sample_weight,
-    )[0]
 
 
 @functools.lru_cache(maxsize=64)

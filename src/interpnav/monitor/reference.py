@@ -26,7 +26,6 @@ from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.monitor.fast_cart import LocalTree
 from interpnav.monitor.monitor import CorrectionSet, InterferenceMonitor
-from interpnav.monitor.rules import TreeArrays, leaf_box, leaf_path
 from interpnav.types import (
     ATTRIBUTE_INDEX,
     ROBOT_ATTRIBUTES,
@@ -76,15 +75,11 @@ class ReferenceMonitor(InterferenceMonitor):
     def _local_tree(
         self, row: FloatArray, indices: IntArray, positions: IntArray | None
     ) -> LocalTree:
-        x, y = self.attributes_[indices], self.interfering_[indices]
-        n_interfering = int(np.count_nonzero(y))
-        if n_interfering in (0, y.size):
-            return LocalTree(x, y, n_interfering, None, None, (), ())
-        tree = self._sklearn_tree(x, y, None)
-        arrays = TreeArrays.from_estimator(tree)
-        path = leaf_path(arrays, row)
-        return LocalTree(
-            x, y, n_interfering, tree, arrays, tuple(path), tuple(leaf_box(arrays, path))
+        return LocalTree.grown_by(
+            self.attributes_[indices],
+            self.interfering_[indices],
+            row,
+            lambda x, y: self._sklearn_tree(x, y, None),
         )
 
     def _fit_correction_tree(
