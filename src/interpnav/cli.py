@@ -109,12 +109,19 @@ def _run_scenario(
     """``interpnav run``: one episode, its run directory and its summary on stdout."""
     from interpnav.config import replace
     from interpnav.experiments.ethucy import resolve_scenario, scenario_spec
+    from interpnav.experiments.planners import (
+        NO_TRAINING,
+        DatasetTraining,
+        PlannerContext,
+        TrainingSource,
+        planner_entry,
+    )
     from interpnav.experiments.records import write_run
     from interpnav.experiments.run import (
         LearningMode,
         first_interfering,
         library_path,
-        make_planner,
+        planner_correction,
         render_decision,
         render_metrics,
         run_episode,
@@ -122,12 +129,17 @@ def _run_scenario(
     )
     from interpnav.planners.monitored import MonitoredPlanner
 
+    entry = planner_entry(planner_name)  # an unknown name fails first, listing the known ones
+    entry.check_available()
     scenario = resolve_scenario(
         scenario_spec(scenario_name, scene),
         start_time_s=start_time_s,
         robot_start=robot_start,
         robot_goal=robot_goal,
     )
+    # The planner's own monitor settings first, the user's --correction over them, so the
+    # scenario written with the run is the one the planner ran with.
+    scenario = entry.configure(scenario)
     config = scenario.config
     if robot is not None:
         scenario = scenario.with_changes(robot=replace(config.robot, model=robot))
@@ -140,25 +152,29 @@ def _run_scenario(
     if run_seed < 0:
         raise InterpnavError(f"--seed must be non-negative, got {run_seed}")
     print(f"scenario {scenario.name}: {config.scenario.description}")
-    dataset = None
-    if planner_name == "dt":
+    training: TrainingSource = NO_TRAINING
+    if entry.needs_dataset:
         dataset = scenario_dataset(scenario, dataset_path, on_rebuild=_say)
         print(f"dataset {dataset.path}: {len(dataset)} samples, delta_th {scenario.delta_th_m:g} m")
-    planner = make_planner(planner_name, scenario, dataset, learning=learning != "off")
+        training = DatasetTraining(dataset, scenario)
+    planner = entry.build(
+        PlannerContext(scenario, training, run_seed, learning=learning != "off"), configured=True
+    )
+    monitored = isinstance(planner, MonitoredPlanner)
+    correction_made = planner_correction(planner)
     learn_path = None
     if learning == "disk":
         learn_path = Path(dataset_path) if dataset_path else library_path(scenario.delta_th_m)
     print(
         f"planner {planner.name}, seed {run_seed}, robot {scenario.config.robot.model}, "
-        f"learning {learning}"
-        + (f", correction {scenario.config.monitor.correction}" if planner_name == "dt" else "")
+        f"learning {learning}" + (f", correction {correction_made}" if correction_made else "")
     )
     record = run_episode(scenario, planner, seed=run_seed, learning=learning, learn_path=learn_path)
     first = first_interfering(record.decisions)
     if first is not None:
         print("\nfirst interfering prediction")
         print(render_decision(first))
-    elif planner_name == "dt":
+    elif monitored:
         print("\nno interfering prediction in this run")
     print("\nmetrics")
     print(render_metrics(record.metrics))
@@ -176,7 +192,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.scenario,
         dataset_path=args.dataset,
         seed=args.seed,
-        planner_name=args.planner,
+        planner_name=args.planner or _default_planner(),
         correction=args.correction,
         out=args.out,
         learn=args.learn,
@@ -273,6 +289,26 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------------ planners
+
+
+def _default_planner() -> str:
+    from interpnav.experiments.planners import DEFAULT_PLANNER
+
+    return DEFAULT_PLANNER
+
+
+def _cmd_planners(args: argparse.Namespace) -> int:
+    from interpnav.experiments.planners import DEFAULT_PLANNER, describe_planners
+
+    print(describe_planners())
+    print(
+        f"\nrun uses {DEFAULT_PLANNER} unless given --planner NAME; "
+        "bench takes --planners NAME,NAME,..."
+    )
+    return 0
+
+
 # ------------------------------------------------------------------------------ parser
 
 
@@ -304,7 +340,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--robot-goal", type=_point, metavar="X,Y", help="eth-ucy: the robot's goal, m"
     )
-    run.add_argument("--planner", choices=("dt", "straight"), default="dt", help="default dt")
+    run.add_argument(
+        "--planner",
+        metavar="NAME",
+        help="planner name (default: dt; `interpnav planners` lists them)",
+    )
     run.add_argument("--correction", choices=("tree", "whatif"), help="the dt's correction")
     run.add_argument("--out", help="run directory (default runs/SCENARIO-SEED)")
     run.add_argument(
@@ -381,8 +421,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seed", type=int, default=0, help="trial i uses seed SEED + i (default 0)")
     bench.add_argument(
         "--planners",
-        help="comma-separated planner names (default: dt, dt-laplace, straight, social-force, "
-        "orca, global-tree; also dt-whatif, oracle)",
+        help="comma-separated planner names (default: the issue-6 table's; "
+        "`interpnav planners` lists them all)",
     )
     bench.add_argument("--jobs", type=int, default=_default_jobs(), help="worker processes")
     bench.add_argument("--dataset", help="dataset directory (default: the built-in library)")
@@ -391,6 +431,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler", help="address of a running Dask scheduler, e.g. tcp://host:8786"
     )
     bench.set_defaults(handler=_cmd_bench)
+
+    planners = commands.add_parser(
+        "planners", help="list the planners of run and bench, one line each"
+    )
+    planners.set_defaults(handler=_cmd_planners)
     return parser
 
 

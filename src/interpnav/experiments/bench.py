@@ -17,7 +17,8 @@ dataset, and fitting the global tree, which neither learns nor draws and so is s
 trials. Every trial gets a freshly made planner, so no trial sees another's state and a
 worker's order of trials does not matter. The ``dt`` planners fit their monitor's
 neighbourhood index at every reset from the trial's generator, as ``interpnav run`` does, so
-benchmark trial ``i`` replays exactly as ``interpnav run SCENARIO --seed S+i``. Workers
+benchmark trial ``i`` replays exactly as ``interpnav run SCENARIO --seed S+i --planner NAME``
+(both make their planners through one registry, :mod:`interpnav.experiments.planners`). Workers
 (joblib's processes or a Dask cluster's) read the dataset from its path, so on a cluster the
 path must be readable by every worker.
 """
@@ -39,9 +40,17 @@ from typing import Any
 
 import numpy as np
 
-from interpnav.config import replace
 from interpnav.experiments.ethucy import resolve_scenario
-from interpnav.experiments.oracle import OraclePlanner, intended_paths
+from interpnav.experiments.planners import (
+    PLANNERS,
+    REACTIVE_MARGIN_M,
+    PlannerContext,
+    PlannerError,
+    bench_default_planners,
+    fit_global_tree,
+    planner_entry,
+    planner_names,
+)
 from interpnav.experiments.stats import (
     PlannerSummary,
     TrialOutcome,
@@ -49,17 +58,13 @@ from interpnav.experiments.stats import (
 )
 from interpnav.monitor.global_tree import GlobalTreeMonitor
 from interpnav.planners.base import Planner
-from interpnav.planners.global_tree import GlobalTreePlanner
-from interpnav.planners.monitored import MonitoredPlanner
-from interpnav.planners.orca import OrcaParameters, OrcaPlanner, import_pyrvo
-from interpnav.planners.social_force import SocialForceParameters, SocialForcePlanner
-from interpnav.planners.straight import StraightPlanner
 from interpnav.scenarios import Scenario
 from interpnav.types import InterpnavError, SampleBatch
 
 __all__ = [
     "DEFAULT_PLANNERS",
     "KNOWN_PLANNERS",
+    "REACTIVE_MARGIN_M",
     "BenchError",
     "BenchResult",
     "BenchSpec",
@@ -72,31 +77,11 @@ __all__ = [
     "write_benchmark",
 ]
 
-#: Every planner the benchmark knows, by name.
-KNOWN_PLANNERS: tuple[str, ...] = (
-    "dt",
-    "dt-laplace",
-    "dt-whatif",
-    "straight",
-    "social-force",
-    "orca",
-    "global-tree",
-    "oracle",
-)
-#: The planners of the issue's crowd table.
-DEFAULT_PLANNERS: tuple[str, ...] = (
-    "dt",
-    "dt-laplace",
-    "straight",
-    "social-force",
-    "orca",
-    "global-tree",
-)
-#: Planners that learn from the dataset (the others never read it).
-_DATASET_PLANNERS = frozenset({"dt", "dt-laplace", "dt-whatif", "global-tree"})
-#: The reactive baselines keep people this far beyond ``delta_th``, m (the oracle's margin):
-#: ORCA's discs touch at ``delta_th + margin``, the social force halts a person ahead there.
-REACTIVE_MARGIN_M = 0.2
+#: Every planner the benchmark knows, by name (the registry's,
+#: :data:`interpnav.experiments.planners.PLANNERS`).
+KNOWN_PLANNERS: tuple[str, ...] = planner_names()
+#: The planners of the issue's crowd table (the registry's ``bench_default`` entries).
+DEFAULT_PLANNERS: tuple[str, ...] = bench_default_planners()
 #: Seconds to wait for a Dask scheduler before giving up.
 SCHEDULER_TIMEOUT_S = 5.0
 
@@ -152,10 +137,7 @@ def _samples(dataset: str, scenario: str) -> SampleBatch:
 @functools.lru_cache(maxsize=2)
 def _global_tree(dataset: str, scenario: str) -> GlobalTreeMonitor:
     """The global tree, fitted once per process (it neither learns nor draws: shareable)."""
-    s = _scenario(scenario)
-    return GlobalTreeMonitor.from_config(
-        s.config.monitor, sensing_range_m=s.config.world.sensing_range_m, random_state=0
-    ).fit(_samples(dataset, scenario), s.grid)
+    return fit_global_tree(_samples(dataset, scenario), _scenario(scenario))
 
 
 @dataclass(frozen=True)
@@ -185,25 +167,16 @@ class TrainingData:
 #: ``factory(name, scenario, data, seed) -> Planner``: a fresh, not yet reset planner per trial.
 PlannerFactory = Callable[[str, Scenario, TrainingData, int], Planner]
 
-#: Monitor settings of the ``dt`` variants.
-_DT_VARIANTS: dict[str, dict[str, str]] = {
-    "dt": {"criterion": "node-risk", "correction": "tree"},
-    "dt-laplace": {"criterion": "laplace", "correction": "tree"},
-    "dt-whatif": {"correction": "whatif"},
-}
-
 
 def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 0) -> Planner:
-    """The planner ``name`` set up with the scenario's configuration.
+    """The planner ``name`` of the registry (:mod:`interpnav.experiments.planners`) for a trial.
 
-    ``dt`` (criterion node-risk), ``dt-laplace`` (criterion laplace) and ``dt-whatif`` (the
-    what-if correction) are the monitored planner as ``interpnav run`` builds it: it fits
-    its monitor at every reset from the trial's generator, so benchmark trial ``i`` replays
-    as ``interpnav run SCENARIO --seed S+i``. ``global-tree`` shares one tree fitted once per
-    process. The baselines take the scenario's robot model, radii and nominal speed, and aim
-    to keep people :data:`REACTIVE_MARGIN_M` beyond ``delta_th``. ``oracle`` is
-    no robot's planner: it reads the intended paths of the seed's crowd
-    (:mod:`interpnav.experiments.oracle`), so the table shows what is achievable.
+    A thin alias of :func:`interpnav.experiments.planners.build_planner` in the form a
+    :class:`TrialTask` calls (a module-level function, so that tasks pickle). The ``dt``
+    planners fit their monitor at every reset from the trial's generator, so benchmark trial
+    ``i`` replays as ``interpnav run SCENARIO --seed S+i --planner NAME``; ``global-tree``
+    shares one tree fitted once per process; ``oracle`` reads the intended paths of the
+    seed's crowd.
 
     Parameters
     ----------
@@ -212,7 +185,7 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 
     scenario : Scenario
         Supplies the robot model, the planner and monitor settings and the sensing range.
     data : TrainingData
-        The training data; read only by the planners that learn (``dt*``, ``global-tree``).
+        The training data; read only by the planners that need a dataset.
     seed : int
         The trial's seed (the oracle reads that seed's crowd).
 
@@ -226,65 +199,11 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 
     BenchError
         For an unknown name (listing the known ones).
     """
-    config = scenario.config
-    model = config.robot.model
-    if name == "straight":
-        return StraightPlanner(config.planner, robot_model=model)
-    # The reactive baselines are told the interference threshold, as the dt planner's data
-    # are: they aim to keep people beyond it.
-    clearance_m = scenario.delta_th_m + REACTIVE_MARGIN_M
-    if name == "social-force":
-        parameters = SocialForceParameters.stopping_at(
-            clearance_m,
-            nominal_speed_mps=config.planner.nominal_speed_mps,
-            robot_radius_m=config.robot.radius_m,
-            human_radius_m=config.humans.radius_m,
-            influence_range_m=config.world.sensing_range_m,
-        )
-        return SocialForcePlanner(parameters, config.robot)
-    if name == "orca":
-        orca = OrcaParameters(
-            nominal_speed_mps=config.planner.nominal_speed_mps,
-            time_step_s=config.world.dt_s,
-            neighbor_distance_m=config.world.sensing_range_m,
-            robot_radius_m=config.robot.radius_m,
-            human_radius_m=config.humans.radius_m,
-            safety_margin_m=max(0.0, clearance_m - config.robot.radius_m - config.humans.radius_m),
-        )
-        return OrcaPlanner(orca, config.robot)
-    if name == "oracle":
-        intended = intended_paths(
-            scenario.people(seed), world_config=scenario.world_config, human_config=config.humans
-        )
-        return OraclePlanner(
-            intended,
-            grid=scenario.grid,
-            delta_th_m=scenario.delta_th_m,
-            robot=config.robot,
-            nominal_speed_mps=config.planner.nominal_speed_mps,
-        )
-    if name == "global-tree":
-        return GlobalTreePlanner(
-            data.global_tree(),
-            planner_config=config.planner,
-            delta_th_m=scenario.delta_th_m,
-            sensing_range_m=config.world.sensing_range_m,
-            robot_model=model,
-        )
-    if name not in _DT_VARIANTS:
-        raise BenchError(f"unknown planner {name!r} (known planners: {', '.join(KNOWN_PLANNERS)})")
-    planner = MonitoredPlanner(
-        data.samples(),
-        scenario.grid,
-        planner_config=config.planner,
-        monitor_config=replace(config.monitor, **_DT_VARIANTS[name]),
-        delta_th_m=scenario.delta_th_m,
-        sensing_range_m=config.world.sensing_range_m,
-        robot_model=model,
-        learning=config.scenario.learning != "off",
-    )
-    planner.name = name
-    return planner
+    try:
+        entry = planner_entry(name)
+    except PlannerError as error:
+        raise BenchError(str(error)) from None
+    return entry.build(PlannerContext(scenario, data, seed))
 
 
 # ------------------------------------------------------------------------------ trials
@@ -512,7 +431,8 @@ def _run_dask(tasks: list[TrialTask], client: Any) -> Iterator[tuple[int, TrialO
 
 def _resolve_dataset(spec: BenchSpec, on_rebuild: Callable[[str], None] | None) -> str:
     """The dataset path, checked against the scenario in this process (clear errors early)."""
-    if not any(p in _DATASET_PLANNERS for p in spec.planners):
+    needs = {entry.name: entry.needs_dataset for entry in PLANNERS}
+    if not any(needs.get(p, False) for p in spec.planners):
         return "" if spec.dataset is None else os.fspath(Path(spec.dataset).resolve())
     from interpnav.experiments.run import scenario_dataset
 
@@ -562,8 +482,9 @@ def run_benchmark(
     spec.check(known)
     if jobs < 1:
         raise BenchError(f"--jobs must be a positive integer, got {jobs}")
-    if "orca" in spec.planners:
-        import_pyrvo()  # say it once, up front, rather than in every orca trial
+    for entry in PLANNERS:
+        if entry.name in spec.planners:
+            entry.check_available()  # say it once, up front, rather than in every trial
     scenario = _scenario(spec.scenario)
     client = _connect(scheduler) if scheduler is not None else None
     try:

@@ -18,7 +18,7 @@ import hashlib
 import json
 import os
 from collections.abc import Callable
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, Final, Literal
 
@@ -26,6 +26,13 @@ import numpy as np
 
 from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
 from interpnav.experiments.library import build_dataset
+from interpnav.experiments.planners import (
+    NO_TRAINING,
+    DatasetTraining,
+    PlannerContext,
+    build_planner,
+    planner_names,
+)
 from interpnav.experiments.records import (
     PlannerTrace,
     RunMetrics,
@@ -45,32 +52,36 @@ from interpnav.metrics import episode_metrics
 from interpnav.monitor import Decision
 from interpnav.planners.base import Planner, PlannerOutput
 from interpnav.planners.monitored import MonitoredPlanner
-from interpnav.planners.straight import StraightPlanner
-from interpnav.scenarios import Scenario, ScenarioError
+from interpnav.scenarios import Scenario, ScenarioError, Scene
+from interpnav.sim import World
 from interpnav.types import (
     ATTRIBUTE_NAMES,
     ROBOT_ATTRIBUTES,
     InterpnavError,
     LaneFrame,
+    Observation,
     RobotState,
     SampleBatch,
 )
 
 __all__ = [
     "PLANNER_NAMES",
+    "EpisodeStart",
     "LearningMode",
     "builtin_library",
     "builtin_library_config",
     "decision_record",
     "library_path",
     "make_planner",
+    "planner_correction",
     "run_episode",
     "scenario_dataset",
+    "start_episode",
 ]
 
 LearningMode = Literal["off", "memory", "disk"]
-#: Planners :func:`make_planner` builds by name.
-PLANNER_NAMES: Final[tuple[str, ...]] = ("dt", "straight")
+#: Planners :func:`make_planner` builds by name (every planner of the registry).
+PLANNER_NAMES: Final[tuple[str, ...]] = planner_names()
 #: Learned samples are appended to the dataset on disk at every violation (Case 1) and
 #: otherwise once this many are pending (an append re-reads the whole dataset and costs a few
 #: fsyncs, so not every step), samples.
@@ -180,46 +191,93 @@ def make_planner(
     dataset: Dataset | None = None,
     *,
     learning: bool | None = None,
+    seed: int = 0,
 ) -> Planner:
-    """The planner named ``name`` for ``scenario``.
+    """The planner named ``name`` for ``scenario``, from the planner registry.
+
+    A thin alias of :func:`interpnav.experiments.planners.build_planner` for callers holding a
+    loaded dataset (the registry's entries are the only place planners are made).
 
     Parameters
     ----------
-    name : {"dt", "straight"}
-        ``dt``: the monitored planner; ``straight``: the non-reactive lower bound.
+    name : str
+        A name of :func:`interpnav.experiments.planners.planner_names` (``dt``, ``straight``,
+        ``orca``, ...).
     scenario : Scenario
         Planner, monitor, robot and world configuration come from it.
     dataset : Dataset or None
-        Training data (required for ``dt``); the scenario's exclusions are applied.
+        Training data (required by the planners that need a dataset); the scenario's
+        exclusions are applied.
     learning : bool or None
         Online validation on; ``None``: on unless the scenario's learning mode is ``off``.
+    seed : int
+        The run's seed (the oracle reads that seed's crowd).
 
     Raises
     ------
     InterpnavError
-        An unknown name, or ``dt`` without data.
+        An unknown name (listing the known ones), or a planner that needs data given none.
     """
-    config = scenario.config
-    model = config.robot.model
-    if name == "straight":
-        return StraightPlanner(config.planner, robot_model=model)
-    if name == "dt":
-        if dataset is None:
-            raise InterpnavError("the dt planner needs a training dataset")
-        samples = config.training.select(dataset.samples)
-        if len(samples) == 0:
-            raise ScenarioError(f"{scenario.source}: [training] exclude removes every sample")
-        return MonitoredPlanner(
-            samples,
-            dataset.metadata.grid,
-            planner_config=config.planner,
-            monitor_config=config.monitor,
-            delta_th_m=scenario.delta_th_m,
-            sensing_range_m=config.world.sensing_range_m,
-            robot_model=model,
-            learning=config.scenario.learning != "off" if learning is None else learning,
-        )
-    raise InterpnavError(f"unknown planner {name!r} (known: {', '.join(PLANNER_NAMES)})")
+    training = NO_TRAINING if dataset is None else DatasetTraining(dataset, scenario)
+    return build_planner(name, PlannerContext(scenario, training, seed, learning))
+
+
+@dataclass(frozen=True, eq=False)
+class EpisodeStart:
+    """An episode of a scenario at time 0: the seeded scene, reset, and the planner's stream.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario with everything its seed decides made explicit (:meth:`Scenario.for_seed`).
+    scene : Scene
+        The seeded scene; its world is reset.
+    observation : Observation
+        What the robot senses at time 0.
+    planner_rng : numpy.random.Generator
+        The planner's only randomness (seeded from the scene's planner seed).
+    """
+
+    scenario: Scenario
+    scene: Scene
+    observation: Observation
+    planner_rng: np.random.Generator
+
+    @property
+    def world(self) -> World:
+        """The scene's world (reset)."""
+        return self.scene.world
+
+
+def start_episode(scenario: Scenario, seed: int) -> EpisodeStart:
+    """Build the scene of ``seed``, reset its world, and seed the planner's generator.
+
+    The one place an episode is seeded: :func:`run_episode` (and so ``interpnav run`` and
+    every benchmark trial) and the Gymnasium environment start their episodes here, so the
+    same scenario and seed give the same crowd everywhere.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scene description.
+    seed : int
+        The run's seed, >= 0.
+
+    Returns
+    -------
+    EpisodeStart
+    """
+    # What the seed leaves open (a recorded scene's window and line) is fixed first, so the
+    # scenario written with the run is the one that ran.
+    scenario = scenario.for_seed(seed)
+    scene = scenario.build(seed)
+    observation = scene.world.reset(seed=scene.world_seed)
+    return EpisodeStart(
+        scenario=scenario,
+        scene=scene,
+        observation=observation,
+        planner_rng=np.random.default_rng(scene.planner_seed),
+    )
 
 
 # ------------------------------------------------------------------------------ records
@@ -301,6 +359,13 @@ def decision_record(
     }
 
 
+def planner_correction(planner: Planner) -> str:
+    """The correction a planner's own monitor makes (``tree``, ``whatif``; "" for none)."""
+    if isinstance(planner, MonitoredPlanner) and planner.decision_source is None:
+        return planner.monitor_config.correction
+    return ""
+
+
 def _percentiles(values: list[float]) -> dict[str, float]:
     if not values:
         return {"p50": 0.0, "p95": 0.0, "max": 0.0}
@@ -351,13 +416,9 @@ def run_episode(
     """
     if learning == "disk" and learn_path is None:
         raise InterpnavError("learning on disk needs the dataset path to grow")
-    # What the seed leaves open (a recorded scene's window and line) is fixed first, so the
-    # scenario written with the run is the one that ran.
-    scenario = scenario.for_seed(seed)
-    scene = scenario.build(seed)
-    world = scene.world
-    observation = world.reset(seed=scene.world_seed)
-    planner.reset(observation, np.random.default_rng(scene.planner_seed))
+    start = start_episode(scenario, seed)
+    scenario, world, observation = start.scenario, start.world, start.observation
+    planner.reset(observation, start.planner_rng)
     frame = observation.lane_frame
     outputs: list[PlannerOutput] = []
     decisions: list[dict[str, Any]] = []
@@ -423,7 +484,6 @@ def run_episode(
     modes[len(outputs) :] = outputs[-1].mode if outputs else "nominal"
     actions = [o.decision.action for o in outputs if o.decision is not None]
     timings = [o.decision_ms for o in outputs if o.decision_ms is not None]
-    monitor_config = scenario.config.monitor
     run_metrics = RunMetrics(
         scenario=scenario.name,
         seed=seed,
@@ -448,7 +508,7 @@ def run_episode(
         steps=episode.n_steps,
         dt_s=episode.dt_s,
         learning=learning,
-        correction=monitor_config.correction if planner.name == "dt" else "",
+        correction=planner_correction(planner),
         robot_model=scenario.config.robot.model,
     )
     trace = PlannerTrace(
