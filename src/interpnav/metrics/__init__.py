@@ -1,5 +1,21 @@
 """Metrics: pure functions from a recorded episode to numbers."""
 
+from interpnav.metrics.comfort import (
+    PROXEMIC_ZONES_M,
+    mean_jerk,
+    path_irregularity,
+    zone_time_share,
+    zone_time_shares,
+)
+from interpnav.metrics.contact import (
+    collision_count,
+    collision_counts,
+    collision_free,
+    contact_radii,
+    min_time_to_collision,
+    min_time_to_collision_per_human,
+    time_to_collision,
+)
 from interpnav.metrics.episode import (
     EpisodeMetrics,
     episode_metrics,
@@ -18,7 +34,12 @@ from interpnav.metrics.episode import (
 )
 
 __all__ = [
+    "PROXEMIC_ZONES_M",
     "EpisodeMetrics",
+    "collision_count",
+    "collision_counts",
+    "collision_free",
+    "contact_radii",
     "episode_metrics",
     "first_interference_times",
     "interference_count",
@@ -26,10 +47,17 @@ __all__ = [
     "interference_events",
     "interference_free",
     "max_path_deviation",
+    "mean_jerk",
     "min_distance_per_human",
     "min_robot_human_distance",
+    "min_time_to_collision",
+    "min_time_to_collision_per_human",
     "path_deviation_per_human",
+    "path_irregularity",
     "reached_goal",
     "robot_path_length",
+    "time_to_collision",
     "time_to_goal",
+    "zone_time_share",
+    "zone_time_shares",
 ]

@@ -2,7 +2,9 @@
 
 Distances are centre to centre, m. A person is compared only at rows where they are in the
 scene (their position is not NaN); path deviation ``max_t ||q_h(t) - q*_h(t)||`` only at rows
-where both the real person and their shadow are in the scene.
+where both the real person and their shadow are in the scene. The contact and comfort metrics
+of :class:`EpisodeMetrics` are those of :mod:`interpnav.metrics.contact` and
+:mod:`interpnav.metrics.comfort`.
 """
 
 from __future__ import annotations
@@ -11,7 +13,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from interpnav.metrics.comfort import mean_jerk, path_irregularity, zone_time_shares
+from interpnav.metrics.contact import collision_counts, min_time_to_collision
 from interpnav.types import EpisodeRecord, FloatArray, InterferenceEvent
 
 __all__ = [
@@ -129,7 +134,49 @@ def robot_path_length(record: EpisodeRecord) -> float:
 
 @dataclass(frozen=True)
 class EpisodeMetrics:
-    """All metrics of one episode (see the functions of the same names for definitions)."""
+    """All metrics of one episode (see the functions of the same names for definitions).
+
+    The contact metrics (``collision_count``, ``collision_counts``, ``collision_free``,
+    ``min_time_to_collision_s``) need both body radii, the zone shares the robot's; they are
+    None when :func:`episode_metrics` was not given them.
+
+    Attributes
+    ----------
+    interference_count : int
+        Number of interference events (entries into ``delta_th``).
+    interference_counts : dict of int to int
+        Interference events per person.
+    first_interference_times : dict of int to float or None
+        Time of each person's first interference event, s.
+    interference_free : bool
+        No interference event.
+    min_robot_human_distance_m : float
+        Minimum centre distance, m (``inf``: nobody was there).
+    path_deviation_m : dict of int to float
+        ``max_t ||q_h(t) - q*_h(t)||`` per person, m.
+    max_path_deviation_m : float
+        The largest of them, m.
+    reached_goal : bool
+        The robot ended within its goal tolerance.
+    time_to_goal_s : float or None
+        When it did, s.
+    robot_path_length_m : float
+        Length of the robot's path, m.
+    collision_count : int or None
+        Contact events (entries into a centre distance below the sum of the radii).
+    collision_counts : dict of int to int or None
+        Contact events per person.
+    collision_free : bool or None
+        No contact event.
+    min_time_to_collision_s : float or None
+        Smallest constant-velocity time to collision of any person, s (``inf``: never).
+    intimate_time_share, personal_time_share, social_time_share : float or None
+        Share of the rows with somebody within 0.45, 1.2, 3.6 m of the robot's body edge.
+    path_irregularity_rad : float
+        Mean absolute angle between heading and direction to the goal, rad.
+    mean_jerk_mps3 : float
+        Mean magnitude of the robot's jerk, m/s^3 (NaN for fewer than 3 rows).
+    """
 
     interference_count: int
     interference_counts: dict[int, int]
@@ -141,10 +188,52 @@ class EpisodeMetrics:
     reached_goal: bool
     time_to_goal_s: float | None
     robot_path_length_m: float
+    collision_count: int | None
+    collision_counts: dict[int, int] | None
+    collision_free: bool | None
+    min_time_to_collision_s: float | None
+    intimate_time_share: float | None
+    personal_time_share: float | None
+    social_time_share: float | None
+    path_irregularity_rad: float
+    mean_jerk_mps3: float
 
 
-def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:
-    """Every metric of ``record``."""
+def episode_metrics(
+    record: EpisodeRecord,
+    *,
+    robot_radius_m: float | None = None,
+    human_radius_m: float | ArrayLike | None = None,
+) -> EpisodeMetrics:
+    """Every metric of ``record``.
+
+    Parameters
+    ----------
+    record : EpisodeRecord
+        The episode.
+    robot_radius_m : float, optional
+        Robot body radius, m (``RobotConfig.radius_m``). Needed, with ``human_radius_m``,
+        for the contact metrics, alone for the zone shares (None without).
+    human_radius_m : float or array of shape (H,), optional
+        Body radius of the people, one for all or one per person, m (``HumanConfig.radius_m``).
+
+    Returns
+    -------
+    EpisodeMetrics
+        The episode's numbers.
+    """
+    counts: dict[int, int] | None = None
+    ttc: float | None = None
+    zones: dict[str, float | None] = dict.fromkeys(("intimate", "personal", "social"))
+    if robot_radius_m is not None and human_radius_m is not None:
+        counts = collision_counts(
+            record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m
+        )
+        ttc = min_time_to_collision(
+            record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m
+        )
+    if robot_radius_m is not None:
+        zones = {**zone_time_shares(record, robot_radius_m=robot_radius_m)}
     return EpisodeMetrics(
         interference_count=interference_count(record),
         interference_counts=interference_counts(record),
@@ -156,4 +245,13 @@ def episode_metrics(record: EpisodeRecord) -> EpisodeMetrics:
         reached_goal=reached_goal(record),
         time_to_goal_s=time_to_goal(record),
         robot_path_length_m=robot_path_length(record),
+        collision_count=None if counts is None else sum(counts.values()),
+        collision_counts=counts,
+        collision_free=None if counts is None else not any(counts.values()),
+        min_time_to_collision_s=ttc,
+        intimate_time_share=zones["intimate"],
+        personal_time_share=zones["personal"],
+        social_time_share=zones["social"],
+        path_irregularity_rad=path_irregularity(record),
+        mean_jerk_mps3=mean_jerk(record),
     )
