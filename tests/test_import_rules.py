@@ -47,11 +47,19 @@ def test_parts_import_only_what_they_may() -> None:
 
 
 def test_monitor_never_imports_simulator_plotting_or_cli() -> None:
-    forbidden = {"sim", "viz", "cli", "planners", "experiments", "io", "scenarios"}
+    forbidden = {"sim", "viz", "cli", "planners", "experiments", "io", "scenarios", "envs"}
     for path in (PACKAGE / "monitor").rglob("*.py"):
         assert not (_interpnav_imports(path) & forbidden), path
         text = path.read_text()
         assert "import matplotlib" not in text and "from matplotlib" not in text, path
+
+
+def test_only_the_environments_import_the_environments() -> None:
+    # interpnav.envs sits beside experiments and needs the optional gymnasium: no other part
+    # may depend on it.
+    for path in PACKAGE.rglob("*.py"):
+        if path.relative_to(PACKAGE).parts[0] != "envs":
+            assert "envs" not in _interpnav_imports(path), path
 
 
 def test_the_rule_checker_sees_violations(tmp_path: Path) -> None:
