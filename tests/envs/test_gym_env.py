@@ -194,6 +194,8 @@ def test_a_wrapped_planner_reproduces_its_bench_trials(planner: str) -> None:
         assert metrics.interference_count == outcome.interference_events
         assert metrics.max_path_deviation_m == outcome.max_path_deviation_m
         assert metrics.time_to_goal_s == outcome.time_to_goal_s
+        # With the radii, as interpnav run computes them: the contact figures too.
+        assert metrics.collision_free is not None and metrics.intimate_time_share is not None
 
 
 def test_a_wrapped_dt_planner_reproduces_its_bench_trial_and_explains(

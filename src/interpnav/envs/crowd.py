@@ -436,7 +436,12 @@ class CrowdNavEnv(gym.Env[NDArray[np.float32], Any]):
         info = self._info(result.events, nearest_m=nearest_m)
         info["reward_terms"] = terms
         if self._done:
-            info["metrics"] = episode_metrics(world.episode())
+            config = self.scenario.config
+            info["metrics"] = episode_metrics(
+                world.episode(),
+                robot_radius_m=config.robot.radius_m,
+                human_radius_m=config.humans.radius_m,
+            )
         reward = float(terms["progress"] + terms["interference"] + terms["clearance"])
         return self._encode(result.observation), reward, terminated, truncated, info
 
