@@ -294,6 +294,14 @@ def run_trial(task: TrialTask) -> TrialOutcome:
         corrections=int(metrics.corrections),
         explorations=int(metrics.explorations),
         failsafe_steps=int(metrics.failsafe_steps),
+        collision_free=metrics.collision_free,
+        collisions=metrics.collisions,
+        intimate_time_share=metrics.intimate_time_share,
+        personal_time_share=metrics.personal_time_share,
+        social_time_share=metrics.social_time_share,
+        min_time_to_collision_s=metrics.min_time_to_collision_s,
+        path_irregularity_rad=metrics.path_irregularity_rad,
+        mean_jerk_mps3=metrics.mean_jerk_mps3,
         decision_ms=tuple(float(v) for v in decision_ms[np.isfinite(decision_ms)]),
         wall_s=time.perf_counter() - started,
     )
@@ -551,13 +559,20 @@ def _fmt(value: float | None, digits: int = 2) -> str:
 
 
 def markdown_table(result: BenchResult) -> str:
-    """The per-planner figures as a Markdown table (one row per planner)."""
+    """The per-planner figures as a Markdown table (one row per planner).
+
+    Besides the interference figures: ``collision-free`` (share of trials without a contact
+    event), ``collisions`` (contact events over all trials), and three comfort columns: the
+    mean share of time somebody is in the personal zone (1.2 m from the robot's edge), the
+    mean minimum time to collision (s, over the trials with one) and the mean jerk (m/s^3).
+    """
     header = (
-        "| planner | trials | interference-free (95% CI) | mean min distance (m) | success | "
-        "mean time to goal (s) | mean max path deviation (m) | mean interference events | "
+        "| planner | trials | interference-free (95% CI) | collision-free | collisions | "
+        "mean min distance (m) | success | mean time to goal (s) | mean max path deviation (m) "
+        "| mean interference events | time in personal zone | min TTC (s) | jerk (m/s^3) | "
         "decision ms p50 / p95 / max |"
     )
-    lines = [header, "|" + "---|" * 9]
+    lines = [header, "|" + "---|" * 14]
     for s in result.summaries:
         failed = f" ({s.failed_trials} failed)" if s.failed_trials else ""
         free = (
@@ -572,11 +587,14 @@ def markdown_table(result: BenchResult) -> str:
             else f"{_fmt(s.decision_ms_p50, 1)} / {_fmt(s.decision_ms_p95, 1)} / "
             f"{_fmt(s.decision_ms_max, 1)}"
         )
+        collisions = "n/a" if s.collisions is None else str(s.collisions)
         lines.append(
-            f"| {s.planner} | {s.trials}{failed} | {free} | {_fmt(s.mean_min_distance_m)} | "
+            f"| {s.planner} | {s.trials}{failed} | {free} | {_fmt(s.collision_free_rate)} | "
+            f"{collisions} | {_fmt(s.mean_min_distance_m)} | "
             f"{_fmt(s.success_rate)} | {_fmt(s.mean_time_to_goal_s, 1)} | "
             f"{_fmt(s.mean_max_path_deviation_m)} | {_fmt(s.mean_interference_events)} | "
-            f"{timing} |"
+            f"{_fmt(s.mean_personal_time_share)} | {_fmt(s.mean_min_time_to_collision_s)} | "
+            f"{_fmt(s.mean_jerk_mps3)} | {timing} |"
         )
     return "\n".join(lines) + "\n"
 

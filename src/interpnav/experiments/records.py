@@ -228,6 +228,23 @@ class RunMetrics:
         The monitor's correction method (``tree`` / ``whatif``; empty for planners without).
     robot_model : str
         ``unicycle`` or ``omni``.
+    collisions : int or None
+        Contact events: entries into a centre distance below robot radius + person radius,
+        each counted once per person (:func:`interpnav.metrics.collision_count`).
+    collision_free : bool or None
+        No contact event.
+    min_time_to_collision_s : float or None
+        Smallest constant-velocity time to collision with any person, s (``inf``, written as
+        null, when nobody was on a collision course).
+    intimate_time_share, personal_time_share, social_time_share : float or None
+        Share of the episode's rows with somebody within 0.45, 1.2 and 3.6 m of the robot's
+        body edge (:func:`interpnav.metrics.zone_time_shares`), in [0, 1].
+    path_irregularity_rad : float or None
+        Mean absolute angle between the robot's heading and the direction to its goal, rad.
+    mean_jerk_mps3 : float or None
+        The robot's mean absolute jerk, m/s^3 (None for fewer than 3 rows).
+
+    The last eight are None when read from a ``metrics.json`` written before they existed.
     """
 
     scenario: str
@@ -253,12 +270,23 @@ class RunMetrics:
     learning: str = "off"
     correction: str = ""
     robot_model: str = "unicycle"
+    collisions: int | None = None
+    collision_free: bool | None = None
+    min_time_to_collision_s: float | None = None
+    intimate_time_share: float | None = None
+    personal_time_share: float | None = None
+    social_time_share: float | None = None
+    path_irregularity_rad: float | None = None
+    mean_jerk_mps3: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (an infinite distance becomes null)."""
+        """JSON-ready form (an infinite distance or time to collision becomes null)."""
         data = asdict(self)
         if not math.isfinite(self.min_distance_m):
             data["min_distance_m"] = None
+        ttc = self.min_time_to_collision_s
+        if ttc is not None and not math.isfinite(ttc):
+            data["min_time_to_collision_s"] = None
         return data
 
     @classmethod
@@ -272,6 +300,9 @@ class RunMetrics:
         kwargs = {k: v for k, v in data.items() if k in names}
         if kwargs.get("min_distance_m") is None:
             kwargs["min_distance_m"] = math.inf
+        # null is "never on a collision course"; a missing key is an older file: None.
+        if "min_time_to_collision_s" in kwargs and kwargs["min_time_to_collision_s"] is None:
+            kwargs["min_time_to_collision_s"] = math.inf
         return cls(**kwargs)
 
 

@@ -377,6 +377,11 @@ def _percentiles(values: list[float]) -> dict[str, float]:
     }
 
 
+def _defined(value: float) -> float | None:
+    """A metric that may be undefined (NaN, e.g. the jerk of a 2-row episode) as None."""
+    return None if np.isnan(value) else float(value)
+
+
 # ------------------------------------------------------------------------------ the loop
 
 
@@ -468,7 +473,11 @@ def run_episode(
             gc.unfreeze()
 
     episode = world.episode()
-    metrics = episode_metrics(episode)
+    metrics = episode_metrics(
+        episode,
+        robot_radius_m=scenario.config.robot.radius_m,
+        human_radius_m=scenario.config.humans.radius_m,
+    )
     rows = episode.times.shape[0]
     ghost = np.full((rows, 2), np.nan)
     modes = np.empty(rows, dtype="<U8")
@@ -510,6 +519,14 @@ def run_episode(
         learning=learning,
         correction=planner_correction(planner),
         robot_model=scenario.config.robot.model,
+        collisions=metrics.collision_count,
+        collision_free=metrics.collision_free,
+        min_time_to_collision_s=metrics.min_time_to_collision_s,
+        intimate_time_share=metrics.intimate_time_share,
+        personal_time_share=metrics.personal_time_share,
+        social_time_share=metrics.social_time_share,
+        path_irregularity_rad=_defined(metrics.path_irregularity_rad),
+        mean_jerk_mps3=_defined(metrics.mean_jerk_mps3),
     )
     trace = PlannerTrace(
         ghost_position=ghost,

@@ -1,7 +1,9 @@
 """Benchmark statistics: the per-trial outcome, the Wilson interval and the per-planner summary.
 
 Rates are over the trials that ran (status ``ok``); failed trials are counted apart. Means of
-a metric skip trials where it is undefined (the time to goal of a robot that never arrived).
+a metric skip trials where it is undefined (the time to goal of a robot that never arrived)
+or infinite (the minimum time to collision of a trial that never had anybody on a collision
+course; the distance of a trial without people).
 Decision times are pooled over every decision of every trial of a planner before taking
 percentiles, so a long trial weighs by its number of decisions.
 """
@@ -107,6 +109,19 @@ class TrialOutcome:
         Monitor decisions that corrected / explored (0 for planners without a monitor).
     failsafe_steps : int or None
         Control steps driven in fail-safe mode.
+    collision_free : bool or None
+        No contact event (centre distance below robot radius + person radius) in the episode.
+    collisions : int or None
+        Number of contact events, each entry into contact counted once per person.
+    intimate_time_share, personal_time_share, social_time_share : float or None
+        Share of the episode's rows with somebody within 0.45, 1.2, 3.6 m of the robot's body
+        edge, in [0, 1].
+    min_time_to_collision_s : float or None
+        Smallest constant-velocity time to collision with any person, s (``inf``: never).
+    path_irregularity_rad : float or None
+        Mean absolute angle between the robot's heading and the direction to its goal, rad.
+    mean_jerk_mps3 : float or None
+        The robot's mean absolute jerk, m/s^3.
     decision_ms : tuple of float
         Wall time of every decision of the trial, ms (timing: not reproducible bit for bit).
     wall_s : float
@@ -130,6 +145,14 @@ class TrialOutcome:
     corrections: int | None = None
     explorations: int | None = None
     failsafe_steps: int | None = None
+    collision_free: bool | None = None
+    collisions: int | None = None
+    intimate_time_share: float | None = None
+    personal_time_share: float | None = None
+    social_time_share: float | None = None
+    min_time_to_collision_s: float | None = None
+    path_irregularity_rad: float | None = None
+    mean_jerk_mps3: float | None = None
     decision_ms: tuple[float, ...] = field(default=(), repr=False)
     wall_s: float = 0.0
 
@@ -145,12 +168,20 @@ class TrialOutcome:
             "error": self.error,
             "interference_free": self.interference_free,
             "interference_events": self.interference_events,
+            "collision_free": self.collision_free,
+            "collisions": self.collisions,
             "min_distance_m": self.min_distance_m,
             "max_path_deviation_m": self.max_path_deviation_m,
             "reached_goal": self.reached_goal,
             "success": self.success,
             "time_to_goal_s": self.time_to_goal_s,
             "path_length_m": self.path_length_m,
+            "intimate_time_share": self.intimate_time_share,
+            "personal_time_share": self.personal_time_share,
+            "social_time_share": self.social_time_share,
+            "min_time_to_collision_s": self.min_time_to_collision_s,
+            "path_irregularity_rad": self.path_irregularity_rad,
+            "mean_jerk_mps3": self.mean_jerk_mps3,
             "corrections": self.corrections,
             "explorations": self.explorations,
             "failsafe_steps": self.failsafe_steps,
@@ -197,6 +228,21 @@ class PlannerSummary:
         Mean over ok trials of the largest path deviation, m.
     mean_interference_events : float or None
         Mean number of interference events per ok trial.
+    collision_free_rate : float or None
+        Fraction of ok trials without any contact event (of those that recorded contacts).
+    collision_free_rate_ci95_low, collision_free_rate_ci95_high : float or None
+        Its 95% Wilson interval.
+    collisions : int or None
+        Total number of contact events over the ok trials.
+    mean_intimate_time_share, mean_personal_time_share, mean_social_time_share : float or None
+        Mean over ok trials of the share of time somebody is in the zone, in [0, 1].
+    mean_min_time_to_collision_s : float or None
+        Mean over the ok trials with a finite one of the minimum time to collision, s (trials
+        never on a collision course are left out).
+    mean_path_irregularity_rad : float or None
+        Mean over ok trials of the path irregularity, rad.
+    mean_jerk_mps3 : float or None
+        Mean over ok trials of the robot's mean absolute jerk, m/s^3.
     decision_ms_p50, decision_ms_p95, decision_ms_max : float or None
         Percentiles of the decision time over all decisions, ms (None without decisions).
     """
@@ -215,6 +261,16 @@ class PlannerSummary:
     decision_ms_p50: float | None
     decision_ms_p95: float | None
     decision_ms_max: float | None
+    collision_free_rate: float | None = None
+    collision_free_rate_ci95_low: float | None = None
+    collision_free_rate_ci95_high: float | None = None
+    collisions: int | None = None
+    mean_intimate_time_share: float | None = None
+    mean_personal_time_share: float | None = None
+    mean_social_time_share: float | None = None
+    mean_min_time_to_collision_s: float | None = None
+    mean_path_irregularity_rad: float | None = None
+    mean_jerk_mps3: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (one key per field)."""
@@ -230,6 +286,16 @@ class PlannerSummary:
             "mean_time_to_goal_s": self.mean_time_to_goal_s,
             "mean_max_path_deviation_m": self.mean_max_path_deviation_m,
             "mean_interference_events": self.mean_interference_events,
+            "collision_free_rate": self.collision_free_rate,
+            "collision_free_rate_ci95_low": self.collision_free_rate_ci95_low,
+            "collision_free_rate_ci95_high": self.collision_free_rate_ci95_high,
+            "collisions": self.collisions,
+            "mean_intimate_time_share": self.mean_intimate_time_share,
+            "mean_personal_time_share": self.mean_personal_time_share,
+            "mean_social_time_share": self.mean_social_time_share,
+            "mean_min_time_to_collision_s": self.mean_min_time_to_collision_s,
+            "mean_path_irregularity_rad": self.mean_path_irregularity_rad,
+            "mean_jerk_mps3": self.mean_jerk_mps3,
             "decision_ms_p50": self.decision_ms_p50,
             "decision_ms_p95": self.decision_ms_p95,
             "decision_ms_max": self.decision_ms_max,
@@ -268,6 +334,15 @@ def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> Planner
         rate = free / n_ok
         low, high = wilson_interval(free, n_ok)
         success = sum(1 for o in ok if o.success) / n_ok
+    contact = [o for o in ok if o.collision_free is not None]
+    collision_rate: float | None = None
+    collision_low: float | None = None
+    collision_high: float | None = None
+    if contact:
+        untouched = sum(1 for o in contact if o.collision_free)
+        collision_rate = untouched / len(contact)
+        collision_low, collision_high = wilson_interval(untouched, len(contact))
+    counted = [o.collisions for o in ok if o.collisions is not None]
     times = np.asarray([t for o in ok for t in o.decision_ms], dtype=np.float64)
     return PlannerSummary(
         planner=planner,
@@ -284,4 +359,14 @@ def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> Planner
         decision_ms_p50=float(np.percentile(times, 50)) if times.size else None,
         decision_ms_p95=float(np.percentile(times, 95)) if times.size else None,
         decision_ms_max=float(times.max()) if times.size else None,
+        collision_free_rate=collision_rate,
+        collision_free_rate_ci95_low=collision_low,
+        collision_free_rate_ci95_high=collision_high,
+        collisions=sum(counted) if counted else None,
+        mean_intimate_time_share=_mean([o.intimate_time_share for o in ok]),
+        mean_personal_time_share=_mean([o.personal_time_share for o in ok]),
+        mean_social_time_share=_mean([o.social_time_share for o in ok]),
+        mean_min_time_to_collision_s=_mean([o.min_time_to_collision_s for o in ok]),
+        mean_path_irregularity_rad=_mean([o.path_irregularity_rad for o in ok]),
+        mean_jerk_mps3=_mean([o.mean_jerk_mps3 for o in ok]),
     )
