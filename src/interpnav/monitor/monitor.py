@@ -329,28 +329,59 @@ class WhatIfOption:
     predictions : tuple of Prediction
         The humans' predictions had the robot been in that lane at that speed; a rejected option
         stops at its first interfering human.
+    clearance_m : float or None
+        The closest approach to anyone predicted for the command by the planner that asked
+        (a constant-velocity rollout), m; None when no such check was made.
+    required_clearance_m : float or None
+        The clearance that check demands, m; an option below it is rejected by the check.
+    nearest_human_id : int or None
+        Who comes closest in that check.
     """
 
     command: tuple[float, float]
     admissible: bool
     cost: float
     predictions: tuple[Prediction, ...]
+    clearance_m: float | None = None
+    required_clearance_m: float | None = None
+    nearest_human_id: int | None = None
+
+    @property
+    def clearance_ok(self) -> bool:
+        """The planner's clearance check passes (True when no check was made)."""
+        if self.clearance_m is None or self.required_clearance_m is None:
+            return True
+        return self.clearance_m >= self.required_clearance_m - 1e-9
+
+    def _clearance_text(self) -> str:
+        if self.clearance_m is None or self.required_clearance_m is None:
+            return ""
+        relation = ">=" if self.clearance_ok else "<"
+        return (
+            f"constant-velocity clearance {self.clearance_m:.2f} m {relation} "
+            f"{self.required_clearance_m:.2f} m (closest: human {self.nearest_human_id})"
+        )
 
     def render(self) -> str:
         """Why the option is (not) admissible, one rule per human."""
         v, lane = self.command
         head = f"v_r = {v:g} m/s, lane = {lane:g} m: "
+        check = self._clearance_text()
         if self.admissible:
             reasons = [
                 f"human {p.human_id} not interfering because {p.explanation.render()}"
                 for p in self.predictions
             ]
+            if check:
+                reasons.append(check)
             return head + "admissible (" + "; ".join(reasons) + ")"
         reasons = [
             f"human {p.human_id} interfering because {p.explanation.render()}"
             for p in self.predictions
             if p.interfering
         ]
+        if check and (not self.clearance_ok or not reasons):
+            reasons.append(check)
         return head + "rejected (" + "; ".join(reasons) + ")"
 
     def to_dict(self) -> dict[str, Any]:
@@ -360,6 +391,9 @@ class WhatIfOption:
             "admissible": self.admissible,
             "cost": self.cost,
             "predictions": [p.to_dict() for p in self.predictions],
+            "clearance_m": self.clearance_m,
+            "required_clearance_m": self.required_clearance_m,
+            "nearest_human_id": self.nearest_human_id,
             "text": self.render(),
         }
 
@@ -1056,6 +1090,43 @@ class InterferenceMonitor:
         self._check_fitted()
         rows = _check_attributes(attributes, "predict")
         return [self._predict_row(row, None) for row in rows]
+
+    def judge(
+        self,
+        rows: FloatArray,
+        human_ids: Sequence[int],
+        *,
+        counterfactuals: bool = False,
+    ) -> list[Prediction]:
+        """Local-tree predictions for given (human, robot) attribute rows, one tree per row.
+
+        What a planner asks about situations it predicts (the robot under a candidate command,
+        a person extrapolated): each row is judged exactly as :meth:`decide` judges an observed
+        one, around its own local set.
+
+        Parameters
+        ----------
+        rows : array of shape (n, 8)
+            Attributes, units of :data:`~interpnav.types.ATTRIBUTE_UNITS`.
+        human_ids : sequence of int, length n
+            The person each row is about.
+        counterfactuals : bool
+            Also list the opposite class's leaves (slower).
+
+        Returns
+        -------
+        list of Prediction
+            One per row, in order.
+        """
+        self._check_fitted()
+        checked = _check_attributes(rows, "judge")
+        if len(human_ids) != checked.shape[0]:
+            raise MonitorError(f"judge got {checked.shape[0]} rows but {len(human_ids)} human ids")
+        points = self.scaler_.embed(checked)
+        return [
+            self._predict_row(row, int(h), point=point, counterfactuals=counterfactuals)
+            for row, point, h in zip(checked, points, human_ids, strict=True)
+        ]
 
     # ------------------------------------------------------------------ correction
 
