@@ -19,11 +19,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from interpnav.config import HumanConfig, RobotConfig, WorldConfig, replace
 from interpnav.planners.base import PlannerOutput
+from interpnav.planners.receding import CvMpcPlanner
 from interpnav.planners.steering import VelocitySteering
 from interpnav.sim import HumanSpec, World
 from interpnav.types import (
@@ -35,7 +37,7 @@ from interpnav.types import (
     TrainingGrid,
 )
 
-__all__ = ["IntendedPaths", "OraclePlanner", "intended_paths"]
+__all__ = ["IntendedPaths", "OraclePlanner", "VisibleOraclePlanner", "intended_paths"]
 
 #: Partial schedules ending within one cell of this size are the same state, m.
 _STATE_CELL_M = 0.25
@@ -53,10 +55,22 @@ class IntendedPaths:
         Time between rows, s.
     positions : array of shape (T, H, 2)
         Positions at ``t = k dt``, world frame, m; NaN where the person is not in the scene.
+    human_ids : tuple of int
+        The person of each column (empty: column ``i`` is person ``i``).
     """
 
     dt_s: float
     positions: FloatArray
+    human_ids: tuple[int, ...] = ()
+
+    def column_of(self, human_id: int) -> int:
+        """The column of ``human_id``'s path."""
+        if not self.human_ids:
+            return int(human_id)
+        try:
+            return self.human_ids.index(int(human_id))
+        except ValueError:
+            raise InterpnavError(f"no intended path of human {human_id}") from None
 
     def window(self, time_s: float, steps: int) -> FloatArray:
         """Positions from ``time_s`` on for ``steps + 1`` rows, shape (steps + 1, H, 2), m.
@@ -98,7 +112,11 @@ def intended_paths(
     stay = Command(speed=0.0)
     while not (world.terminated or world.truncated):
         world.advance(stay)
-    return IntendedPaths(dt_s=world_config.dt_s, positions=world.episode().human_position)
+    return IntendedPaths(
+        dt_s=world_config.dt_s,
+        positions=world.episode().human_position,
+        human_ids=tuple(int(h.human_id) for h in humans),
+    )
 
 
 class OraclePlanner:
@@ -297,3 +315,36 @@ def oracle_for_scene(
         robot=robot,
         nominal_speed_mps=nominal_speed_mps,
     )
+
+
+class VisibleOraclePlanner(CvMpcPlanner):
+    """``oracle-visible``: the ``cv-mpc`` choice with the true futures of the people in range.
+
+    Benchmark only, like the oracle: it reads the intended paths (the robot-free shadow
+    world) of the people the robot can see now, and only theirs, so its table row is the
+    ceiling of what a planner that sees what the robot sees could reach with these
+    candidates; the gap between it and ``cv-mpc`` is what a perfect predictor would add.
+
+    Parameters
+    ----------
+    intended : IntendedPaths
+        Everyone's intended path for the episode (only the visible people's rows are read).
+    **kwargs
+        The :class:`~interpnav.planners.receding.RolloutPlanner` parameters.
+    """
+
+    name = "oracle-visible"
+
+    def __init__(self, intended: IntendedPaths, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.intended = intended
+
+    def predict(self, observation: Observation, times_s: FloatArray) -> FloatArray:
+        """Frame positions of the visible people at ``times_s`` ahead from the intended paths."""
+        humans = observation.humans
+        if not humans:
+            return np.zeros((times_s.size, 0, 2))
+        steps = times_s.size
+        window = self.intended.window(observation.time, steps)[1:]  # (steps, H, 2)
+        columns = [self.intended.column_of(h.human_id) for h in humans]
+        return np.asarray(self._frame.to_frame(window[:, columns]), dtype=np.float64)

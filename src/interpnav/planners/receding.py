@@ -1,0 +1,597 @@
+"""Receding-horizon planners over constant ``(v, lane)`` commands: ``cv-mpc`` and ``dt-rh``.
+
+Every decision step (``PlannerConfig.decision_every_steps``, 10 Hz by default) both predict the
+robot's motion under every candidate command for ``horizon_s`` (:func:`~interpnav.planners.
+rollout.rollout`), predict the people in sensing range over the same horizon, and pick one
+command; the robot then follows that command's lane line directly with pure pursuit (no
+ghost) until the next decision.
+
+``cv-mpc`` (:class:`CvMpcPlanner`) is what a roboticist would try first: people extrapolated at
+constant velocity (Schöller et al., "What the constant velocity model can teach us about
+pedestrian motion prediction", RA-L 2020), candidates ranked by safety (the worst predicted
+clearance, counted up to ``delta_th + margin``), then progress at the nominal pace, then the
+least change.
+
+``dt-rh`` (:class:`TreeRecedingPlanner`) lets the local trees judge the candidates inside that
+choice. A candidate is *clear* when every person's local tree predicts it non-interfering in
+the situation the command leads to -- the robot where the rollout puts it once it holds the
+command's lane (or after ``judge_after_s``), driving along the lane at the command's speed,
+each person extrapolated to that moment -- and its constant-velocity clearance reaches
+``delta_th + margin``. Candidates are asked in the ``cv-mpc`` order, so the chosen command is
+the best one that both judges clear; the people who rejected an earlier candidate are asked
+first. Every decision lists the candidates it rejected with each one's reason (the rule of the
+tree that predicted interference, or the clearance check) and the chosen one with every
+person's rule that clears it. When no candidate is clear within the question budget the
+planner takes the safest candidate by clearance (a stop, when nothing moves away) and says so:
+the safety fallback, recorded and explained like any other command.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from interpnav.config import MonitorConfig, PlannerConfig, RobotConfig
+from interpnav.monitor import Decision, InterferenceMonitor, Prediction, WhatIfOption
+from interpnav.monitor.attributes import attributes_batch
+from interpnav.planners.base import Mode, PlannerOutput
+from interpnav.planners.pursuit import (
+    RobotModelName,
+    lane_point,
+    lookahead_distance,
+    pursue_point,
+    stopping_speed,
+)
+from interpnav.planners.rollout import (
+    GOAL_CREEP_MPS,
+    GOAL_DECEL_MPS2,
+    CandidateSet,
+    Rollouts,
+    breach_times,
+    clearances,
+    constant_velocity,
+    rank_candidates,
+    rollout,
+)
+from interpnav.planners.validation import OnlineValidator
+from interpnav.types import (
+    Command,
+    FloatArray,
+    IntArray,
+    InterpnavError,
+    LaneFrame,
+    Observation,
+    SampleBatch,
+    TrainingGrid,
+)
+
+__all__ = ["CvMpcPlanner", "RolloutPlanner", "TreeRecedingPlanner"]
+
+#: Default horizon of the rollouts, s: the issue's ablation found 4 s as good as 8 s (row 15).
+DEFAULT_HORIZON_S = 4.0
+#: Default clearance demanded beyond ``delta_th``, m (the oracle's and the reactive baselines').
+DEFAULT_MARGIN_M = 0.2
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """What the rollouts say about every candidate at one decision.
+
+    Parameters
+    ----------
+    order : int array of shape (n,)
+        Candidate indices, best first.
+    worst_clearance_m : array of shape (n,)
+        Each candidate's closest predicted approach to anyone, m (of its best schedule).
+    clearance_by_person_m : array of shape (n, h)
+        The same per person in range, m.
+    progress_m : array of shape (n,)
+        Predicted progress towards the goal over the horizon, m.
+    held : Rollouts
+        Each candidate held for the whole horizon (where the trees judge it).
+    """
+
+    order: IntArray
+    worst_clearance_m: FloatArray
+    clearance_by_person_m: FloatArray
+    progress_m: FloatArray
+    held: Rollouts
+
+
+class RolloutPlanner:
+    """A receding-horizon choice among constant commands, people predicted by :meth:`predict`.
+
+    Parameters
+    ----------
+    candidates : CandidateSet
+        The commands chosen from.
+    planner_config : PlannerConfig
+        Nominal speed, decision cadence and look-ahead rule.
+    robot : RobotConfig
+        The robot's model and acceleration limit (for the rollouts and the steering).
+    delta_th_m : float
+        Interference threshold, m.
+    margin_m : float
+        Clearance demanded beyond ``delta_th``, m.
+    horizon_s : float
+        Length of the rollouts, s.
+    dt_s : float
+        Step of the rollouts, s (the world's step).
+    """
+
+    name = "rollout"
+
+    def __init__(
+        self,
+        *,
+        candidates: CandidateSet,
+        planner_config: PlannerConfig = PlannerConfig(),
+        robot: RobotConfig = RobotConfig(),
+        delta_th_m: float = 1.5,
+        margin_m: float = DEFAULT_MARGIN_M,
+        horizon_s: float = DEFAULT_HORIZON_S,
+        dt_s: float = 0.1,
+        safety: str = "clearance",
+    ) -> None:
+        self.safety = safety
+        if not (math.isfinite(horizon_s) and horizon_s >= dt_s > 0):
+            raise InterpnavError(f"rollout planner needs horizon_s >= dt_s > 0, got {horizon_s}")
+        if not (math.isfinite(margin_m) and margin_m >= 0):
+            raise InterpnavError(f"rollout planner margin_m must be >= 0, got {margin_m}")
+        self.candidates = candidates
+        self.config = planner_config
+        self.robot = robot
+        self.robot_model: RobotModelName = robot.model
+        self.delta_th_m = delta_th_m
+        self.margin_m = margin_m
+        self.horizon_s = horizon_s
+        self.dt_s = dt_s
+        self.steps = max(1, round(horizon_s / dt_s))
+        self.commands = candidates.commands
+        self._frame = LaneFrame()
+        self._goal = np.zeros(2)
+        self._goal_x = 0.0
+        self._nominal = (planner_config.nominal_speed_mps, 0.0)
+        self._command: tuple[float, float] = self._nominal
+        self._steps_done = 0
+
+    @property
+    def required_clearance_m(self) -> float:
+        """``delta_th + margin``, m."""
+        return self.delta_th_m + self.margin_m
+
+    def reset(self, observation: Observation, rng: np.random.Generator) -> None:
+        """Start an episode at ``observation`` (draws nothing from ``rng``)."""
+        self._frame = observation.lane_frame
+        self._goal = np.asarray(observation.goal, dtype=np.float64)
+        self._goal_x = float(self._frame.to_frame(self._goal)[0])
+        self._command = self._nominal
+        self._steps_done = 0
+
+    # ------------------------------------------------------------------ prediction
+
+    def predict(self, observation: Observation, times_s: FloatArray) -> FloatArray:
+        """Frame positions of the people in ``observation`` at ``times_s`` ahead, (steps, h, 2).
+
+        Constant velocity here; the oracle-visible ceiling reads the true futures instead.
+        """
+        humans = observation.humans
+        if not humans:
+            return np.zeros((times_s.size, 0, 2))
+        positions = self._frame.to_frame(np.array([h.position for h in humans]))
+        velocities = self._frame.rotate_to_frame(np.array([h.velocity for h in humans]))
+        return constant_velocity(positions, velocities, times_s)
+
+    def evaluate(self, observation: Observation, *, by_clearance: bool = True) -> Evaluation:
+        """Every candidate's rollout, clearance and progress, and the candidates in rank order.
+
+        ``by_clearance`` off ranks by progress and effort alone (the trees-only ablation).
+        """
+        robot = observation.robot
+        start = self._frame.to_frame(robot.position)
+        n = self.commands.shape[0]
+        held = rollout(
+            start,
+            robot.speed,
+            self.commands,
+            steps=self.steps,
+            dt_s=self.dt_s,
+            planner=self.config,
+            robot=self.robot,
+            goal_x_m=self._goal_x,
+            heading_rad=robot.heading - self._frame.angle,
+            omega_radps=robot.omega,
+            velocity=self._frame.rotate_to_frame(robot.velocity),
+        )
+        times = self.dt_s * np.arange(1, self.steps + 1, dtype=np.float64)
+        people = self.predict(observation, times)
+        goal_frame = np.array([self._goal_x, 0.0])
+        before = float(np.hypot(*(goal_frame - start)))
+        per_person = clearances(held, people)
+        breach = (
+            breach_times(held, people, self.required_clearance_m)
+            if self.safety == "breach-time"
+            else None
+        )
+        worst = per_person.min(axis=1) if per_person.shape[1] else np.full(n, np.inf)
+        progress = before - np.hypot(*(goal_frame[None, :] - held.positions[:, -1]).T)
+        order = rank_candidates(
+            self.commands,
+            worst if by_clearance else np.full_like(worst, np.inf),
+            progress,
+            required_clearance_m=self.required_clearance_m,
+            progress_cap_m=self.config.nominal_speed_mps * self.horizon_s,
+            current=self._command,
+            candidates=self.candidates,
+            breach_s=breach,
+        )
+        return Evaluation(
+            order=order,
+            worst_clearance_m=worst,
+            clearance_by_person_m=per_person,
+            progress_m=progress,
+            held=held,
+        )
+
+    def choose(self, observation: Observation) -> tuple[tuple[float, float], Decision | None]:
+        """The command for the next decision period and the decision behind it."""
+        best = int(self.evaluate(observation).order[0])
+        v, lane = self.commands[best]
+        return (float(v), float(lane)), None
+
+    # ------------------------------------------------------------------ control
+
+    def _drive(self, observation: Observation) -> Command:
+        """Pure pursuit of the command's lane line (the goal itself on the last stretch)."""
+        robot = observation.robot
+        speed, lane = self._command
+        along = float(self._frame.to_frame(robot.position)[0])
+        lookahead = lookahead_distance(self.config, robot.speed)
+        to_goal = float(math.dist(robot.position, self._goal))
+        speed = min(speed, stopping_speed(to_goal, GOAL_DECEL_MPS2, GOAL_CREEP_MPS))
+        if self._goal_x - along <= lookahead and abs(lane) < 1e-9:
+            point = self._goal
+        else:
+            ahead = min(lookahead, max(self._goal_x - along, 0.0))
+            point = lane_point(self._frame, robot, lane, max(ahead, 1e-3))
+        return pursue_point(robot, point, max(speed, 0.0), self.robot_model)
+
+    def _mode(self, decision: Decision | None) -> Mode:
+        if decision is not None and decision.action == "failsafe":
+            return "failsafe"
+        return "nominal" if self._command == self._nominal else "correct"
+
+    def act(self, observation: Observation) -> PlannerOutput:
+        """Re-plan every ``decision_every_steps`` control steps, then follow the command."""
+        decision: Decision | None = None
+        decision_ms: float | None = None
+        if self._steps_done % self.config.decision_every_steps == 0:
+            started = time.perf_counter()
+            self._command, decision = self.choose(observation)
+            decision_ms = (time.perf_counter() - started) * 1e3
+            self._last_decision = decision
+        self._steps_done += 1
+        return PlannerOutput(
+            command=self._drive(observation),
+            mode=self._mode(getattr(self, "_last_decision", None)),
+            decision=decision,
+            decision_ms=decision_ms,
+            learned=self._learned_now(observation, decision),
+        )
+
+    def _learned_now(self, observation: Observation, decision: Decision | None) -> SampleBatch:
+        return SampleBatch.empty()
+
+
+class CvMpcPlanner(RolloutPlanner):
+    """``cv-mpc``: constant-velocity prediction of the people in range, the rollout ranking."""
+
+    name = "cv-mpc"
+
+
+#: Which judgements a tree planner's candidates must pass.
+JudgeName = Literal["trees+cv", "trees"]
+
+
+class TreeRecedingPlanner(RolloutPlanner):
+    """``dt-rh``: the local trees judge every candidate the receding-horizon choice considers.
+
+    Parameters
+    ----------
+    samples : SampleBatch
+        Training data; a fresh monitor is fitted on them at every :meth:`reset`.
+    grid : TrainingGrid
+        The training grid (the lane set of the attributes).
+    candidates : CandidateSet
+        The commands chosen from.
+    monitor_config : MonitorConfig
+        The local trees' parameters.
+    sensing_range_m : float
+        People this close are judged, m.
+    judge : {"trees+cv", "trees"}
+        ``trees+cv``: a candidate must be cleared by every person's tree and by the
+        constant-velocity clearance; ``trees``: by the trees alone (the ablation of the check).
+    judge_after_s : float
+        The trees judge the situation once the robot holds the candidate's lane, or after this
+        long if that takes longer, s.
+    max_questions : int
+        Local trees grown per decision at most (the latency bound: ~0.3 ms each).
+    learning : bool
+        Online validation (Case 1 and 2) on, as the monitored planner's.
+    **kwargs
+        The :class:`RolloutPlanner` parameters.
+    """
+
+    name = "dt-rh"
+
+    def __init__(
+        self,
+        samples: SampleBatch,
+        grid: TrainingGrid,
+        *,
+        candidates: CandidateSet,
+        monitor_config: MonitorConfig = MonitorConfig(),
+        sensing_range_m: float = 5.0,
+        judge: JudgeName = "trees+cv",
+        judge_after_s: float = 2.0,
+        max_questions: int = 40,
+        learning: bool = False,
+        label_horizon_s: float | None = None,
+        planner_config: PlannerConfig = PlannerConfig(),
+        robot: RobotConfig = RobotConfig(),
+        delta_th_m: float = 1.5,
+        margin_m: float = DEFAULT_MARGIN_M,
+        horizon_s: float = DEFAULT_HORIZON_S,
+        dt_s: float = 0.1,
+        safety: str = "clearance",
+    ) -> None:
+        super().__init__(
+            safety=safety,
+            candidates=candidates,
+            planner_config=planner_config,
+            robot=robot,
+            delta_th_m=delta_th_m,
+            margin_m=margin_m,
+            horizon_s=horizon_s,
+            dt_s=dt_s,
+        )
+        if len(samples) == 0:
+            raise InterpnavError("the dt-rh planner needs training samples, got none")
+        if judge not in ("trees+cv", "trees"):
+            raise InterpnavError(f"dt-rh judge must be 'trees+cv' or 'trees', got {judge!r}")
+        if max_questions < 1:
+            raise InterpnavError(f"dt-rh max_questions must be >= 1, got {max_questions}")
+        self.samples = samples
+        self.grid = grid
+        self.monitor_config = monitor_config
+        self.sensing_range_m = sensing_range_m
+        self.judge = judge
+        self.judge_after_s = judge_after_s
+        self.max_questions = max_questions
+        self.learning = learning
+        self.label_horizon_s = label_horizon_s
+        self.learned = SampleBatch.empty()
+        self.monitor: InterferenceMonitor | None = None
+        self._validator: OnlineValidator | None = None
+
+    def reset(self, observation: Observation, rng: np.random.Generator) -> None:
+        """Fit a fresh monitor (seeded from ``rng``) and start with the nominal command."""
+        super().reset(observation, rng)
+        data = SampleBatch.concatenate([self.samples, self.learned])
+        self.monitor = InterferenceMonitor.from_config(
+            self.monitor_config, sensing_range_m=self.sensing_range_m, random_state=rng
+        ).fit(data, self.grid)
+        self._validator = (
+            OnlineValidator(
+                self.monitor, delta_th_m=self.delta_th_m, label_horizon_s=self.label_horizon_s
+            )
+            if self.learning
+            else None
+        )
+
+    def finish(self, observation: Observation) -> SampleBatch:
+        """End the episode: label what is still pending (Case 2); returns the samples added."""
+        if self._validator is None:
+            return SampleBatch.empty()
+        batch = self._validator.finish(observation.time)
+        self._keep(batch)
+        return batch
+
+    def _keep(self, batch: SampleBatch) -> None:
+        if len(batch):
+            self.learned = SampleBatch.concatenate([self.learned, batch])
+
+    def _learned_now(self, observation: Observation, decision: Decision | None) -> SampleBatch:
+        if self._validator is None:
+            return SampleBatch.empty()
+        if decision is not None:
+            # Case 2 looks at predictions made from the robot's own state only.
+            own = [
+                p
+                for p, at_once in zip(decision.predictions, self._judged_now, strict=False)
+                if at_once
+            ]
+            self._validator.consider(observation.time, own)
+        batch = self._validator.observe(
+            observation.time, observation.robot, observation.humans, self._frame
+        )
+        self._keep(batch)
+        return batch
+
+    # ------------------------------------------------------------------ judging
+
+    def _judge_rows(
+        self, observation: Observation, paths: Rollouts, candidate: int
+    ) -> tuple[FloatArray, float]:
+        """Attribute rows of every person for ``candidate`` and the time they are judged at."""
+        v, lane = (float(c) for c in self.commands[candidate])
+        lateral = paths.positions[candidate, :, 1]
+        settled = np.flatnonzero(np.abs(lateral - lane) < 0.05)
+        start_lateral = float(self._frame.to_frame(observation.robot.position)[1])
+        if abs(start_lateral - lane) < 0.05:
+            when = 0.0
+        elif settled.size:
+            when = min((int(settled[0]) + 1) * self.dt_s, self.judge_after_s)
+        else:
+            when = self.judge_after_s
+        if when == 0.0:
+            position = self._frame.to_frame(observation.robot.position)
+        else:
+            position, _ = paths.at(when)
+            position = position[candidate]
+        humans = observation.humans
+        n = len(humans)
+        robot_world = self._frame.to_world(position)
+        direction = np.array([math.cos(self._frame.angle), math.sin(self._frame.angle)])
+        human_positions = np.array([h.position for h in humans]) + when * np.array(
+            [h.velocity for h in humans]
+        )
+        rows = attributes_batch(
+            np.repeat(robot_world[None, :], n, axis=0),
+            np.repeat((v * direction)[None, :], n, axis=0),
+            np.full(n, self._frame.angle),
+            human_positions,
+            np.array([h.velocity for h in humans]),
+            self.grid.lanes,
+            self._frame,
+        )
+        return rows, when
+
+    def choose(self, observation: Observation) -> tuple[tuple[float, float], Decision | None]:
+        """Ask the trees about the candidates in the ``cv-mpc`` order; take the first clear one."""
+        assert self.monitor is not None
+        started = time.perf_counter()
+        # Judged by the trees alone, the candidates are asked in progress order only.
+        evaluation = self.evaluate(observation, by_clearance=self.judge == "trees+cv")
+        order = evaluation.order
+        worst = evaluation.worst_clearance_m
+        per_person = evaluation.clearance_by_person_m
+        progress = evaluation.progress_m
+        paths = evaluation.held
+        humans = observation.humans
+        ids = [int(h.human_id) for h in humans]
+        required = self.required_clearance_m
+        options: list[WhatIfOption] = []
+        rejecters: list[int] = []  # people (index) who rejected a candidate, latest first
+        questions = 0
+        chosen: WhatIfOption | None = None
+        self._judged_now = [False] * len(humans)
+        for candidate in order:
+            candidate = int(candidate)
+            command = (float(self.commands[candidate, 0]), float(self.commands[candidate, 1]))
+            nearest = int(np.argmin(per_person[candidate])) if humans else None
+            clearance = float(worst[candidate])
+            cv_ok = clearance >= required - 1e-9
+            check = dict(
+                clearance_m=clearance if math.isfinite(clearance) else None,
+                required_clearance_m=required if self.judge == "trees+cv" else None,
+                nearest_human_id=ids[nearest] if nearest is not None else None,
+            )
+            if self.judge == "trees+cv" and not cv_ok:
+                # The order is safest first: no later candidate passes the check either.
+                break
+            if questions + len(humans) > self.max_questions and options:
+                break
+            rows, when = self._judge_rows(observation, paths, candidate) if humans else (None, 0.0)
+            asked: dict[int, Prediction] = {}
+            blocker: int | None = None
+            for j in [*rejecters, *(j for j in range(len(humans)) if j not in rejecters)]:
+                assert rows is not None
+                asked[j] = self.monitor.judge(rows[j : j + 1], [ids[j]])[0]
+                questions += 1
+                if asked[j].interfering:
+                    blocker = j
+                    break
+            cost = float(progress[candidate])
+            if blocker is None:
+                chosen = WhatIfOption(
+                    command=command,
+                    admissible=True,
+                    cost=cost,
+                    predictions=tuple(asked[j] for j in range(len(humans))),
+                    **check,  # type: ignore[arg-type]
+                )
+                self._judged_now = [when == 0.0] * len(humans)
+                options.append(chosen)
+                break
+            options.append(
+                WhatIfOption(
+                    command=command,
+                    admissible=False,
+                    cost=cost,
+                    predictions=tuple(asked.values()),
+                    **check,  # type: ignore[arg-type]
+                )
+            )
+            if blocker in rejecters:
+                rejecters.remove(blocker)
+            rejecters.insert(0, blocker)
+        timings = {"total": (time.perf_counter() - started) * 1e3}
+        if chosen is not None:
+            reason = (
+                "the best candidate (safety, progress, least change) that every person's local "
+                "tree predicts non-interfering"
+                + (
+                    " and whose constant-velocity clearance suffices"
+                    if self.judge == "trees+cv"
+                    else ""
+                )
+            )
+            action: Literal["nominal", "correct"] = (
+                "nominal" if chosen.command == self._nominal and not options[:-1] else "correct"
+            )
+            return chosen.command, Decision(
+                action=action,
+                command=chosen.command,
+                current_command=self._command,
+                predictions=chosen.predictions,
+                correction=None,
+                whatif=tuple(options),
+                reactive_avoidance=False,
+                reason=reason,
+                timings_ms=timings,
+            )
+        # Safety fallback: nothing is clear; the safest candidate by clearance.
+        if self.judge == "trees+cv":
+            best = int(order[0])
+        else:  # the trees alone: yield, the slowest candidate in the current lane
+            best = int(
+                np.lexsort((np.abs(self.commands[:, 1] - self._command[1]), self.commands[:, 0]))[0]
+            )
+        command = (float(self.commands[best, 0]), float(self.commands[best, 1]))
+        if self.judge == "trees+cv":
+            reason = (
+                f"no candidate is cleared by every local tree and the clearance check "
+                f"({questions} questions asked); the safest by constant-velocity clearance"
+            )
+        else:
+            reason = (
+                f"no candidate is cleared by every local tree ({questions} questions asked); "
+                "the slowest in the current lane"
+            )
+        nearest = int(np.argmin(per_person[best])) if humans else None
+        fallback = WhatIfOption(
+            command=command,
+            admissible=False,
+            cost=float(progress[best]),
+            predictions=(),
+            clearance_m=float(worst[best]) if math.isfinite(float(worst[best])) else None,
+            required_clearance_m=required,
+            nearest_human_id=ids[nearest] if nearest is not None else None,
+        )
+        predictions = options[-1].predictions if options else ()
+        return command, Decision(
+            action="failsafe",
+            command=command,
+            current_command=self._command,
+            predictions=predictions,
+            correction=None,
+            whatif=(*options, fallback),
+            reactive_avoidance=False,
+            reason=reason,
+            timings_ms=timings,
+        )

@@ -1,0 +1,393 @@
+"""Receding-horizon pieces shared by the rollout planners: candidates, robot rollouts, ranking.
+
+A *candidate* is one constant command ``(v, lane)``: drive at ``v`` towards the lane line
+``y = lane`` of the start-goal frame. :func:`rollout` predicts where the robot would be under
+each candidate for the next few seconds, on the model the planners drive with: the speed moves
+from the robot's current speed to ``v`` within the robot's acceleration limit, and the robot
+heads for the point of the lane line one look-ahead ahead (the pure-pursuit point of
+:mod:`interpnav.planners.pursuit`), never past the goal. :func:`clearances` measures how close
+every predicted person comes to every rollout, and :func:`rank_candidates` orders the
+candidates: safety first (the worst clearance, counted up to the clearance demanded), then
+progress towards the goal (counted up to the nominal pace), then the least effort (offset from
+the start-goal line and change from the command now followed).
+
+All positions here are in the start-goal frame (x along the line to the goal, y the lateral
+offset), m; times in s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from interpnav.config import PlannerConfig, RobotConfig
+from interpnav.types import FloatArray, IntArray, InterpnavError, TrainingGrid
+
+__all__ = [
+    "CandidateSet",
+    "Rollouts",
+    "breach_times",
+    "clearances",
+    "constant_velocity",
+    "rank_candidates",
+    "rollout",
+]
+
+#: Deceleration the stop at the goal is planned with, m/s^2, and the slowest approach to it, m/s
+#: (the values the rollout planners drive with).
+GOAL_DECEL_MPS2 = 0.5
+GOAL_CREEP_MPS = 0.1
+#: Progress is compared to this resolution, m, so that equal progress ties go to the least
+#: effort instead of to a millimetre's difference.
+PROGRESS_RESOLUTION_M = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class CandidateSet:
+    """The constant commands a rollout planner chooses from.
+
+    Parameters
+    ----------
+    speeds_mps : tuple of float
+        Candidate speeds, ascending, m/s (0 is a stop).
+    lanes_m : tuple of float
+        Candidate lanes, ascending, lateral offsets from the start-goal line, m.
+    """
+
+    speeds_mps: tuple[float, ...]
+    lanes_m: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        for name, values in (("speeds_mps", self.speeds_mps), ("lanes_m", self.lanes_m)):
+            if not values or list(values) != sorted(set(values)):
+                raise InterpnavError(f"candidate {name} must be distinct and ascending: {values}")
+            if not all(math.isfinite(v) for v in values):
+                raise InterpnavError(f"candidate {name} must be finite: {values}")
+        if self.speeds_mps[0] < 0:
+            raise InterpnavError(f"candidate speeds must be >= 0, got {self.speeds_mps}")
+
+    @classmethod
+    def of_grid(cls, grid: TrainingGrid) -> CandidateSet:
+        """The training grid's commands plus a stop (the oracle's and ``dt-whatif``'s set)."""
+        return cls(speeds_mps=tuple(sorted({0.0, *grid.velocities})), lanes_m=tuple(grid.lanes))
+
+    @classmethod
+    def fine(cls, max_speed_mps: float = 1.2, max_lane_m: float = 3.0) -> CandidateSet:
+        """Speeds ``0, 0.2, ..., max_speed`` m/s and lanes ``-max_lane..max_lane`` every 0.5 m.
+
+        The set of the planner issue's row 16 (7 speeds with a stop, 13 half-metre lanes).
+        """
+        n_speeds = round(max_speed_mps / 0.2)
+        n_lanes = round(max_lane_m / 0.5)
+        return cls(
+            speeds_mps=tuple(round(0.2 * k, 10) for k in range(n_speeds + 1)),
+            lanes_m=tuple(round(0.5 * k, 10) for k in range(-n_lanes, n_lanes + 1)),
+        )
+
+    @property
+    def commands(self) -> FloatArray:
+        """Every ``(v, lane)``, speed-major, shape (n, 2), (m/s, m)."""
+        return np.array(
+            [(v, lane) for v in self.speeds_mps for lane in self.lanes_m], dtype=np.float64
+        )
+
+    @property
+    def speed_span_mps(self) -> float:
+        """Range of the candidate speeds, m/s (1 when there is one speed)."""
+        return (self.speeds_mps[-1] - self.speeds_mps[0]) or 1.0
+
+    @property
+    def lane_span_m(self) -> float:
+        """Range of the candidate lanes, m (1 when there is one lane)."""
+        return (self.lanes_m[-1] - self.lanes_m[0]) or 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class Rollouts:
+    """Predicted robot motion under every candidate.
+
+    Parameters
+    ----------
+    positions : array of shape (n, steps, 2)
+        Frame positions after each step, m.
+    velocities : array of shape (n, steps, 2)
+        Frame velocities during each step, m/s.
+    dt_s : float
+        Step length, s.
+    final_speed : array of shape (n,)
+        The speed the robot has reached at the end, m/s.
+    """
+
+    positions: FloatArray
+    velocities: FloatArray
+    dt_s: float
+    final_speed: FloatArray
+
+    def at(self, time_s: float) -> tuple[FloatArray, FloatArray]:
+        """Positions and velocities of every rollout at ``time_s`` (rounded to a step), m, m/s."""
+        k = min(max(round(time_s / self.dt_s) - 1, 0), self.positions.shape[1] - 1)
+        return self.positions[:, k], self.velocities[:, k]
+
+
+def rollout(
+    start: FloatArray,
+    speed_mps: float,
+    commands: FloatArray,
+    *,
+    steps: int,
+    dt_s: float,
+    planner: PlannerConfig,
+    robot: RobotConfig,
+    goal_x_m: float,
+    heading_rad: float = 0.0,
+    omega_radps: float = 0.0,
+    velocity: FloatArray | None = None,
+    goal_tolerance_m: float = 0.2,
+) -> Rollouts:
+    """Robot motion under each constant command on the robot's own model, start-goal frame.
+
+    Each step does what the planner's lane following and the simulated robot do: the point of
+    the lane line one look-ahead ahead (``clamp(gain * speed, min, max)``, never past the
+    goal), the pure-pursuit command towards it (unicycle: curvature ``2 y / l^2``; omni:
+    straight at it), the speed capped to stop at the goal, and the model's speed, turn-rate
+    and acceleration limits (:mod:`interpnav.sim.robot`), for ``n`` candidates at once.
+
+    Parameters
+    ----------
+    start : array of shape (2,)
+        The robot's frame position now, m.
+    speed_mps : float
+        Its speed now, m/s.
+    commands : array of shape (n, 2)
+        ``(v, lane)`` of each candidate, (m/s, m).
+    steps : int
+        Steps to predict.
+    dt_s : float
+        Step length, s.
+    planner : PlannerConfig
+        The look-ahead rule.
+    robot : RobotConfig
+        The model (``unicycle`` or ``omni``) and its limits.
+    goal_x_m : float
+        Frame x of the goal (on the frame's x axis), m.
+    heading_rad, omega_radps : float
+        Body heading in the frame (rad) and turn rate (rad/s) now (unicycle).
+    velocity : array of shape (2,), optional
+        Frame velocity now, m/s (omni; default: ``speed`` along the heading).
+    goal_tolerance_m : float
+        Within this distance of the goal the robot has arrived and stays, m (the episode ends
+        there).
+
+    Returns
+    -------
+    Rollouts
+    """
+    n = commands.shape[0]
+    target_speed = commands[:, 0]
+    lane = commands[:, 1]
+    x = np.full(n, float(start[0]))
+    y = np.full(n, float(start[1]))
+    heading = np.full(n, float(heading_rad))
+    omega = np.full(n, float(omega_radps))
+    speed = np.full(n, float(speed_mps))
+    if velocity is None:
+        velocity = speed_mps * np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    vx = np.full(n, float(velocity[0]))
+    vy = np.full(n, float(velocity[1]))
+    positions = np.empty((n, steps, 2))
+    velocities = np.empty((n, steps, 2))
+    dv = robot.max_accel_mps2 * dt_s
+    omni = robot.model == "omni"
+    arrived = np.hypot(goal_x_m - x, y) <= goal_tolerance_m
+    arrived_x, arrived_y = x, y
+    for k in range(steps):
+        lookahead = np.clip(
+            planner.lookahead_gain_s * np.abs(speed),
+            planner.lookahead_min_m,
+            planner.lookahead_max_m,
+        )
+        ahead = np.maximum(np.minimum(lookahead, np.maximum(goal_x_m - x, 0.0)), 1e-3)
+        ox = ahead
+        oy = lane - y
+        to_goal = np.hypot(goal_x_m - x, y)
+        # The planner's stop at the goal (pursuit.stopping_speed), within the model's limit.
+        stopping = np.maximum(np.sqrt(2.0 * GOAL_DECEL_MPS2 * to_goal), GOAL_CREEP_MPS)
+        wanted = np.clip(np.minimum(target_speed, stopping), 0.0, robot.max_speed_mps)
+        if omni:
+            norm = np.hypot(ox, oy)
+            wx = wanted * ox / norm
+            wy = wanted * oy / norm
+            cx, cy = wx - vx, wy - vy
+            change = np.hypot(cx, cy)
+            scale = np.where(change > dv, dv / np.maximum(change, 1e-12), 1.0)
+            vx, vy = vx + cx * scale, vy + cy * scale
+            total = np.hypot(vx, vy)
+            cap = np.where(
+                total > robot.max_speed_mps, robot.max_speed_mps / np.maximum(total, 1e-12), 1.0
+            )
+            vx, vy = vx * cap, vy * cap
+            speed = np.hypot(vx, vy)
+            x, y = x + vx * dt_s, y + vy * dt_s
+        else:
+            c, s_ = np.cos(heading), np.sin(heading)
+            lateral = -s_ * ox + c * oy
+            distance_sq = ox**2 + oy**2
+            curvature = 2.0 * lateral / distance_sq
+            behind = (c * ox + s_ * oy) < 0.0
+            curvature = np.where(
+                behind,
+                np.copysign(np.maximum(np.abs(curvature), 2.0 / np.sqrt(distance_sq)), lateral),
+                curvature,
+            )
+            turn = np.clip(curvature * wanted, -robot.max_omega_radps, robot.max_omega_radps)
+            dw = robot.max_angular_accel_radps2 * dt_s
+            omega = np.clip(
+                omega + np.clip(turn - omega, -dw, dw),
+                -robot.max_omega_radps,
+                robot.max_omega_radps,
+            )
+            speed = np.clip(speed + np.clip(wanted - speed, -dv, dv), 0.0, robot.max_speed_mps)
+            middle = heading + 0.5 * omega * dt_s
+            heading = heading + omega * dt_s
+            x = x + speed * dt_s * np.cos(middle)
+            y = y + speed * dt_s * np.sin(middle)
+            vx, vy = speed * np.cos(heading), speed * np.sin(heading)
+        # Who had arrived before this step stays where they arrived.
+        x = np.where(arrived, arrived_x, x)
+        y = np.where(arrived, arrived_y, y)
+        vx = np.where(arrived, 0.0, vx)
+        vy = np.where(arrived, 0.0, vy)
+        arrived = arrived | (np.hypot(goal_x_m - x, y) <= goal_tolerance_m)
+        arrived_x, arrived_y = x, y
+        positions[:, k, 0] = x
+        positions[:, k, 1] = y
+        velocities[:, k, 0] = vx
+        velocities[:, k, 1] = vy
+    return Rollouts(positions=positions, velocities=velocities, dt_s=dt_s, final_speed=speed)
+
+
+def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> FloatArray:
+    """When each rollout first comes closer than ``required_m`` to anyone, s (inf: never).
+
+    Parameters
+    ----------
+    rollouts : Rollouts
+        ``n`` robot rollouts of ``steps`` steps.
+    people : array of shape (steps, h, 2)
+        Predicted frame positions, m (NaN: not there).
+    required_m : float
+        The clearance demanded, m.
+
+    Returns
+    -------
+    array of shape (n,)
+        Time of the first step inside ``required_m``, s.
+    """
+    n = rollouts.positions.shape[0]
+    if people.shape[1] == 0:
+        return np.full(n, np.inf)
+    offset = rollouts.positions[:, :, None, :] - people[None, :, :, :]
+    with np.errstate(invalid="ignore"):
+        inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < required_m**2
+    inside_any = np.any(inside, axis=2)  # (n, steps)
+    first = np.where(np.any(inside_any, axis=1), np.argmax(inside_any, axis=1) + 1, 0)
+    return np.where(first > 0, first * rollouts.dt_s, np.inf)
+
+
+def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
+    """The closest each predicted person comes to each rollout, m.
+
+    Parameters
+    ----------
+    rollouts : Rollouts
+        ``n`` robot rollouts of ``steps`` steps.
+    people : array of shape (steps, h, 2)
+        Predicted frame positions of ``h`` people at the same steps, m; NaN where a person is
+        not there (gone, or not predicted that far).
+
+    Returns
+    -------
+    array of shape (n, h)
+        Minimum centre distance over the horizon, m (inf for a person never there).
+    """
+    if people.shape[1] == 0:
+        return np.full((rollouts.positions.shape[0], 0), np.inf)
+    offset = rollouts.positions[:, :, None, :] - people[None, :, :, :]
+    with np.errstate(invalid="ignore"):
+        distance = np.hypot(offset[..., 0], offset[..., 1])
+    distance = np.where(np.isnan(distance), np.inf, distance)
+    return np.asarray(distance.min(axis=1), dtype=np.float64)
+
+
+def constant_velocity(
+    positions: FloatArray, velocities: FloatArray, times_s: FloatArray
+) -> FloatArray:
+    """People extrapolated at constant velocity, shape (len(times), h, 2), m.
+
+    Parameters
+    ----------
+    positions, velocities : arrays of shape (h, 2)
+        Frame positions (m) and velocities (m/s) now.
+    times_s : array of shape (steps,)
+        Times ahead, s.
+    """
+    return np.asarray(
+        positions[None, :, :] + times_s[:, None, None] * velocities[None, :, :], dtype=np.float64
+    )
+
+
+def rank_candidates(
+    commands: FloatArray,
+    worst_clearance_m: FloatArray,
+    progress_m: FloatArray,
+    *,
+    required_clearance_m: float,
+    progress_cap_m: float,
+    current: tuple[float, float],
+    candidates: CandidateSet,
+    admissible: np.ndarray | None = None,
+    breach_s: FloatArray | None = None,
+) -> IntArray:
+    """Candidate indices, best first.
+
+    The order is lexicographic: the worst clearance counted up to ``required_clearance_m``
+    (larger first), then, among equally safe candidates, those ``admissible`` (when given),
+    then progress counted up to ``progress_cap_m`` (to :data:`PROGRESS_RESOLUTION_M`, larger
+    first), then the least effort ``|lane| / lane_span + |v - v_now| / v_span + |lane -
+    lane_now| / lane_span``, then the higher speed.
+
+    Parameters
+    ----------
+    commands : array of shape (n, 2)
+        ``(v, lane)`` candidates, (m/s, m).
+    worst_clearance_m : array of shape (n,)
+        Each candidate's closest predicted approach to anyone, m.
+    progress_m : array of shape (n,)
+        Each candidate's predicted progress towards the goal over the horizon, m.
+    required_clearance_m : float
+        Clearance beyond which more is no safer, m.
+    progress_cap_m : float
+        Progress beyond which more is not sought, m (the nominal pace over the horizon).
+    current : tuple of (float, float)
+        The command now followed, (m/s, m).
+    candidates : CandidateSet
+        For the effort's spans.
+    admissible : bool array of shape (n,), optional
+        A second judgement consulted between safety and progress.
+    """
+    safety = np.minimum(worst_clearance_m, required_clearance_m)
+    progress = np.round(np.minimum(progress_m, progress_cap_m) / PROGRESS_RESOLUTION_M)
+    effort = (
+        np.abs(commands[:, 1]) / candidates.lane_span_m
+        + np.abs(commands[:, 0] - current[0]) / candidates.speed_span_mps
+        + np.abs(commands[:, 1] - current[1]) / candidates.lane_span_m
+    )
+    keys: list[np.ndarray] = [-commands[:, 0], np.round(effort, 9), -progress]
+    if admissible is not None:
+        keys.append(~np.asarray(admissible, dtype=bool))
+    keys.append(-np.round(safety, 9))
+    if breach_s is not None:
+        keys.append(-np.asarray(breach_s))
+    return np.lexsort(tuple(keys)).astype(np.int64)

@@ -1,0 +1,171 @@
+"""The rollout pieces against closed-form motion, distances and orderings."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from interpnav.config import PlannerConfig, RobotConfig
+from interpnav.planners.pursuit import lane_point, lookahead_distance, pursue_point
+from interpnav.planners.rollout import (
+    CandidateSet,
+    breach_times,
+    clearances,
+    constant_velocity,
+    rank_candidates,
+    rollout,
+)
+from interpnav.sim.robot import make_robot_model
+from interpnav.types import InterpnavError, LaneFrame, RobotState, TrainingGrid
+
+PLANNER = PlannerConfig()
+OMNI = RobotConfig(model="omni")
+
+
+def test_fine_set_is_the_issue_grid() -> None:
+    fine = CandidateSet.fine()
+    assert fine.speeds_mps == (0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2)
+    assert fine.lanes_m[0] == -3.0 and fine.lanes_m[-1] == 3.0 and len(fine.lanes_m) == 13
+    assert fine.commands.shape == (91, 2)
+    grid = CandidateSet.of_grid(TrainingGrid(velocities=(0.2, 0.6), lanes=(-1.0, 0.0, 1.0)))
+    assert grid.speeds_mps == (0.0, 0.2, 0.6)
+    with pytest.raises(InterpnavError, match="ascending"):
+        CandidateSet(speeds_mps=(0.6, 0.2), lanes_m=(0.0,))
+
+
+def test_rollout_straight_at_constant_speed() -> None:
+    paths = rollout(
+        np.zeros(2),
+        0.6,
+        np.array([[0.6, 0.0]]),
+        steps=10,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=OMNI,
+        goal_x_m=100.0,
+    )
+    np.testing.assert_allclose(paths.positions[0, :, 0], 0.06 * np.arange(1, 11))
+    np.testing.assert_allclose(paths.positions[0, :, 1], 0.0)
+    np.testing.assert_allclose(paths.velocities[0, -1], [0.6, 0.0])
+
+
+def test_rollout_accelerates_at_the_limit_and_stops_at_the_goal() -> None:
+    # From rest to 1 m/s at 1 m/s^2: speed 0.1 k after step k, x = 0.01 k (k + 1) / 2.
+    paths = rollout(
+        np.zeros(2),
+        0.0,
+        np.array([[1.0, 0.0]]),
+        steps=5,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=OMNI,
+        goal_x_m=100.0,
+    )
+    k = np.arange(1, 6)
+    np.testing.assert_allclose(paths.positions[0, :, 0], 0.01 * k * (k + 1) / 2)
+    assert paths.final_speed[0] == pytest.approx(0.5)
+    near_goal = rollout(
+        np.array([9.5, 0.0]),
+        1.0,
+        np.array([[1.0, 0.0]]),
+        steps=10,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=OMNI,
+        goal_x_m=10.0,
+    )
+    # It arrives within the goal tolerance at its first step there and stays.
+    # Braking at 1 m/s^2 (the stopping speed sqrt(2 a d) is below it): 0.9, 0.8, 0.7, 0.6 m/s,
+    # inside 0.2 m of the goal after the fourth step.
+    along = near_goal.positions[0, :, 0]
+    np.testing.assert_allclose(along[:4], [9.59, 9.67, 9.74, 9.80])
+    np.testing.assert_allclose(along[4:], 9.80)
+    np.testing.assert_allclose(near_goal.velocities[0, 4:], 0.0)
+
+
+@pytest.mark.parametrize("model", ["unicycle", "omni"])
+def test_rollout_is_the_robot_model_under_lane_pursuit(model: str) -> None:
+    """Step for step what the simulated robot does when it pursues the lane line."""
+    robot = RobotConfig(model=model)  # type: ignore[arg-type]
+    commands = np.array([[1.0, 1.5], [0.4, -2.0], [0.0, 0.0], [1.2, 0.0]])
+    paths = rollout(
+        np.zeros(2),
+        0.6,
+        commands,
+        steps=30,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=robot,
+        goal_x_m=100.0,
+    )
+    kinematics = make_robot_model(robot)
+    frame = LaneFrame()
+    for i, (speed, lane) in enumerate(commands):
+        state = RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([0.6, 0.0]))
+        for k in range(30):
+            point = lane_point(frame, state, float(lane), lookahead_distance(PLANNER, state.speed))
+            state = kinematics.step(state, pursue_point(state, point, float(speed), model), 0.1)  # type: ignore[arg-type]
+            np.testing.assert_allclose(paths.positions[i, k], state.position, atol=1e-9)
+            np.testing.assert_allclose(paths.velocities[i, k], state.velocity, atol=1e-9)
+
+
+def test_clearances_and_breach_against_hand_values() -> None:
+    paths = rollout(
+        np.zeros(2),
+        1.0,
+        np.array([[1.0, 0.0], [1.0, 0.0]]),
+        steps=20,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=OMNI,
+        goal_x_m=100.0,
+    )
+    times = 0.1 * np.arange(1, 21)
+    # One person standing at (3, 1), one never there (NaN).
+    people = np.stack(
+        [
+            constant_velocity(np.array([[3.0, 1.0]]), np.zeros((1, 2)), times)[:, 0],
+            np.full((20, 2), np.nan),
+        ],
+        axis=1,
+    )
+    clear = clearances(paths, people)
+    # The robot reaches x = 2 at t = 2 s: distance hypot(1, 1).
+    assert clear[0, 0] == pytest.approx(math.sqrt(2.0))
+    assert np.isinf(clear[:, 1]).all()
+    # Inside 1.5 m from x > 3 - sqrt(1.25) = 1.882 m: at t = 1.9 s (x = 1.9 m).
+    assert breach_times(paths, people, 1.5)[0] == pytest.approx(1.9)
+    assert np.isinf(breach_times(paths, people, 1.0)[0])
+
+
+def test_ranking_is_safety_then_progress_then_effort() -> None:
+    candidates = CandidateSet(speeds_mps=(0.0, 0.6, 1.0), lanes_m=(0.0, 1.0))
+    commands = candidates.commands  # (0,0) (0,1) (0.6,0) (0.6,1) (1,0) (1,1)
+    worst = np.array([5.0, 5.0, 1.0, 5.0, 1.6, 5.0])
+    progress = np.array([0.0, 0.0, 2.4, 2.4, 4.0, 4.0])
+    order = rank_candidates(
+        commands,
+        worst,
+        progress,
+        required_clearance_m=1.7,
+        progress_cap_m=2.4,
+        current=(0.6, 0.0),
+        candidates=candidates,
+    )
+    # Safe: 0, 1, 3, 5. Progress capped at 2.4: 3 and 5 tie; 3 changes less. Then 0 (lane 0)
+    # before 1; then the unsafe by clearance: 4 (1.6 m) before 2 (1.0 m).
+    assert order.tolist() == [3, 5, 0, 1, 4, 2]
+    admissible = np.array([True, True, True, False, True, True])
+    order = rank_candidates(
+        commands,
+        worst,
+        progress,
+        required_clearance_m=1.7,
+        progress_cap_m=2.4,
+        current=(0.6, 0.0),
+        candidates=candidates,
+        admissible=admissible,
+    )
+    assert order.tolist()[:2] == [5, 0]
