@@ -79,7 +79,7 @@ def test_run_writes_the_directory_and_prints_the_summary(
     capsys: pytest.CaptureFixture[str], tiny_library: Path, tmp_path: Path
 ) -> None:
     out = tmp_path / "run"
-    argv = ["run", "baseline", "--dataset", str(tiny_library), "--seed", "3"]
+    argv = ["run", "baseline", "--dataset", str(tiny_library), "--seed", "3", "--planner", "dt"]
     assert main([*argv, "--out", str(out), "--no-figures", "--robot", "omni"]) == 0
     printed = capsys.readouterr().out
     metrics = json.loads((out / "metrics.json").read_text())
@@ -105,7 +105,38 @@ def test_straight_needs_no_dataset_and_whatif_is_recorded(
     )
     assert json.loads((tmp_path / "s" / "metrics.json").read_text())["planner"] == "straight"
     out = tmp_path / "w"
-    argv = ["run", "baseline", "--dataset", str(tiny_library), "--correction", "whatif"]
+    argv = ["run", "baseline", "--dataset", str(tiny_library), "--planner", "dt"]
+    argv += ["--correction", "whatif"]
     assert main([*argv, "--out", str(out), "--no-figures"]) == 0
     assert json.loads((out / "metrics.json").read_text())["correction"] == "whatif"
     capsys.readouterr()
+
+
+def test_the_default_planner_explains_every_command(
+    capsys: pytest.CaptureFixture[str], tiny_library: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "rh"
+    argv = ["run", "baseline", "--dataset", str(tiny_library), "--out", str(out), "--no-figures"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert json.loads((out / "metrics.json").read_text())["planner"] == "dt-rh"
+    records = [json.loads(line) for line in (out / "decisions.jsonl").read_text().splitlines()]
+    assert records
+    for record in records:
+        decision = record["decision"]
+        options = decision["whatif"]
+        assert options, "every dt-rh decision lists the candidates it judged"
+        chosen = options[-1]
+        assert decision["command"] == chosen["command"]
+        if decision["action"] == "failsafe":
+            # The safety fallback: its clearance is what the choice rests on.
+            assert not chosen["admissible"] and "constant-velocity clearance" in chosen["text"]
+        else:
+            assert chosen["admissible"]
+            for prediction in chosen["predictions"]:
+                assert f"human {prediction['human_id']} not interfering because" in chosen["text"]
+        for rejected in options[:-1]:
+            assert not rejected["admissible"]
+            assert "interfering because" in rejected["text"] or "clearance" in rejected["text"]
+    if any(not o["admissible"] for r in records for o in r["decision"]["whatif"]):
+        assert "first interfering prediction" in printed and "rejected v_r = " in printed

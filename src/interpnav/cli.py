@@ -128,6 +128,7 @@ def _run_scenario(
         scenario_dataset,
     )
     from interpnav.planners.monitored import MonitoredPlanner
+    from interpnav.planners.receding import TreeRecedingPlanner
 
     entry = planner_entry(planner_name)  # an unknown name fails first, listing the known ones
     entry.check_available()
@@ -160,7 +161,7 @@ def _run_scenario(
     planner = entry.build(
         PlannerContext(scenario, training, run_seed, learning=learning != "off"), configured=True
     )
-    monitored = isinstance(planner, MonitoredPlanner)
+    monitored = isinstance(planner, MonitoredPlanner | TreeRecedingPlanner)
     correction_made = planner_correction(planner)
     learn_path = None
     if learning == "disk":
@@ -181,8 +182,12 @@ def _run_scenario(
     out_dir = Path(out) if out else Path("runs") / f"{scenario.name}-{run_seed}"
     write_run(record, out_dir)
     if figures:
-        learned = planner.learned if isinstance(planner, MonitoredPlanner) else None
-        before = planner.samples if isinstance(planner, MonitoredPlanner) else None
+        learned = (
+            planner.learned if isinstance(planner, MonitoredPlanner | TreeRecedingPlanner) else None
+        )
+        before = (
+            planner.samples if isinstance(planner, MonitoredPlanner | TreeRecedingPlanner) else None
+        )
         _make_figures(out_dir, before, learned)
     return out_dir
 
@@ -212,7 +217,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         "baseline",
         dataset_path=None,
         seed=args.seed,
-        planner_name="dt",
+        planner_name=_default_planner(),
         correction=None,
         out=args.out,
         learn=None,

@@ -79,17 +79,18 @@ def test_the_registry_is_the_one_list_of_planners() -> None:
     assert set(bench.DEFAULT_PLANNERS) < set(names) and DEFAULT_PLANNER in names
     for name in ("dt", "dt-laplace", "dt-whatif", "straight", "social-force", "orca"):
         assert name in names
-    for name in ("global-tree", "oracle"):
+    for name in ("global-tree", "oracle", "dt-rh", "cv-mpc", "oracle-visible"):
         assert name in names
     for entry in PLANNERS:
         assert entry.description and "\n" not in entry.description
     assert {e.name for e in PLANNERS if e.needs_dataset} == {
+        "dt-rh",
         "dt",
         "dt-laplace",
         "dt-whatif",
         "global-tree",
     }
-    assert [e.name for e in PLANNERS if e.needs_intended_paths] == ["oracle"]
+    assert [e.name for e in PLANNERS if e.needs_intended_paths] == ["oracle-visible", "oracle"]
 
 
 def test_an_unknown_name_lists_every_known_one() -> None:
@@ -210,7 +211,7 @@ def test_run_an_unknown_planner_is_one_line_and_status_2(
     assert main(["run", "crowd", "--planner", "teleport"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
-    assert err.startswith("interpnav: error: unknown planner 'teleport' (known planners: dt, ")
+    assert err.startswith("interpnav: error: unknown planner 'teleport' (known planners: dt-rh, ")
     assert all(name in err for name in planner_names())
 
 

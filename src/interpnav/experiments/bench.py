@@ -440,7 +440,8 @@ def _run_dask(tasks: list[TrialTask], client: Any) -> Iterator[tuple[int, TrialO
 def _resolve_dataset(spec: BenchSpec, on_rebuild: Callable[[str], None] | None) -> str:
     """The dataset path, checked against the scenario in this process (clear errors early)."""
     needs = {entry.name: entry.needs_dataset for entry in PLANNERS}
-    if not any(needs.get(p, False) for p in spec.planners):
+    # An ablation row "base/change" needs what its base needs.
+    if not any(needs.get(p.split("/")[0], False) for p in spec.planners):
         return "" if spec.dataset is None else os.fspath(Path(spec.dataset).resolve())
     from interpnav.experiments.run import scenario_dataset
 

@@ -375,12 +375,101 @@ def _monitored(context: PlannerContext) -> Planner:
     )
 
 
+def rollout_planner(
+    base: str,
+    context: PlannerContext,
+    *,
+    grid: str = "fine",
+    options: Mapping[str, object] | None = None,
+    decision_every_steps: int | None = None,
+) -> Planner:
+    """A receding-horizon planner (``cv-mpc``, ``oracle-visible`` or ``dt-rh``) for one episode.
+
+    Parameters
+    ----------
+    base : {"cv-mpc", "oracle-visible", "dt-rh"}
+        Which one.
+    context : PlannerContext
+        Scenario, training data (``dt-rh``), seed (``oracle-visible``) and learning switch.
+    grid : {"fine", "training"}
+        Candidates: speeds 0, 0.2, ..., the robot's top speed (m/s) and lanes -3..3 m every
+        0.5 m, or the training grid plus a stop.
+    options : mapping, optional
+        Further keyword arguments of the planner (the ablation's changes).
+    decision_every_steps : int or None
+        Re-planning period in control steps; None: the scenario's.
+    """
+    from interpnav.planners.receding import CvMpcPlanner, TreeRecedingPlanner
+    from interpnav.planners.rollout import CandidateSet
+
+    scenario = context.scenario
+    config = scenario.config
+    planner_config = config.planner
+    if decision_every_steps is not None:
+        planner_config = replace(planner_config, decision_every_steps=decision_every_steps)
+    candidates = (
+        CandidateSet.fine(max_speed_mps=config.robot.max_speed_mps)
+        if grid == "fine"
+        else CandidateSet.of_grid(scenario.grid)
+    )
+    common: dict[str, object] = {
+        "candidates": candidates,
+        "planner_config": planner_config,
+        "robot": config.robot,
+        "delta_th_m": scenario.delta_th_m,
+        "margin_m": REACTIVE_MARGIN_M,
+        "dt_s": config.world.dt_s,
+        **(options or {}),
+    }
+    if base == "cv-mpc":
+        return CvMpcPlanner(**common)  # type: ignore[arg-type]
+    if base == "oracle-visible":
+        from interpnav.experiments.oracle import VisibleOraclePlanner, intended_paths
+
+        intended = intended_paths(
+            scenario.people(context.seed),
+            world_config=scenario.world_config,
+            human_config=config.humans,
+        )
+        return VisibleOraclePlanner(intended, **common)
+    if base == "dt-rh":
+        return TreeRecedingPlanner(
+            context.training.samples(),
+            scenario.grid,
+            monitor_config=config.monitor,
+            sensing_range_m=config.world.sensing_range_m,
+            learning=context.learning_on,
+            **common,  # type: ignore[arg-type]
+        )
+    raise PlannerError(f"no receding-horizon planner {base!r}")
+
+
+def _cv_mpc(context: PlannerContext) -> Planner:
+    return rollout_planner("cv-mpc", context)
+
+
+def _oracle_visible(context: PlannerContext) -> Planner:
+    return rollout_planner("oracle-visible", context)
+
+
+def _dt_rh(context: PlannerContext) -> Planner:
+    return rollout_planner("dt-rh", context)
+
+
 #: Every planner, in the order of ``interpnav planners`` and of the benchmark's tables.
 PLANNERS: Final[tuple[PlannerEntry, ...]] = (
     PlannerEntry(
+        name="dt-rh",
+        description="local trees judge every (v, lane) candidate of a 10 Hz receding-horizon "
+        "choice, with a constant-velocity clearance check (the default)",
+        factory=_dt_rh,
+        needs_dataset=True,
+        bench_default=True,
+    ),
+    PlannerEntry(
         name="dt",
-        description="the paper: local trees, correction tree ranked by node error x node "
-        "risk, ghost + pure pursuit",
+        description="the paper-faithful planner: local trees, correction tree ranked by node "
+        "error x node risk, ghost + pure pursuit",
         factory=_monitored,
         needs_dataset=True,
         monitor={"criterion": "node-risk", "correction": "tree"},
@@ -430,6 +519,20 @@ PLANNERS: Final[tuple[PlannerEntry, ...]] = (
         bench_default=True,
     ),
     PlannerEntry(
+        name="cv-mpc",
+        description="people in range at constant velocity, dt-rh's candidates and ranking, "
+        "10 Hz (the baseline a roboticist tries first)",
+        factory=_cv_mpc,
+        bench_default=True,
+    ),
+    PlannerEntry(
+        name="oracle-visible",
+        description="cv-mpc with the true futures of the people in range (the ceiling of "
+        "what the robot sees)",
+        factory=_oracle_visible,
+        needs_intended_paths=True,
+    ),
+    PlannerEntry(
         name="oracle",
         description="knows everyone's intended path for 8 s, beam-searches (v, lane) schedules",
         factory=_oracle,
@@ -438,7 +541,7 @@ PLANNERS: Final[tuple[PlannerEntry, ...]] = (
 )
 
 #: The planner of ``interpnav run`` and ``interpnav demo`` when none is named.
-DEFAULT_PLANNER: Final[str] = "dt"
+DEFAULT_PLANNER: Final[str] = "dt-rh"
 
 
 def planner_names() -> tuple[str, ...]:

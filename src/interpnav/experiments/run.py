@@ -549,10 +549,18 @@ def run_episode(
 def first_interfering(
     decisions: list[dict[str, Any]] | tuple[dict[str, Any], ...],
 ) -> dict[str, Any] | None:
-    """The first decision record with an interfering prediction, or None."""
+    """The first decision record with an interfering prediction, or None.
+
+    A receding-horizon decision (``dt-rh``) counts when its trees predicted interference
+    under a candidate it rejected.
+    """
     for record in decisions:
-        if any(p["interfering"] for p in record["decision"]["predictions"]):
+        decision = record["decision"]
+        if any(p["interfering"] for p in decision["predictions"]):
             return record
+        for option in decision.get("whatif", ()):
+            if any(p["interfering"] for p in option["predictions"]):
+                return record
     return None
 
 
@@ -573,6 +581,8 @@ def render_decision(record: dict[str, Any]) -> str:
             continue
         lines.append(f"  human {prediction['human_id']}:")
         lines.extend("    " + line for line in prediction["text"].splitlines())
+    for option in decision.get("whatif", ()):
+        lines.append("  " + ("chosen " if option["admissible"] else "rejected ") + option["text"])
     correction = decision.get("correction")
     if correction is not None and correction.get("chosen") is not None:
         chosen = correction["chosen"]

@@ -138,6 +138,15 @@ class MonitoredPlanner:
         A fitted decision source used as it is in every episode instead of a fresh
         monitor fitted on ``samples`` (the global-tree ablation); it does not learn, so
         ``learning`` must be off, and ``samples`` may be empty.
+    ghost_query : bool
+        Ask the monitor with the ghost's state until the robot has caught it (the paper); off:
+        always with the robot's own state (an ablation).
+    pursuit : bool
+        Carry a correction by a ghost and pure pursuit (the paper); off: follow the target
+        lane line at the target speed directly (an ablation).
+    return_after_clear_s : float
+        The nominal command must be predicted clear this long before the robot returns to
+        it, s.
     """
 
     name = "dt"
@@ -155,12 +164,18 @@ class MonitoredPlanner:
         learning: bool = False,
         label_horizon_s: float | None = None,
         decision_source: DecisionSource | None = None,
+        ghost_query: bool = True,
+        pursuit: bool = True,
+        return_after_clear_s: float = _RETURN_AFTER_CLEAR_S,
     ) -> None:
         if decision_source is None and len(samples) == 0:
             raise InterpnavError("the monitored planner needs training samples, got none")
         if decision_source is not None and learning:
             raise InterpnavError("a given decision source does not learn: turn learning off")
         self.decision_source = decision_source
+        self.ghost_query = ghost_query
+        self.pursuit = pursuit
+        self.return_after_clear_s = return_after_clear_s
         self.samples = samples
         self.grid = grid
         self.config = planner_config
@@ -237,6 +252,9 @@ class MonitoredPlanner:
         """A ghost where the robot would be had it applied ``command`` now."""
         along = float(self._frame.to_frame(robot.position)[0])
         self._target = command
+        if not self.pursuit:  # direct lane following: the target is driven as it is
+            self._ghost = None
+            return
         self._ghost = _Ghost(along_m=along, lane_m=command[1], speed_mps=command[0])
 
     def _nominal_clear(
@@ -255,8 +273,8 @@ class MonitoredPlanner:
         """Ask the monitor and act on its answer; returns (decision, return check, ghost query)."""
         assert self.monitor is not None
         robot = observation.robot
-        query_is_ghost = self._ghost is not None
-        query = self._ghost.state(self._frame) if self._ghost is not None else robot
+        query_is_ghost = self._ghost is not None and self.ghost_query
+        query = self._ghost.state(self._frame) if query_is_ghost and self._ghost else robot
         decision = self.monitor.decide(
             query, observation.humans, frame=self._frame, current_command=self._target
         )
@@ -287,7 +305,7 @@ class MonitoredPlanner:
                 self._clear_since = observation.time
             if (
                 self._clear_since is not None
-                and observation.time - self._clear_since >= _RETURN_AFTER_CLEAR_S - 1e-9
+                and observation.time - self._clear_since >= self.return_after_clear_s - 1e-9
             ):
                 self._place_ghost(robot, self._nominal)
                 self._mode = "correct"

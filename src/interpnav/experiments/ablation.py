@@ -1,0 +1,116 @@
+"""The closed-loop ablation of the planners: one named variant per change, same seeds.
+
+``benchmarks/planner_ablation.py`` runs these on a crowd scenario through
+:func:`~interpnav.experiments.bench.run_benchmark` with :func:`make_ablation_planner` as the
+factory, so every variant faces the same crowds as the benchmark's planners. A variant's name
+says what changes against the planner it ablates; :data:`VARIANTS` documents each.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from interpnav.experiments.bench import TrainingData, make_planner
+from interpnav.experiments.planners import PlannerContext, rollout_planner
+from interpnav.planners.base import Planner
+from interpnav.scenarios import Scenario
+from interpnav.types import InterpnavError
+
+__all__ = ["VARIANTS", "Variant", "make_ablation_planner"]
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One row of the ablation.
+
+    Parameters
+    ----------
+    base : str
+        ``cv-mpc``, ``oracle-visible``, ``dt-rh`` or a planner of the benchmark.
+    what : str
+        What the row changes, in a sentence.
+    grid : {"fine", "training"}
+        The candidate set: the fine set (7 speeds with a stop, 13 half-metre lanes) or the
+        training grid plus a stop.
+    options : dict
+        Keyword arguments of the planner.
+    decision_every_steps : int or None
+        Re-planning period in control steps (None: the scenario's).
+    """
+
+    base: str
+    what: str
+    grid: str = "fine"
+    options: dict[str, Any] = field(default_factory=dict)
+    decision_every_steps: int | None = None
+
+
+#: Every ablation row by name.
+VARIANTS: dict[str, Variant] = {
+    "dt-whatif/robot-query": Variant(
+        "dt-whatif",
+        "asks with the robot's state, never the ghost's",
+        options={"ghost_query": False},
+    ),
+    "dt-whatif/direct": Variant(
+        "dt-whatif",
+        "follows the target lane directly instead of pursuing a ghost",
+        options={"ghost_query": False, "pursuit": False},
+    ),
+    "dt-whatif/direct-return0": Variant(
+        "dt-whatif",
+        "as direct, and returns to nominal on the first clear prediction",
+        options={"ghost_query": False, "pursuit": False, "return_after_clear_s": 0.0},
+    ),
+    "cv-mpc": Variant("cv-mpc", "constant velocity, fine candidates, 4 s, 10 Hz"),
+    "cv-mpc/grid": Variant("cv-mpc", "cv-mpc on the training grid plus a stop", grid="training"),
+    "cv-mpc/5hz": Variant("cv-mpc", "cv-mpc re-planned at 5 Hz", decision_every_steps=2),
+    "cv-mpc/8s": Variant("cv-mpc", "cv-mpc with an 8 s horizon", options={"horizon_s": 8.0}),
+    "cv-mpc/breach": Variant(
+        "cv-mpc",
+        "cv-mpc ranking by the time of the first breach first",
+        options={"safety": "breach-time"},
+    ),
+    "cv-mpc/3s": Variant("cv-mpc", "cv-mpc with a 3 s horizon", options={"horizon_s": 3.0}),
+    "cv-mpc/2s": Variant("cv-mpc", "cv-mpc with a 2 s horizon", options={"horizon_s": 2.0}),
+    "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
+    "dt-rh": Variant("dt-rh", "trees and the clearance check judge, fine candidates"),
+    "dt-rh/trees": Variant("dt-rh", "the trees judge alone", options={"judge": "trees"}),
+    "dt-rh/trees-grid": Variant(
+        "dt-rh", "the trees judge alone, training grid", grid="training", options={"judge": "trees"}
+    ),
+    "dt-rh/now": Variant(
+        "dt-rh",
+        "trees judge the command at the decision time (teleport)",
+        options={"judge_after_s": 0.0},
+    ),
+    "dt-rh/grid": Variant("dt-rh", "dt-rh on the training grid plus a stop", grid="training"),
+}
+
+
+def make_ablation_planner(
+    name: str, scenario: Scenario, data: TrainingData, seed: int = 0
+) -> Planner:
+    """The ablation row ``name`` (see :data:`VARIANTS`), or a benchmark planner by its name."""
+    variant = VARIANTS.get(name)
+    if variant is None:
+        return make_planner(name, scenario, data, seed)
+    if variant.base not in ("cv-mpc", "oracle-visible", "dt-rh"):
+        planner = make_planner(variant.base, scenario, data, seed)
+        for key, value in variant.options.items():
+            if not hasattr(planner, key):
+                raise InterpnavError(f"planner {variant.base} has no option {key!r}")
+            setattr(planner, key, value)
+        planner.name = name
+        return planner
+    context = PlannerContext(scenario=scenario, training=data, seed=seed)
+    planner = rollout_planner(
+        variant.base,
+        context,
+        grid=variant.grid,
+        options=variant.options,
+        decision_every_steps=variant.decision_every_steps,
+    )
+    planner.name = name
+    return planner
