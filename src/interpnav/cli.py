@@ -348,7 +348,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--planner",
         metavar="NAME",
-        help="planner name (default: dt; `interpnav planners` lists them)",
+        help="planner name (default: the registry's default; `interpnav planners` lists them "
+        "and says which)",
     )
     run.add_argument("--correction", choices=("tree", "whatif"), help="the dt's correction")
     run.add_argument("--out", help="run directory (default runs/SCENARIO-SEED)")
