@@ -85,6 +85,7 @@ from interpnav.types import (
 )
 
 __all__ = [
+    "COUNTERFACTUALS_NOT_COMPUTED",
     "Correction",
     "Decision",
     "InterferenceMonitor",
@@ -94,6 +95,9 @@ __all__ = [
 ]
 
 Action = Literal["nominal", "correct", "explore", "failsafe"]
+
+#: What a prediction asked without counterfactuals prints in their place.
+COUNTERFACTUALS_NOT_COMPUTED = "counterfactuals not computed for this question"
 
 #: The data-driven ``delta`` makes a typical sample's ball hold about this many samples.
 TARGET_LOCAL_SIZE = 300
@@ -220,6 +224,11 @@ class Prediction:
         Their labels (not serialized).
     local_indices : int array of shape (local_set_size,)
         Their positions in the monitor's dataset, ascending (not serialized).
+    counterfactuals_computed : bool
+        The opposite class's leaves were looked for. False for the questions a planner asks
+        without them (:meth:`InterferenceMonitor.judge` and the what-if options): then an
+        empty ``counterfactuals`` says nothing about the tree. A one-class local set has no
+        tree, so no opposite leaf either way: True.
     """
 
     human_id: int | None
@@ -237,11 +246,19 @@ class Prediction:
     local_set: FloatArray = field(default_factory=lambda: np.zeros((0, N_ATTRIBUTES)), repr=False)
     local_labels: BoolArray = field(default_factory=lambda: np.zeros(0, dtype=bool), repr=False)
     local_indices: IntArray = field(default_factory=lambda: np.zeros(0, dtype=np.int64), repr=False)
+    counterfactuals_computed: bool = True
 
     def render(self) -> str:
-        """``Interfering because: {...}`` and ``Not interfering when: {...} or {...}``."""
+        """``Interfering because: {...}`` and ``Not interfering when: {...} or {...}``.
+
+        The second line reads ``counterfactuals not computed for this question`` when they were
+        not looked for (``counterfactuals_computed`` False).
+        """
+        because = f"{class_label(self.interfering)} because: {self.explanation.render()}"
+        if not self.counterfactuals_computed:
+            return f"{because}\n{COUNTERFACTUALS_NOT_COMPUTED}"
         return (
-            f"{class_label(self.interfering)} because: {self.explanation.render()}\n"
+            f"{because}\n"
             f"{class_label(not self.interfering)} when: {render_disjunction(self.counterfactuals)}"
         )
 
@@ -254,6 +271,7 @@ class Prediction:
             "probability": self.probability,
             "explanation": self.explanation.to_dict(),
             "counterfactuals": [r.to_dict() for r in self.counterfactuals],
+            "counterfactuals_computed": self.counterfactuals_computed,
             "local_set_size": self.local_set_size,
             "local_set_expanded": self.local_set_expanded,
             "one_class": self.one_class,
@@ -1071,6 +1089,7 @@ class InterferenceMonitor:
             local_set=x,
             local_labels=y,
             local_indices=indices,
+            counterfactuals_computed=counterfactuals,
         )
         return prediction, correction
 
