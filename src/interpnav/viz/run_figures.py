@@ -1,5 +1,6 @@
 """Figures of one run: paths (paper Figs. 4, 5a, 6), distances (Fig. 5c), the decision timeline
-(Fig. 5b) and the trees of one decision (Figs. 7, 8).
+(Fig. 5b), the trees of one decision (Figs. 7, 8) and the candidate commands one decision judged
+(chosen, rejected by whose local tree or by the clearance check, and why).
 
 Each function draws from a :class:`~interpnav.viz.run_view.RunView`, writes one PNG and returns
 the written path together with the data it drew.
@@ -7,22 +8,30 @@ the written path together with the data it drew.
 
 from __future__ import annotations
 
+import itertools
 import math
+import textwrap
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
+from interpnav.monitor.monitor import COUNTERFACTUALS_NOT_COMPUTED
 from interpnav.types import ROBOT_ATTRIBUTES, FloatArray, IntArray, InterpnavError, LaneFrame
 from interpnav.viz.common import VizError, new_figure, save_figure
 from interpnav.viz.run_view import DecisionRecord, RunView
 from interpnav.viz.trees import TreeDrawing, TreeView, plot_tree
 
 __all__ = [
+    "CandidateCell",
+    "CandidatesFigure",
     "DistanceFigure",
     "PathsFigure",
     "TimelineFigure",
+    "candidate_cells",
+    "plot_candidates",
     "plot_correction_tree",
     "plot_distances",
     "plot_paths",
@@ -557,6 +566,17 @@ def _choose_decision(run: RunView, step: int | None, need_correction: bool) -> D
     raise VizError(f"{run.run_dir}: no decision has {what}")
 
 
+def _prediction_caption(prediction: Mapping[str, Any]) -> str:
+    """The prediction's explanation and counterfactuals, or, for a question asked without
+    counterfactuals (``counterfactuals_computed`` false), the explanation and a note saying so
+    (an empty list of counterfactuals would read as "no leaf of that class")."""
+    text = str(prediction.get("text", ""))
+    if prediction.get("counterfactuals_computed", True):
+        return text
+    because = text.splitlines()[0] if text else ""
+    return f"{because}\n{COUNTERFACTUALS_NOT_COMPUTED}"
+
+
 def plot_prediction_tree(
     run: RunView,
     path: str | Path,
@@ -602,7 +622,7 @@ def plot_prediction_tree(
         path,
         title=f"Local tree of human {human_id} at t = {decision.time_s:.1f} s "
         f"(query: {decision.query})\nobservation: {observed}",
-        caption=str(prediction.get("text", "")),
+        caption=_prediction_caption(prediction),
         max_depth=max_depth,
     )
 
@@ -655,4 +675,587 @@ def plot_correction_tree(
         f"{', '.join(str(h) for h in correction.get('human_ids', []))}",
         caption=caption,
         max_depth=max_depth,
+    )
+
+
+# ------------------------------------------------------------------ candidates of one decision
+
+#: What happened to a candidate command of a decision (see :func:`plot_candidates`).
+CandidateStatus = Literal["chosen", "tree", "clearance", "fallback", "rejected", "not asked"]
+
+#: Cell colours of the candidate grid, by status.
+CANDIDATE_COLOURS: dict[str, str] = {
+    "chosen": "#5cb85c",
+    "tree": "#e8796f",
+    "clearance": "#f5b849",
+    "fallback": "#9a8fd1",
+    "rejected": "#b5b5b5",
+    "not asked": "#eeeeee",
+}
+_CANDIDATE_LEGEND = {
+    "chosen": "chosen: every local tree predicts\nnot interfering (and clearance ok)",
+    "tree": "rejected: this person's local tree\npredicts interference",
+    "clearance": "rejected: constant-velocity\nclearance (m) below the required",
+    "fallback": "safety fallback (nothing clear):\nits clearance (m)",
+    "rejected": "rejected (other reason)",
+    "not asked": "not asked (ranked after the\nlast candidate asked)",
+}
+#: Size of one cell of the candidate grid, inches; width kept for the legend, inches.
+_CELL_WIDTH_IN, _CELL_HEIGHT_IN = 0.62, 0.5
+_CANDIDATE_LEGEND_IN = 2.7
+#: Font size of the text below the grid, points, and the height of one of its lines, inches.
+_CANDIDATE_TEXT_PT = 8.0
+_CANDIDATE_LINE_IN = 0.165
+#: Values within this of each other are one speed or one lane.
+_COMMAND_DECIMALS = 6
+
+
+@dataclass(frozen=True)
+class CandidateCell:
+    """What a decision did with one candidate command.
+
+    Parameters
+    ----------
+    command : tuple of (float, float)
+        (speed m/s, lane m).
+    status : {"chosen", "tree", "clearance", "fallback", "rejected", "not asked"}
+        Chosen (every local tree clears it); rejected by a person's local tree; rejected by the
+        constant-velocity clearance check; the safety fallback taken when nothing was clear;
+        rejected for another reason; not asked.
+    order : int or None
+        1-based position among the options the decision judged (the first time it was
+        judged); None when it was not asked, or is the fallback only.
+    interfering_ids : tuple of int
+        People whose local tree predicted interference under this command.
+    clearance_m : float or None
+        Its constant-velocity clearance, m (None when not checked).
+    required_clearance_m : float or None
+        The clearance the check demands, m.
+    nearest_human_id : int or None
+        Who comes closest in that check.
+    """
+
+    command: tuple[float, float]
+    status: CandidateStatus
+    order: int | None = None
+    interfering_ids: tuple[int, ...] = ()
+    clearance_m: float | None = None
+    required_clearance_m: float | None = None
+    nearest_human_id: int | None = None
+
+    @property
+    def clearance_failed(self) -> bool:
+        """The clearance check was made and failed."""
+        if self.clearance_m is None or self.required_clearance_m is None:
+            return False
+        return self.clearance_m < self.required_clearance_m - 1e-9
+
+    @property
+    def label(self) -> str:
+        """The text written in the cell (the rejecting person, or a clearance in m)."""
+        people = ",".join(str(h) for h in self.interfering_ids)
+        clearance = "" if self.clearance_m is None else f"{self.clearance_m:.2f} m"
+        if self.status == "chosen":
+            return "chosen"
+        if self.status == "tree":
+            return f"human {people}" if len(self.interfering_ids) == 1 else f"humans\n{people}"
+        if self.status == "clearance":
+            return clearance
+        if self.status == "fallback":
+            return "\n".join(
+                part
+                for part in ("fallback", clearance, f"(human {people})" if people else "")
+                if part
+            )
+        return ""
+
+
+@dataclass(frozen=True, eq=False)
+class CandidatesFigure:
+    """The candidate grid of one decision and what it shows.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG written.
+    step : int
+        The decision's step.
+    time_s : float
+        Its time, s.
+    action : str
+        Its action (``correct``, ``failsafe``, ...).
+    speeds_mps : tuple of float
+        Rows of the grid, ascending, m/s.
+    lanes_m : tuple of float
+        Columns of the grid, ascending, m.
+    status : str array of shape (len(speeds_mps), len(lanes_m))
+        The status of every cell (see :class:`CandidateCell`).
+    cells : dict of (float, float) to CandidateCell
+        Every command the decision judged or fell back to, by (speed, lane).
+    taken : tuple of (float, float) or None
+        The decision's command (outlined bold), None for ``nominal`` without one.
+    current : tuple of (float, float) or None
+        The command the decision was made against (outlined dashed).
+    texts : tuple of str
+        The lines written below the grid, before wrapping: the action and its reason, the
+        chosen option's (or the fallback's) explanation, then the first rejections.
+    """
+
+    path: Path
+    step: int
+    time_s: float
+    action: str
+    speeds_mps: tuple[float, ...]
+    lanes_m: tuple[float, ...]
+    status: np.ndarray
+    cells: dict[tuple[float, float], CandidateCell]
+    taken: tuple[float, float] | None
+    current: tuple[float, float] | None
+    texts: tuple[str, ...]
+
+
+def _command_key(command: Sequence[Any]) -> tuple[float, float]:
+    return (
+        round(float(command[0]), _COMMAND_DECIMALS),
+        round(float(command[1]), _COMMAND_DECIMALS),
+    )
+
+
+def _optional_float(value: Any) -> float | None:
+    return None if value is None else float(value)
+
+
+def _option_cell(option: Mapping[str, Any], order: int | None, fallback: bool) -> CandidateCell:
+    """The cell of one what-if option (``WhatIfOption.to_dict()``)."""
+    interfering = tuple(
+        int(p["human_id"])
+        for p in option.get("predictions") or []
+        if p.get("interfering") and p.get("human_id") is not None
+    )
+    clearance = _optional_float(option.get("clearance_m"))
+    required = _optional_float(option.get("required_clearance_m"))
+    status: CandidateStatus
+    if fallback:
+        status = "fallback"
+    elif option.get("admissible"):
+        status = "chosen"
+    elif interfering:
+        status = "tree"
+    elif clearance is not None and required is not None and clearance < required - 1e-9:
+        status = "clearance"
+    else:
+        status = "rejected"
+    nearest = option.get("nearest_human_id")
+    return CandidateCell(
+        command=_command_key(option["command"]),
+        status=status,
+        order=order,
+        interfering_ids=interfering,
+        clearance_m=clearance,
+        required_clearance_m=required,
+        nearest_human_id=None if nearest is None else int(nearest),
+    )
+
+
+def candidate_cells(decision: DecisionRecord) -> dict[tuple[float, float], CandidateCell]:
+    """Every command a decision judged or fell back to, by (speed m/s, lane m).
+
+    A command judged twice (the safety fallback is often a candidate a tree rejected) keeps its
+    first position in the order and the people who rejected it, with the later status.
+
+    Parameters
+    ----------
+    decision : DecisionRecord
+
+    Returns
+    -------
+    dict of (float, float) to CandidateCell
+    """
+    options = decision.whatif
+    fallback = decision.whatif_fallback
+    cells: dict[tuple[float, float], CandidateCell] = {}
+    for k, option in enumerate(options):
+        is_fallback = fallback is not None and k == len(options) - 1
+        cell = _option_cell(option, None if is_fallback else k + 1, is_fallback)
+        earlier = cells.get(cell.command)
+        if earlier is not None:
+            cell = CandidateCell(
+                command=cell.command,
+                status=cell.status,
+                order=earlier.order,
+                interfering_ids=earlier.interfering_ids + cell.interfering_ids,
+                clearance_m=(
+                    cell.clearance_m if cell.clearance_m is not None else earlier.clearance_m
+                ),
+                required_clearance_m=(
+                    cell.required_clearance_m
+                    if cell.required_clearance_m is not None
+                    else earlier.required_clearance_m
+                ),
+                nearest_human_id=cell.nearest_human_id,
+            )
+        cells[cell.command] = cell
+    return cells
+
+
+def _grid_axis(values: set[float]) -> tuple[float, ...]:
+    """The values, ascending, with the gaps of a regular grid filled in (when they lie on one)."""
+    ordered = sorted(values)
+    if len(ordered) < 2:
+        return tuple(ordered)
+    step = min(b - a for a, b in itertools.pairwise(ordered))
+    n = round((ordered[-1] - ordered[0]) / step)
+    on_grid = all(
+        abs((v - ordered[0]) / step - round((v - ordered[0]) / step)) < 1e-6 for v in ordered
+    )
+    if not on_grid or n > 60:
+        return tuple(ordered)
+    return tuple(round(ordered[0] + k * step, _COMMAND_DECIMALS) for k in range(n + 1))
+
+
+def _candidate_axes(
+    run: RunView, decision: DecisionRecord
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Speeds and lanes of the candidate grid: every command any decision of the run judged or
+    took (the run directory does not list the planner's candidates), gaps of a regular grid
+    filled in."""
+    speeds: set[float] = set()
+    lanes: set[float] = set()
+    for record in run.decisions:
+        commands = [o["command"] for o in record.whatif if o.get("command")]
+        if record.decision.get("command") and (record.whatif or record is decision):
+            commands.append(record.decision["command"])
+        for command in commands:
+            v, lane = _command_key(command)
+            speeds.add(v)
+            lanes.add(lane)
+    current = decision.decision.get("current_command")
+    if current:
+        v, lane = _command_key(current)
+        speeds.add(v)
+        lanes.add(lane)
+    return _grid_axis(speeds), _grid_axis(lanes)
+
+
+def _format_command(command: tuple[float, float]) -> str:
+    return f"v_r = {command[0]:g} m/s, lane = {command[1]:g} m"
+
+
+def _clearance_phrase(cell: CandidateCell) -> str:
+    if cell.clearance_m is None or cell.required_clearance_m is None:
+        return ""
+    relation = "<" if cell.clearance_failed else ">="
+    closest = (
+        f" (closest: human {cell.nearest_human_id})" if cell.nearest_human_id is not None else ""
+    )
+    return (
+        f"constant-velocity clearance {cell.clearance_m:.2f} m {relation} "
+        f"{cell.required_clearance_m:.2f} m{closest}"
+    )
+
+
+def _rejection_reason(option: Mapping[str, Any]) -> str:
+    """Why one option was rejected: the interfering person's rule, else the clearance check."""
+    cell = _option_cell(option, None, fallback=False)
+    reasons = [
+        f"human {p['human_id']} interfering because {p['explanation']['text']}"
+        for p in option.get("predictions") or []
+        if p.get("interfering")
+    ]
+    if cell.clearance_failed:
+        reasons.append(_clearance_phrase(cell))
+    return "; ".join(reasons) or str(option.get("text", "")) or "no reason recorded"
+
+
+def _candidate_texts(
+    decision: DecisionRecord,
+    cells: Mapping[tuple[float, float], CandidateCell],
+    max_rejections: int,
+) -> list[str]:
+    """The lines below the grid (unwrapped)."""
+    record = decision.decision
+    lines = [f"action: {record.get('action')} — {record.get('reason', '')}"]
+    options = decision.whatif
+    chosen = next((o for o in options if o.get("admissible")), None)
+    fallback = decision.whatif_fallback
+    if chosen is not None:
+        cell = cells[_command_key(chosen["command"])]
+        lines.append(f"chosen: {_format_command(cell.command)} (candidate #{cell.order})")
+        for p in chosen.get("predictions") or []:
+            lines.append(
+                f"    human {p['human_id']} not interfering because {p['explanation']['text']}"
+            )
+        if _clearance_phrase(cell):
+            lines.append("    " + _clearance_phrase(cell))
+    elif fallback is not None:
+        cell = cells[_command_key(fallback["command"])]
+        lines.append(
+            f"safety fallback {_format_command(cell.command)}: no candidate is clear; "
+            + (_clearance_phrase(cell) or "no clearance recorded")
+        )
+    elif record.get("command") is not None:
+        lines.append(f"taken {_format_command(_command_key(record['command']))}: no option chosen")
+    # Rejections with one reason (often one person's rule over several lanes) go on one line.
+    rejections = decision.whatif_rejections
+    groups: dict[str, list[CandidateCell]] = {}
+    for option in rejections:
+        cell = cells[_command_key(option["command"])]
+        groups.setdefault(_rejection_reason(option), []).append(cell)
+    if rejections:
+        lines.append(
+            f"rejected: {len(rejections)} candidate{'s' if len(rejections) != 1 else ''} "
+            f"(v_r m/s, lane m), in the order asked:"
+        )
+    for reason, group in list(groups.items())[:max_rejections]:
+        commands = ", ".join(f"#{c.order} ({c.command[0]:g}, {c.command[1]:g})" for c in group)
+        lines.append(f"    {commands}: {reason}")
+    left = len(groups) - max_rejections
+    if left > 0:
+        shown = sum(len(g) for g in list(groups.values())[:max_rejections])
+        lines.append(
+            f"    ... {len(rejections) - shown} more with {left} other reason"
+            f"{'s' if left != 1 else ''} (every one is in decisions.jsonl)"
+        )
+    return lines
+
+
+def _wrap_rules(text: str, width_chars: int) -> str:
+    """Every line of ``text`` wrapped to ``width_chars``, continued 4 spaces deeper than it
+    starts, broken between a rule's conditions rather than inside one (``theta <= 98.92``
+    stays whole)."""
+    lines: list[str] = []
+    for line in text.splitlines():
+        kept = line
+        for operator in ("<=", ">=", "<", ">"):
+            kept = kept.replace(f" {operator} ", f"\u00a0{operator}\u00a0")
+        indent = " " * (len(kept) - len(kept.lstrip(" ")) + 4)
+        wrapped = textwrap.wrap(kept, width_chars, subsequent_indent=indent) or [""]
+        lines.extend(w.replace("\u00a0", " ") for w in wrapped)
+    return "\n".join(lines)
+
+
+def _choose_candidate_decision(run: RunView, step: int | None) -> DecisionRecord:
+    if not run.decisions:
+        raise VizError(f"{run.run_dir}: the run recorded no decisions")
+    if step is not None:
+        found = next((d for d in run.decisions if d.step == step), None)
+        if found is None:
+            raise VizError(f"{run.run_dir}: no decision at step {step}")
+        if not found.whatif:
+            raise VizError(f"{run.run_dir}: the decision at step {step} judged no candidates")
+        return found
+    found = next((d for d in run.decisions if d.whatif_rejections), None)
+    if found is None:
+        raise VizError(f"{run.run_dir}: no decision rejected a candidate command")
+    return found
+
+
+def plot_candidates(
+    run: RunView,
+    path: str | Path,
+    *,
+    step: int | None = None,
+    title: str = "",
+    max_rejections: int = 4,
+    speeds_mps: Sequence[float] | None = None,
+    lanes_m: Sequence[float] | None = None,
+) -> CandidatesFigure:
+    """The candidate commands of one decision: which was chosen, which rejected, by whom and why.
+
+    A table over lane (x, m) and speed (y, m/s): the chosen command in green, each command a
+    person's local tree rejected in red with that person's id, each the constant-velocity
+    clearance check rejected in orange with its clearance (m), the safety fallback (taken when
+    nothing is clear) in violet, the rest grey (not asked). The decision's command is outlined
+    bold, the command it was made against dashed, and a small ``#k`` is the order in
+    which the candidates were asked. Below the grid: the action and its reason, every person's
+    rule that clears the chosen command, and the first rejections' rules (one line per reason).
+
+    Parameters
+    ----------
+    run : RunView
+    path : str or Path
+        PNG to write.
+    step : int, optional
+        The decision's step; by default the first decision that rejected a candidate.
+    title : str
+        Figure title; by default names the decision's time and step.
+    max_rejections : int
+        Rejection reasons written below the grid (each with the commands it rejected).
+    speeds_mps, lanes_m : sequence of float, optional
+        The grid's rows and columns; by default every command any decision of the run judged
+        (the run directory does not list the planner's candidates), gaps of a regular grid
+        filled in.
+
+    Returns
+    -------
+    CandidatesFigure
+    """
+    from matplotlib.patches import Patch, Rectangle
+
+    decision = _choose_candidate_decision(run, step)
+    cells = candidate_cells(decision)
+    inferred_speeds, inferred_lanes = _candidate_axes(run, decision)
+    speeds = (
+        tuple(sorted(_command_key((v, 0.0))[0] for v in speeds_mps))
+        if speeds_mps
+        else inferred_speeds
+    )
+    lanes = tuple(sorted(_command_key((0.0, x))[1] for x in lanes_m)) if lanes_m else inferred_lanes
+    outside = [c for c in cells if c[0] not in speeds or c[1] not in lanes]
+    if outside:
+        raise VizError(
+            f"{run.run_dir}: step {decision.step} judged {outside[0]}, outside the grid drawn"
+        )
+    status = np.full((len(speeds), len(lanes)), "not asked", dtype=object)
+    for (v, lane), cell in cells.items():
+        status[speeds.index(v), lanes.index(lane)] = cell.status
+    record = decision.decision
+    taken = _command_key(record["command"]) if record.get("command") else None
+    current = _command_key(record["current_command"]) if record.get("current_command") else None
+
+    texts = _candidate_texts(decision, cells, max_rejections)
+    if not (speeds_mps and lanes_m):
+        texts.append("(grid: the speeds and lanes judged anywhere in this run)")
+    grid_w, grid_h = len(lanes) * _CELL_WIDTH_IN, len(speeds) * _CELL_HEIGHT_IN
+    width_in = max(grid_w, 4.0) + _CANDIDATE_LEGEND_IN + 1.0
+    wrap_chars = int((width_in - 0.5) * 72 / (_CANDIDATE_TEXT_PT * 0.6))  # monospace
+    wrapped = _wrap_rules("\n".join(texts), wrap_chars)
+    n_lines = wrapped.count("\n") + 1
+    text_h = n_lines * _CANDIDATE_LINE_IN + 0.3
+    title_h = 0.7
+    height_in = title_h + grid_h + 0.6 + text_h
+    figure = new_figure(width_in, height_in)
+    axes = figure.add_axes(
+        (0.8 / width_in, (text_h + 0.6) / height_in, grid_w / width_in, grid_h / height_in)
+    )
+    for i, v in enumerate(speeds):
+        for j, lane in enumerate(lanes):
+            kind = str(status[i, j])
+            axes.add_patch(
+                Rectangle(
+                    (j - 0.5, i - 0.5),
+                    1.0,
+                    1.0,
+                    facecolor=CANDIDATE_COLOURS[kind],
+                    edgecolor="white",
+                    linewidth=1.5,
+                    zorder=1,
+                )
+            )
+            asked = cells.get((v, lane))
+            if asked is None:
+                continue
+            label = asked.label
+            axes.text(
+                j,
+                i - 0.08,
+                label,
+                ha="center",
+                va="center",
+                fontsize=7.5 if label.count("\n") < 2 else 6.5,
+                linespacing=1.1,
+                zorder=3,
+            )
+            if asked.order is not None:
+                axes.text(
+                    j - 0.38,
+                    i + 0.38,
+                    f"#{asked.order}",
+                    ha="left",
+                    va="top",
+                    fontsize=6.5,
+                    color="#303030",
+                    zorder=3,
+                )
+    if taken is not None and taken[0] in speeds and taken[1] in lanes:
+        i, j = speeds.index(taken[0]), lanes.index(taken[1])
+        axes.add_patch(
+            Rectangle(
+                (j - 0.47, i - 0.47),
+                0.94,
+                0.94,
+                facecolor="none",
+                edgecolor="black",
+                linewidth=2.8,
+                zorder=4,
+            )
+        )
+    if current is not None and current[0] in speeds and current[1] in lanes:
+        i, j = speeds.index(current[0]), lanes.index(current[1])
+        axes.add_patch(
+            Rectangle(
+                (j - 0.42, i - 0.42),
+                0.84,
+                0.84,
+                facecolor="none",
+                edgecolor="#202020",
+                linewidth=1.2,
+                linestyle=(0, (2.5, 1.5)),
+                zorder=4,
+            )
+        )
+    axes.set_xlim(-0.5, len(lanes) - 0.5)
+    axes.set_ylim(-0.5, len(speeds) - 0.5)
+    axes.set_xticks(range(len(lanes)), [f"{x:g}" for x in lanes], fontsize=8)
+    axes.set_yticks(range(len(speeds)), [f"{v:g}" for v in speeds], fontsize=8)
+    axes.tick_params(length=0)
+    for spine in axes.spines.values():
+        spine.set_visible(False)
+    axes.set_xlabel("lane (m, offset from the start-goal line)")
+    axes.set_ylabel("speed v_r (m/s)", labelpad=8)
+    shown = [k for k in CANDIDATE_COLOURS if np.any(status == k)]
+    handles: list[Any] = [
+        Patch(facecolor=CANDIDATE_COLOURS[k], label=_CANDIDATE_LEGEND[k]) for k in shown
+    ]
+    handles.append(
+        Patch(facecolor="white", edgecolor="black", linewidth=2.0, label="the decision's command")
+    )
+    if current is not None:
+        handles.append(
+            Patch(
+                facecolor="white",
+                edgecolor="#202020",
+                linewidth=1.2,
+                linestyle=(0, (2.5, 1.5)),
+                label="the command it was made against",
+            )
+        )
+    axes.legend(
+        handles=handles,
+        loc="upper left",
+        bbox_to_anchor=(1.02, 1.0),
+        fontsize=7.5,
+        frameon=False,
+        labelspacing=0.9,
+    )
+    n_asked = sum(1 for c in cells.values() if c.order is not None)
+    axes.set_title(
+        title
+        or f"Candidate commands at t = {decision.time_s:.1f} s (step {decision.step}): "
+        f"{n_asked} asked, {len(decision.whatif_rejections)} rejected — {record.get('action')}",
+        fontsize=10,
+        loc="left",
+    )
+    figure.text(
+        0.8 / width_in * 0.5,
+        (text_h - 0.1) / height_in,
+        wrapped,
+        ha="left",
+        va="top",
+        fontsize=_CANDIDATE_TEXT_PT,
+        family="monospace",
+    )
+    written = save_figure(figure, path)
+    return CandidatesFigure(
+        path=written,
+        step=decision.step,
+        time_s=decision.time_s,
+        action=str(record.get("action", "")),
+        speeds_mps=speeds,
+        lanes_m=lanes,
+        status=status,
+        cells=cells,
+        taken=taken,
+        current=current,
+        texts=tuple(texts),
     )

@@ -74,6 +74,39 @@ class DecisionRecord:
         """Humans predicted interfering."""
         return [int(p["human_id"]) for p in self.predictions if p.get("interfering")]
 
+    @property
+    def whatif(self) -> list[dict[str, Any]]:
+        """The candidate commands judged, in the order asked (``WhatIfOption.to_dict()`` each):
+        rejected ones, then the chosen one or the safety fallback; [] when none were recorded."""
+        return list(self.decision.get("whatif") or [])
+
+    @property
+    def whatif_fallback(self) -> dict[str, Any] | None:
+        """The safety fallback taken when no candidate was clear, None otherwise.
+
+        It is the last option, not admissible, asked of no local tree (no predictions), and it
+        is the decision's command.
+        """
+        options = self.whatif
+        if not options:
+            return None
+        last = options[-1]
+        if last.get("admissible") or last.get("predictions"):
+            return None
+        command = self.decision.get("command")
+        if command is not None and list(last.get("command") or []) != list(command):
+            return None
+        return last
+
+    @property
+    def whatif_rejections(self) -> list[dict[str, Any]]:
+        """The options rejected (by a local tree or by the clearance check), in the order asked;
+        the safety fallback is not one of them."""
+        options = self.whatif
+        if self.whatif_fallback is not None:
+            options = options[:-1]
+        return [o for o in options if not o.get("admissible")]
+
     def prediction_of(self, human_id: int) -> dict[str, Any] | None:
         """The prediction about ``human_id``, None when they were out of range."""
         for p in self.predictions:
