@@ -139,4 +139,4 @@ def test_the_default_planner_explains_every_command(
             assert not rejected["admissible"]
             assert "interfering because" in rejected["text"] or "clearance" in rejected["text"]
     if any(not o["admissible"] for r in records for o in r["decision"]["whatif"]):
-        assert "first interfering prediction" in printed and "rejected v_r = " in printed
+        assert "first interfering prediction" in printed and ": rejected (" in printed

@@ -74,6 +74,36 @@ VARIANTS: dict[str, Variant] = {
     ),
     "cv-mpc/3s": Variant("cv-mpc", "cv-mpc with a 3 s horizon", options={"horizon_s": 3.0}),
     "cv-mpc/2s": Variant("cv-mpc", "cv-mpc with a 2 s horizon", options={"horizon_s": 2.0}),
+    "cv-mpc/nominal": Variant(
+        "cv-mpc",
+        "effort also counts the speed's distance from nominal",
+        options={"pull_nominal": True},
+    ),
+    "cv-mpc/evade": Variant(
+        "cv-mpc",
+        "safety layer: away from anyone within contact + 0.5 m",
+        options={"evade_within_m": 1.15},
+    ),
+    "dt-rh/nominal": Variant(
+        "dt-rh",
+        "effort also counts the speed's distance from nominal",
+        options={"pull_nominal": True},
+    ),
+    "dt-rh/evade": Variant(
+        "dt-rh",
+        "safety layer: away from anyone within contact + 0.5 m",
+        options={"evade_within_m": 1.15},
+    ),
+    "cv-mpc/contact": Variant(
+        "cv-mpc",
+        "safety ranks the time of the first predicted contact first",
+        options={"contact_m": 0.65},
+    ),
+    "dt-rh/contact": Variant(
+        "dt-rh",
+        "safety ranks the time of the first predicted contact first",
+        options={"contact_m": 0.65},
+    ),
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
     "dt-rh": Variant("dt-rh", "trees and the clearance check judge, fine candidates"),
     "dt-rh/trees": Variant("dt-rh", "the trees judge alone", options={"judge": "trees"}),

@@ -582,7 +582,7 @@ def render_decision(record: dict[str, Any]) -> str:
         lines.append(f"  human {prediction['human_id']}:")
         lines.extend("    " + line for line in prediction["text"].splitlines())
     for option in decision.get("whatif", ()):
-        lines.append("  " + ("chosen " if option["admissible"] else "rejected ") + option["text"])
+        lines.append("  " + option["text"])
     correction = decision.get("correction")
     if correction is not None and correction.get("chosen") is not None:
         chosen = correction["chosen"]

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -57,6 +57,7 @@ from interpnav.planners.rollout import (
     rank_candidates,
     rollout,
 )
+from interpnav.planners.steering import VelocitySteering
 from interpnav.planners.validation import OnlineValidator
 from interpnav.types import (
     Command,
@@ -121,6 +122,17 @@ class RolloutPlanner:
         Length of the rollouts, s.
     dt_s : float
         Step of the rollouts, s (the world's step).
+    safety : {"clearance", "breach-time"}
+        How safety ranks: the worst clearance (counted up to ``delta_th + margin``), or first
+        the time of the first breach of it (later first; an ablation).
+    pull_nominal : bool
+        The effort also counts the speed's distance from the nominal speed (an ablation).
+    evade_within_m : float or None
+        The safety layer: with anyone's centre closer than this (m), move straight away from
+        the nearest at the nominal speed instead of following the chosen command; None: off.
+    contact_m : float or None
+        Centre distance of contact (robot radius plus a person's), m: safety first ranks by
+        the time of the first predicted contact (later first), then by clearance; None: off.
     """
 
     name = "rollout"
@@ -136,8 +148,14 @@ class RolloutPlanner:
         horizon_s: float = DEFAULT_HORIZON_S,
         dt_s: float = 0.1,
         safety: str = "clearance",
+        pull_nominal: bool = False,
+        evade_within_m: float | None = None,
+        contact_m: float | None = None,
     ) -> None:
+        self.contact_m = contact_m
         self.safety = safety
+        self.pull_nominal = pull_nominal
+        self.evade_within_m = evade_within_m
         if not (math.isfinite(horizon_s) and horizon_s >= dt_s > 0):
             raise InterpnavError(f"rollout planner needs horizon_s >= dt_s > 0, got {horizon_s}")
         if not (math.isfinite(margin_m) and margin_m >= 0):
@@ -158,6 +176,7 @@ class RolloutPlanner:
         self._nominal = (planner_config.nominal_speed_mps, 0.0)
         self._command: tuple[float, float] = self._nominal
         self._steps_done = 0
+        self._steering = VelocitySteering(robot=robot)
 
     @property
     def required_clearance_m(self) -> float:
@@ -212,11 +231,13 @@ class RolloutPlanner:
         goal_frame = np.array([self._goal_x, 0.0])
         before = float(np.hypot(*(goal_frame - start)))
         per_person = clearances(held, people)
-        breach = (
-            breach_times(held, people, self.required_clearance_m)
-            if self.safety == "breach-time"
-            else None
-        )
+        breach = None
+        if self.safety == "breach-time":
+            breach = breach_times(held, people, self.required_clearance_m)
+        elif self.contact_m is not None:
+            # Contact first: a candidate predicted to touch someone later beats one that
+            # touches sooner, whatever their clearance; those that touch nobody tie here.
+            breach = breach_times(held, people, self.contact_m)
         worst = per_person.min(axis=1) if per_person.shape[1] else np.full(n, np.inf)
         progress = before - np.hypot(*(goal_frame[None, :] - held.positions[:, -1]).T)
         order = rank_candidates(
@@ -228,6 +249,7 @@ class RolloutPlanner:
             current=self._command,
             candidates=self.candidates,
             breach_s=breach,
+            nominal_speed_mps=self._nominal[0] if self.pull_nominal else None,
         )
         return Evaluation(
             order=order,
@@ -275,13 +297,49 @@ class RolloutPlanner:
             decision_ms = (time.perf_counter() - started) * 1e3
             self._last_decision = decision
         self._steps_done += 1
+        command = self._drive(observation)
+        mode = self._mode(getattr(self, "_last_decision", None))
+        evasion = self._evasion(observation)
+        if evasion is not None:
+            command, why = evasion
+            mode = "failsafe"
+            if decision is not None:
+                decision = replace(
+                    decision,
+                    action="failsafe",
+                    reason=f"safety layer: {why} (the choice was {decision.command}: "
+                    f"{decision.reason})",
+                )
         return PlannerOutput(
-            command=self._drive(observation),
-            mode=self._mode(getattr(self, "_last_decision", None)),
+            command=command,
+            mode=mode,
             decision=decision,
             decision_ms=decision_ms,
             learned=self._learned_now(observation, decision),
         )
+
+    def _evasion(self, observation: Observation) -> tuple[Command, str] | None:
+        """The safety layer: away from anyone closer than ``evade_within_m``, at nominal speed.
+
+        A planner whose rollouts all drive forward cannot back away from a person who walks
+        at the robot (or appears next to it); this moves the robot straight away from the
+        nearest such person instead, turning first if it must (a unicycle cannot go sideways).
+        """
+        if self.evade_within_m is None or not observation.humans:
+            return None
+        robot = observation.robot
+        offsets = np.array([robot.position - h.position for h in observation.humans])
+        distances = np.hypot(offsets[:, 0], offsets[:, 1])
+        nearest = int(np.argmin(distances))
+        if distances[nearest] >= self.evade_within_m:
+            return None
+        away = offsets[nearest] / max(float(distances[nearest]), 1e-9)
+        command = self._steering.command(robot, self._nominal[0] * away)
+        why = (
+            f"human {observation.humans[nearest].human_id} at {distances[nearest]:.2f} m "
+            f"(< {self.evade_within_m:.2f} m): moving straight away"
+        )
+        return command, why
 
     def _learned_now(self, observation: Observation, decision: Decision | None) -> SampleBatch:
         return SampleBatch.empty()
@@ -322,8 +380,11 @@ class TreeRecedingPlanner(RolloutPlanner):
         Local trees grown per decision at most (the latency bound: ~0.3 ms each).
     learning : bool
         Online validation (Case 1 and 2) on, as the monitored planner's.
-    **kwargs
-        The :class:`RolloutPlanner` parameters.
+    label_horizon_s : float or None
+        Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
+    planner_config, robot, delta_th_m, margin_m, horizon_s, dt_s, safety, pull_nominal, \
+evade_within_m, contact_m
+        As for :class:`RolloutPlanner`.
     """
 
     name = "dt-rh"
@@ -348,9 +409,15 @@ class TreeRecedingPlanner(RolloutPlanner):
         horizon_s: float = DEFAULT_HORIZON_S,
         dt_s: float = 0.1,
         safety: str = "clearance",
+        pull_nominal: bool = False,
+        evade_within_m: float | None = None,
+        contact_m: float | None = None,
     ) -> None:
         super().__init__(
             safety=safety,
+            pull_nominal=pull_nominal,
+            evade_within_m=evade_within_m,
+            contact_m=contact_m,
             candidates=candidates,
             planner_config=planner_config,
             robot=robot,

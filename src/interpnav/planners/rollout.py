@@ -349,6 +349,7 @@ def rank_candidates(
     candidates: CandidateSet,
     admissible: np.ndarray | None = None,
     breach_s: FloatArray | None = None,
+    nominal_speed_mps: float | None = None,
 ) -> IntArray:
     """Candidate indices, best first.
 
@@ -376,6 +377,11 @@ def rank_candidates(
         For the effort's spans.
     admissible : bool array of shape (n,), optional
         A second judgement consulted between safety and progress.
+    breach_s : array of shape (n,), optional
+        When each candidate first breaks the required clearance, s: consulted before the
+        clearance itself (later first) when given.
+    nominal_speed_mps : float, optional
+        Also count the speed's distance from this one in the effort, m/s.
     """
     safety = np.minimum(worst_clearance_m, required_clearance_m)
     progress = np.round(np.minimum(progress_m, progress_cap_m) / PROGRESS_RESOLUTION_M)
@@ -384,6 +390,8 @@ def rank_candidates(
         + np.abs(commands[:, 0] - current[0]) / candidates.speed_span_mps
         + np.abs(commands[:, 1] - current[1]) / candidates.lane_span_m
     )
+    if nominal_speed_mps is not None:
+        effort = effort + np.abs(commands[:, 0] - nominal_speed_mps) / candidates.speed_span_mps
     keys: list[np.ndarray] = [-commands[:, 0], np.round(effort, 9), -progress]
     if admissible is not None:
         keys.append(~np.asarray(admissible, dtype=bool))
