@@ -130,7 +130,8 @@ def test_the_default_planner_explains_every_command(
         assert decision["command"] == chosen["command"]
         if decision["action"] == "failsafe":
             # The safety fallback: its clearance is what the choice rests on.
-            assert not chosen["admissible"] and "constant-velocity clearance" in chosen["text"]
+            assert not chosen["admissible"] and chosen["fallback"]
+            assert "constant-velocity clearance" in chosen["text"]
         else:
             assert chosen["admissible"]
             for prediction in chosen["predictions"]:

@@ -354,6 +354,8 @@ class WhatIfOption:
         The clearance that check demands, m; an option below it is rejected by the check.
     nearest_human_id : int or None
         Who comes closest in that check.
+    fallback : bool
+        Taken although not admissible: the planner's safest command when nothing was clear.
     """
 
     command: tuple[float, float]
@@ -363,6 +365,7 @@ class WhatIfOption:
     clearance_m: float | None = None
     required_clearance_m: float | None = None
     nearest_human_id: int | None = None
+    fallback: bool = False
 
     @property
     def clearance_ok(self) -> bool:
@@ -385,6 +388,8 @@ class WhatIfOption:
         v, lane = self.command
         head = f"v_r = {v:g} m/s, lane = {lane:g} m: "
         check = self._clearance_text()
+        if self.fallback:
+            return head + "taken as the safest, nothing being clear (" + check + ")"
         if self.admissible:
             reasons = [
                 f"human {p.human_id} not interfering because {p.explanation.render()}"
@@ -412,6 +417,7 @@ class WhatIfOption:
             "clearance_m": self.clearance_m,
             "required_clearance_m": self.required_clearance_m,
             "nearest_human_id": self.nearest_human_id,
+            "fallback": self.fallback,
             "text": self.render(),
         }
 

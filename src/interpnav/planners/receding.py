@@ -598,6 +598,12 @@ evade_within_m, contact_m
                 rejecters.remove(blocker)
             rejecters.insert(0, blocker)
         timings = {"total": (time.perf_counter() - started) * 1e3}
+        n_clear = int(np.count_nonzero(worst >= required - 1e-9))
+        checked = (
+            f"; {n_clear} of {len(worst)} candidates keep {required:g} m under constant velocity"
+            if self.judge == "trees+cv"
+            else ""
+        )
         if chosen is not None:
             reason = (
                 "the best candidate (safety, progress, least change) that every person's local "
@@ -619,7 +625,7 @@ evade_within_m, contact_m
                 correction=None,
                 whatif=tuple(options),
                 reactive_avoidance=False,
-                reason=reason,
+                reason=reason + checked,
                 timings_ms=timings,
             )
         # Safety fallback: nothing is clear; the safest candidate by clearance.
@@ -649,6 +655,7 @@ evade_within_m, contact_m
             clearance_m=float(worst[best]) if math.isfinite(float(worst[best])) else None,
             required_clearance_m=required,
             nearest_human_id=ids[nearest] if nearest is not None else None,
+            fallback=True,
         )
         predictions = options[-1].predictions if options else ()
         return command, Decision(
@@ -659,6 +666,6 @@ evade_within_m, contact_m
             correction=None,
             whatif=(*options, fallback),
             reactive_avoidance=False,
-            reason=reason,
+            reason=reason + checked,
             timings_ms=timings,
         )

@@ -84,14 +84,17 @@ class DecisionRecord:
     def whatif_fallback(self) -> dict[str, Any] | None:
         """The safety fallback taken when no candidate was clear, None otherwise.
 
-        It is the last option, not admissible, asked of no local tree (no predictions), and it
-        is the decision's command.
+        It is the last option, marked ``fallback`` (records written before the flag: not
+        admissible, asked of no local tree), and it is the decision's command.
         """
         options = self.whatif
         if not options:
             return None
         last = options[-1]
-        if last.get("admissible") or last.get("predictions"):
+        if "fallback" in last:
+            if not last["fallback"]:
+                return None
+        elif last.get("admissible") or last.get("predictions"):
             return None
         command = self.decision.get("command")
         if command is not None and list(last.get("command") or []) != list(command):
