@@ -41,7 +41,7 @@ from interpnav.planners.pursuit import (
     pursue_point,
     stopping_speed,
 )
-from interpnav.planners.validation import OnlineValidator
+from interpnav.planners.validation import LearningPlanner, OnlineValidator
 from interpnav.types import (
     Command,
     InterpnavError,
@@ -109,7 +109,7 @@ class _Ghost:
         )
 
 
-class MonitoredPlanner:
+class MonitoredPlanner(LearningPlanner):
     """Go to the goal; predict, explain and correct interference with the monitor (``dt``).
 
     Parameters
@@ -228,18 +228,6 @@ class MonitoredPlanner:
         self._steps = 0
         self._last_time = observation.time
         self._clear_since = None
-
-    def finish(self, observation: Observation) -> SampleBatch:
-        """End the episode: label what is still pending (Case 2); returns the samples added."""
-        if self._validator is None:
-            return SampleBatch.empty()
-        batch = self._validator.finish(observation.time)
-        self._keep(batch)
-        return batch
-
-    def _keep(self, batch: SampleBatch) -> None:
-        if len(batch):
-            self.learned = SampleBatch.concatenate([self.learned, batch])
 
     # ------------------------------------------------------------------ decisions
 

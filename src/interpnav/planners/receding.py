@@ -58,7 +58,7 @@ from interpnav.planners.rollout import (
     rollout,
 )
 from interpnav.planners.steering import VelocitySteering
-from interpnav.planners.validation import OnlineValidator
+from interpnav.planners.validation import LearningPlanner, OnlineValidator
 from interpnav.types import (
     Command,
     FloatArray,
@@ -355,7 +355,7 @@ class CvMpcPlanner(RolloutPlanner):
 JudgeName = Literal["trees+cv", "trees"]
 
 
-class TreeRecedingPlanner(RolloutPlanner):
+class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
     """``dt-rh``: the local trees judge every candidate the receding-horizon choice considers.
 
     Parameters
@@ -459,18 +459,6 @@ evade_within_m, contact_m
             if self.learning
             else None
         )
-
-    def finish(self, observation: Observation) -> SampleBatch:
-        """End the episode: label what is still pending (Case 2); returns the samples added."""
-        if self._validator is None:
-            return SampleBatch.empty()
-        batch = self._validator.finish(observation.time)
-        self._keep(batch)
-        return batch
-
-    def _keep(self, batch: SampleBatch) -> None:
-        if len(batch):
-            self.learned = SampleBatch.concatenate([self.learned, batch])
 
     def _learned_now(self, observation: Observation, decision: Decision | None) -> SampleBatch:
         if self._validator is None:

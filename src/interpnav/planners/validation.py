@@ -26,9 +26,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from interpnav.monitor import InterferenceMonitor, Prediction, compute_attributes
-from interpnav.types import FloatArray, LaneFrame, RobotState, SampleBatch, TrackedHuman
+from interpnav.types import (
+    FloatArray,
+    LaneFrame,
+    Observation,
+    RobotState,
+    SampleBatch,
+    TrackedHuman,
+)
 
-__all__ = ["OnlineValidator"]
+__all__ = ["LearningPlanner", "OnlineValidator"]
 
 
 @dataclass
@@ -167,3 +174,27 @@ class OnlineValidator:
         for track in self._tracks.values():
             track.pending = []
         return SampleBatch.concatenate([b for b in added if len(b)])
+
+
+class LearningPlanner:
+    """What a planner that learns at run time keeps across its episodes.
+
+    ``learned`` holds every sample its online validation produced so far (the planner refits
+    its monitor on the training data plus these at each reset); ``_validator`` is the current
+    episode's :class:`OnlineValidator`, or None with learning off.
+    """
+
+    learned: SampleBatch
+    _validator: OnlineValidator | None
+
+    def finish(self, observation: Observation) -> SampleBatch:
+        """End the episode: label what is still pending (Case 2); returns the samples added."""
+        if self._validator is None:
+            return SampleBatch.empty()
+        batch = self._validator.finish(observation.time)
+        self._keep(batch)
+        return batch
+
+    def _keep(self, batch: SampleBatch) -> None:
+        if len(batch):
+            self.learned = SampleBatch.concatenate([self.learned, batch])
