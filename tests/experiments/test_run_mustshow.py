@@ -3,7 +3,8 @@
 baseline: the dt robot is interference-free, keeps ``delta_th`` (1.5 m), reaches its goal,
 and at least one interfering prediction was explained and corrected; the straight robot
 interferes. online-learning: the first person is interfered with, the second is not, and
-samples were learned. lab-1, lab-2: interference-free with at least 1 m.
+samples were learned. lab-1, lab-2: interference-free with at least 1 m. The default planner
+dt-rh keeps ``delta_th`` on baseline, lab-1 and lab-2, and names who rejected what.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ def _run(name: str, planner: str = "dt", robot: str | None = None) -> RunRecord:
     scenario = load_scenario(name)
     if robot is not None:
         scenario = scenario.with_changes(robot=replace(scenario.config.robot, model=robot))
-    dataset = built_in_dataset(scenario.delta_th_m) if planner == "dt" else None
+    dataset = built_in_dataset(scenario.delta_th_m) if planner.startswith("dt") else None
     return run_episode(
         scenario,
         make_planner(planner, scenario, dataset),
@@ -90,3 +91,23 @@ def test_baseline_with_the_omnidirectional_robot() -> None:
     assert metrics.robot_model == "omni"
     assert metrics.interference_free
     assert metrics.reached_goal
+
+
+@pytest.mark.parametrize("name", ["baseline", "lab-1", "lab-2"])
+def test_the_default_planner_keeps_delta_th_and_explains_why(name: str) -> None:
+    record = _run(name, planner="dt-rh")
+    metrics = record.metrics
+    assert metrics.interference_free and metrics.reached_goal
+    assert metrics.min_distance_m >= metrics.delta_th_m
+    rejected = [
+        o
+        for d in record.decisions
+        for o in d["decision"]["whatif"]
+        if not o["admissible"] and not o["fallback"]
+    ]
+    assert rejected, "some candidate was rejected, and says by whom"
+    for option in rejected:
+        blockers = [p for p in option["predictions"] if p["interfering"]]
+        assert blockers or option["clearance_m"] < option["required_clearance_m"]
+        for p in blockers:
+            assert f"human {p['human_id']} interfering because {{" in option["text"]
