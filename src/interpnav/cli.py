@@ -86,17 +86,11 @@ def _make_figures(
     ``candidates.png`` shows the first such decision's candidates: chosen, rejected by whom
     and why.
     """
-    from interpnav.viz import make_run_figures, read_run_view
-    from interpnav.viz.run_figures import plot_candidates
-    from interpnav.viz.run_report import FIGURES_DIR
+    from interpnav.viz import make_run_figures
 
     added = learned if learned is not None and len(learned) else None
     before = samples_before if added is not None else None
-    written = make_run_figures(out_dir, samples_before=before, learned=added)
-    run = read_run_view(out_dir)
-    if any(d.whatif_rejections for d in run.decisions):
-        written.append(plot_candidates(run, out_dir / FIGURES_DIR / "candidates.png").path)
-    return written
+    return make_run_figures(out_dir, samples_before=before, learned=added)
 
 
 def _run_scenario(

@@ -243,7 +243,7 @@ def test_bad_specs_are_bench_errors() -> None:
         BenchSpec("crowd", trials=0).check()
     with pytest.raises(BenchError, match="--seed"):
         BenchSpec("crowd", trials=1, seed=-1).check()
-    with pytest.raises(BenchError, match=r"unknown planner 'nope' \(known planners: dt, "):
+    with pytest.raises(BenchError, match=r"unknown planner 'nope' \(known planners: dt-rh, dt, "):
         parse_planners("dt,nope")
     with pytest.raises(BenchError, match="listed twice"):
         parse_planners("dt,straight,dt")

@@ -3,7 +3,8 @@
 
 Always: ``paths.png``, ``distance.png``; with monitor decisions ``timeline.png``. When one
 predicted interference with a fitted local tree: ``prediction_tree.png``; when one fitted a
-correction tree: ``correction_tree.png``. When the samples learned during the run are given
+correction tree: ``correction_tree.png``; when one rejected a candidate command (``dt-rh``, the
+what-if correction): ``candidates.png``. When the samples learned during the run are given
 (and the dataset before them): ``bounds.png``. With ``animate``: ``run.gif`` (and ``run.mp4``
 where ffmpeg exists). Everything goes to ``RUN_DIR/figures/``.
 """
@@ -20,6 +21,7 @@ from interpnav.monitor import InterferenceMonitor
 from interpnav.types import ATTRIBUTE_NAMES, FloatArray, SampleBatch
 from interpnav.viz.bounds import local_bounds, plot_bounds_before_after
 from interpnav.viz.run_figures import (
+    plot_candidates,
     plot_correction_tree,
     plot_distances,
     plot_paths,
@@ -150,6 +152,9 @@ def make_run_figures(
         written.append(plot_prediction_tree(run, out / "prediction_tree.png").path)
     if _has_correction_tree(run):
         written.append(plot_correction_tree(run, out / "correction_tree.png").path)
+    if any(d.whatif_rejections for d in run.decisions):
+        # A decision rejected a candidate command (dt-rh, the what-if correction): its grid.
+        written.append(plot_candidates(run, out / "candidates.png").path)
     if samples_before is not None and learned is not None and len(learned) and len(samples_before):
         observation = bounds_observation(
             run, samples_before, learned, monitor_config=monitor_config, seed=seed
