@@ -115,6 +115,11 @@ VARIANTS: dict[str, Variant] = {
         "trees judge the command at the decision time (teleport)",
         options={"judge_after_s": 0.0},
     ),
+    "dt-rh/settled": Variant(
+        "dt-rh",
+        "trees judge once the lane is held, up to the 4 s horizon (not 2 s)",
+        options={"judge_after_s": 4.0},
+    ),
     "dt-rh/grid": Variant("dt-rh", "dt-rh on the training grid plus a stop", grid="training"),
 }
 
