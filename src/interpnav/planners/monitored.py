@@ -35,6 +35,8 @@ from interpnav.config import MonitorConfig, PlannerConfig
 from interpnav.monitor import Decision, InterferenceMonitor
 from interpnav.planners.base import Mode, PlannerOutput
 from interpnav.planners.pursuit import (
+    GOAL_CREEP_MPS,
+    GOAL_DECEL_MPS2,
     RobotModelName,
     lane_point,
     lookahead_distance,
@@ -57,10 +59,6 @@ __all__ = ["DecisionSource", "MonitoredPlanner"]
 
 #: Gain of the speed loop that closes the along-track gap to the ghost, 1/s.
 _GAP_GAIN_PER_S = 1.0
-#: Deceleration the stop at the goal is planned with, m/s^2.
-_GOAL_DECEL_MPS2 = 0.5
-#: Slowest approach to the goal, m/s.
-_GOAL_CREEP_MPS = 0.1
 #: Within this along-track distance of the goal the robot returns to the goal's lane, m, plus
 #: this many metres per metre of lateral offset (a lane change needs room).
 _FINAL_APPROACH_M = 1.0
@@ -337,7 +335,7 @@ class MonitoredPlanner(LearningPlanner):
         to_goal = float(math.dist(robot.position, self._goal))
         if self._in_final_approach(robot):
             lane = self._nominal[1]
-        speed = min(speed, stopping_speed(to_goal, _GOAL_DECEL_MPS2, _GOAL_CREEP_MPS))
+        speed = min(speed, stopping_speed(to_goal, GOAL_DECEL_MPS2, GOAL_CREEP_MPS))
         speed = max(speed, 0.0)
         if remaining <= lookahead and abs(lane - self._nominal[1]) < 1e-9:
             point = self._goal

@@ -19,9 +19,21 @@ import numpy as np
 from interpnav.config import PlannerConfig
 from interpnav.types import Command, FloatArray, LaneFrame, RobotState
 
-__all__ = ["RobotModelName", "lookahead_distance", "pursue_point", "stopping_speed"]
+__all__ = [
+    "GOAL_CREEP_MPS",
+    "GOAL_DECEL_MPS2",
+    "RobotModelName",
+    "lookahead_distance",
+    "pursue_point",
+    "stopping_speed",
+]
 
 RobotModelName = Literal["unicycle", "omni"]
+
+#: Deceleration every go-to-goal planner plans its stop at the goal with, m/s^2.
+GOAL_DECEL_MPS2 = 0.5
+#: Slowest approach to the goal, m/s (the world ends the episode within its tolerance).
+GOAL_CREEP_MPS = 0.1
 
 
 def lookahead_distance(config: PlannerConfig, speed_mps: float) -> float:

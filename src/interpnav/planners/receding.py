@@ -40,6 +40,8 @@ from interpnav.monitor import Decision, InterferenceMonitor, Prediction, WhatIfO
 from interpnav.monitor.attributes import attributes_batch
 from interpnav.planners.base import Mode, PlannerOutput
 from interpnav.planners.pursuit import (
+    GOAL_CREEP_MPS,
+    GOAL_DECEL_MPS2,
     RobotModelName,
     lane_point,
     lookahead_distance,
@@ -47,8 +49,6 @@ from interpnav.planners.pursuit import (
     stopping_speed,
 )
 from interpnav.planners.rollout import (
-    GOAL_CREEP_MPS,
-    GOAL_DECEL_MPS2,
     CandidateSet,
     Rollouts,
     breach_times,

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from interpnav.config import PlannerConfig, RobotConfig
+from interpnav.planners.pursuit import GOAL_CREEP_MPS, GOAL_DECEL_MPS2
 from interpnav.types import FloatArray, IntArray, InterpnavError, TrainingGrid
 
 __all__ = [
@@ -35,10 +36,6 @@ __all__ = [
     "rollout",
 ]
 
-#: Deceleration the stop at the goal is planned with, m/s^2, and the slowest approach to it, m/s
-#: (the values the rollout planners drive with).
-GOAL_DECEL_MPS2 = 0.5
-GOAL_CREEP_MPS = 0.1
 #: Progress is compared to this resolution, m, so that equal progress ties go to the least
 #: effort instead of to a millimetre's difference.
 PROGRESS_RESOLUTION_M = 0.01

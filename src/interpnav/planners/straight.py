@@ -9,6 +9,8 @@ import numpy as np
 from interpnav.config import PlannerConfig
 from interpnav.planners.base import PlannerOutput
 from interpnav.planners.pursuit import (
+    GOAL_CREEP_MPS,
+    GOAL_DECEL_MPS2,
     RobotModelName,
     lane_point,
     lookahead_distance,
@@ -18,11 +20,6 @@ from interpnav.planners.pursuit import (
 from interpnav.types import LaneFrame, Observation
 
 __all__ = ["StraightPlanner"]
-
-#: Deceleration the planner plans its stop at the goal with, m/s^2.
-_GOAL_DECEL_MPS2 = 0.5
-#: Slowest approach to the goal, m/s (the world ends the episode within its tolerance).
-_GOAL_CREEP_MPS = 0.1
 
 
 class StraightPlanner:
@@ -60,7 +57,7 @@ class StraightPlanner:
         to_goal = float(math.dist(robot.position, self._goal))
         speed = min(
             self.config.nominal_speed_mps,
-            stopping_speed(to_goal, _GOAL_DECEL_MPS2, _GOAL_CREEP_MPS),
+            stopping_speed(to_goal, GOAL_DECEL_MPS2, GOAL_CREEP_MPS),
         )
         lookahead = lookahead_distance(self.config, robot.speed)
         remaining = float(
