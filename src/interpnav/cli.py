@@ -130,8 +130,7 @@ def _run_scenario(
         run_episode,
         scenario_dataset,
     )
-    from interpnav.planners.monitored import MonitoredPlanner
-    from interpnav.planners.receding import TreeRecedingPlanner
+    from interpnav.planners.validation import LearningPlanner
 
     entry = planner_entry(planner_name)  # an unknown name fails first, listing the known ones
     entry.check_available()
@@ -164,7 +163,7 @@ def _run_scenario(
     planner = entry.build(
         PlannerContext(scenario, training, run_seed, learning=learning != "off"), configured=True
     )
-    monitored = isinstance(planner, MonitoredPlanner | TreeRecedingPlanner)
+    monitored = isinstance(planner, LearningPlanner)
     correction_made = planner_correction(planner)
     learn_path = None
     if learning == "disk":
@@ -185,12 +184,8 @@ def _run_scenario(
     out_dir = Path(out) if out else Path("runs") / f"{scenario.name}-{run_seed}"
     write_run(record, out_dir)
     if figures:
-        learned = (
-            planner.learned if isinstance(planner, MonitoredPlanner | TreeRecedingPlanner) else None
-        )
-        before = (
-            planner.samples if isinstance(planner, MonitoredPlanner | TreeRecedingPlanner) else None
-        )
+        learned = planner.learned if isinstance(planner, LearningPlanner) else None
+        before = planner.samples if isinstance(planner, LearningPlanner) else None
         _make_figures(out_dir, before, learned)
     return out_dir
 

@@ -343,7 +343,8 @@ class WhatIfOption:
     admissible : bool
         Every human is predicted non-interfering.
     cost : float
-        Velocity deficit + lane offset + change from the current command (see the monitor).
+        Velocity deficit + lane offset + change from the current command (see the monitor);
+        for a receding-horizon planner's option, its place in the planner's order (0 first).
     predictions : tuple of Prediction
         The humans' predictions had the robot been in that lane at that speed; a rejected option
         stops at its first interfering human.

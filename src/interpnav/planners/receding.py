@@ -87,7 +87,7 @@ class Evaluation:
     order : int array of shape (n,)
         Candidate indices, best first.
     worst_clearance_m : array of shape (n,)
-        Each candidate's closest predicted approach to anyone, m (of its best schedule).
+        Each candidate's closest predicted approach to anyone, m.
     clearance_by_person_m : array of shape (n, h)
         The same per person in range, m.
     progress_m : array of shape (n,)
@@ -101,6 +101,10 @@ class Evaluation:
     clearance_by_person_m: FloatArray
     progress_m: FloatArray
     held: Rollouts
+
+
+#: How a rollout planner ranks safety.
+SafetyName = Literal["clearance", "breach-time"]
 
 
 class RolloutPlanner:
@@ -147,11 +151,15 @@ class RolloutPlanner:
         margin_m: float = DEFAULT_MARGIN_M,
         horizon_s: float = DEFAULT_HORIZON_S,
         dt_s: float = 0.1,
-        safety: str = "clearance",
+        safety: SafetyName = "clearance",
         pull_nominal: bool = False,
         evade_within_m: float | None = None,
         contact_m: float | None = None,
     ) -> None:
+        if safety not in ("clearance", "breach-time"):
+            raise InterpnavError(
+                f"rollout planner safety must be 'clearance' or 'breach-time', got {safety!r}"
+            )
         self.contact_m = contact_m
         self.safety = safety
         self.pull_nominal = pull_nominal
@@ -176,6 +184,8 @@ class RolloutPlanner:
         self._nominal = (planner_config.nominal_speed_mps, 0.0)
         self._command: tuple[float, float] = self._nominal
         self._steps_done = 0
+        #: The latest decision; its action sets the mode between decisions.
+        self._last_decision: Decision | None = None
         self._steering = VelocitySteering(robot=robot)
 
     @property
@@ -190,6 +200,7 @@ class RolloutPlanner:
         self._goal_x = float(self._frame.to_frame(self._goal)[0])
         self._command = self._nominal
         self._steps_done = 0
+        self._last_decision = None
 
     # ------------------------------------------------------------------ prediction
 
@@ -298,7 +309,7 @@ class RolloutPlanner:
             self._last_decision = decision
         self._steps_done += 1
         command = self._drive(observation)
-        mode = self._mode(getattr(self, "_last_decision", None))
+        mode = self._mode(self._last_decision)
         evasion = self._evasion(observation)
         if evasion is not None:
             command, why = evasion
@@ -408,7 +419,7 @@ evade_within_m, contact_m
         margin_m: float = DEFAULT_MARGIN_M,
         horizon_s: float = DEFAULT_HORIZON_S,
         dt_s: float = 0.1,
-        safety: str = "clearance",
+        safety: SafetyName = "clearance",
         pull_nominal: bool = False,
         evade_within_m: float | None = None,
         contact_m: float | None = None,
@@ -444,6 +455,9 @@ evade_within_m, contact_m
         self.learned = SampleBatch.empty()
         self.monitor: InterferenceMonitor | None = None
         self._validator: OnlineValidator | None = None
+        #: Per person of the last decision: was its prediction made from the robot's own state
+        #: (a candidate in the current lane, judged now)? Only those feed Case 2.
+        self._judged_now: list[bool] = []
 
     def reset(self, observation: Observation, rng: np.random.Generator) -> None:
         """Fit a fresh monitor (seeded from ``rng``) and start with the nominal command."""
@@ -525,7 +539,6 @@ evade_within_m, contact_m
         order = evaluation.order
         worst = evaluation.worst_clearance_m
         per_person = evaluation.clearance_by_person_m
-        progress = evaluation.progress_m
         paths = evaluation.held
         humans = observation.humans
         ids = [int(h.human_id) for h in humans]
@@ -535,8 +548,7 @@ evade_within_m, contact_m
         questions = 0
         chosen: WhatIfOption | None = None
         self._judged_now = [False] * len(humans)
-        for candidate in order:
-            candidate = int(candidate)
+        for rank, candidate in enumerate(order.tolist()):
             command = (float(self.commands[candidate, 0]), float(self.commands[candidate, 1]))
             nearest = int(np.argmin(per_person[candidate])) if humans else None
             clearance = float(worst[candidate])
@@ -561,12 +573,11 @@ evade_within_m, contact_m
                 if asked[j].interfering:
                     blocker = j
                     break
-            cost = float(progress[candidate])
             if blocker is None:
                 chosen = WhatIfOption(
                     command=command,
                     admissible=True,
-                    cost=cost,
+                    cost=float(rank),
                     predictions=tuple(asked[j] for j in range(len(humans))),
                     **check,  # type: ignore[arg-type]
                 )
@@ -577,7 +588,7 @@ evade_within_m, contact_m
                 WhatIfOption(
                     command=command,
                     admissible=False,
-                    cost=cost,
+                    cost=float(rank),
                     predictions=tuple(asked.values()),
                     **check,  # type: ignore[arg-type]
                 )
@@ -638,7 +649,7 @@ evade_within_m, contact_m
         fallback = WhatIfOption(
             command=command,
             admissible=False,
-            cost=float(progress[best]),
+            cost=float(np.flatnonzero(order == best)[0]),
             predictions=(),
             clearance_m=float(worst[best]) if math.isfinite(float(worst[best])) else None,
             required_clearance_m=required,

@@ -179,11 +179,12 @@ class OnlineValidator:
 class LearningPlanner:
     """What a planner that learns at run time keeps across its episodes.
 
-    ``learned`` holds every sample its online validation produced so far (the planner refits
-    its monitor on the training data plus these at each reset); ``_validator`` is the current
+    ``samples`` is its training data, ``learned`` every sample its online validation produced
+    so far (the planner refits its monitor on both at each reset); ``_validator`` is the current
     episode's :class:`OnlineValidator`, or None with learning off.
     """
 
+    samples: SampleBatch
     learned: SampleBatch
     _validator: OnlineValidator | None
 
