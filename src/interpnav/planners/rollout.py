@@ -375,8 +375,8 @@ def rank_candidates(
     admissible : bool array of shape (n,), optional
         A second judgement consulted between safety and progress.
     breach_s : array of shape (n,), optional
-        When each candidate first breaks the required clearance, s: consulted before the
-        clearance itself (later first) when given.
+        When each candidate first comes inside a distance (the required clearance, or contact),
+        s (inf: never): consulted before the clearance itself (later first) when given.
     nominal_speed_mps : float, optional
         Also count the speed's distance from this one in the effort, m/s.
     """
