@@ -111,6 +111,36 @@ def test_rollout_is_the_robot_model_under_lane_pursuit(model: str) -> None:
             np.testing.assert_allclose(paths.velocities[i, k], state.velocity, atol=1e-9)
 
 
+@pytest.mark.parametrize("model", ["unicycle", "omni"])
+def test_a_retreat_is_the_robot_model_driving_the_lane_away_from_the_goal(model: str) -> None:
+    """A negative speed: the look-ahead point behind, driven at ``|v|``; it ends behind."""
+    robot = RobotConfig(model=model)  # type: ignore[arg-type]
+    commands = np.array([[-0.6, 0.0], [-0.6, 1.0]])
+    paths = rollout(
+        np.zeros(2),
+        0.6,
+        commands,
+        steps=40,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=robot,
+        goal_x_m=100.0,
+    )
+    kinematics = make_robot_model(robot)
+    frame = LaneFrame()
+    for i, (speed, lane) in enumerate(commands):
+        state = RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([0.6, 0.0]))
+        for k in range(40):
+            ahead = lookahead_distance(PLANNER, state.speed)
+            point = lane_point(frame, state, float(lane), -ahead)
+            state = kinematics.step(state, pursue_point(state, point, -float(speed), model), 0.1)  # type: ignore[arg-type]
+            np.testing.assert_allclose(paths.positions[i, k], state.position, atol=1e-9)
+        # Turned round (a unicycle) or reversed (omni): heading back, behind where it began.
+        assert paths.velocities[i, -1, 0] < -0.3
+        assert paths.positions[i, -1, 0] < 0.0
+    assert CandidateSet.fine(retreat_mps=0.6).speeds_mps[0] == -0.6
+
+
 def test_clearances_and_breach_against_hand_values() -> None:
     paths = rollout(
         np.zeros(2),

@@ -121,6 +121,59 @@ VARIANTS: dict[str, Variant] = {
         options={"judge_after_s": 4.0},
     ),
     "dt-rh/grid": Variant("dt-rh", "dt-rh on the training grid plus a stop", grid="training"),
+    "dt-rh/capped": Variant(
+        "dt-rh", "candidate speeds no faster than nominal (0..0.6 m/s)", grid="capped"
+    ),
+    "cv-mpc/capped": Variant(
+        "cv-mpc", "candidate speeds no faster than nominal (0..0.6 m/s)", grid="capped"
+    ),
+    "dt-rh/uncertain": Variant(
+        "dt-rh",
+        "a prediction t s ahead needs 0.1 t m more clearance",
+        options={"clearance_growth_mps": 0.1},
+    ),
+    "dt-rh/retreat": Variant(
+        "dt-rh",
+        "adds a retreat: every lane driven away from the goal at nominal speed",
+        grid="retreat",
+    ),
+    "cv-mpc/retreat": Variant(
+        "cv-mpc",
+        "adds a retreat: every lane driven away from the goal at nominal speed",
+        grid="retreat",
+    ),
+    "dt-rh/yield": Variant(
+        "dt-rh",
+        "among equally safe candidates, the closest to the nominal command before progress",
+        options={"progress_first": False, "pull_nominal": True},
+    ),
+    "cv-mpc/yield": Variant(
+        "cv-mpc",
+        "among equally safe candidates, the closest to the nominal command before progress",
+        options={"progress_first": False, "pull_nominal": True},
+    ),
+    "dt-rh/2s": Variant(
+        "dt-rh",
+        "a 2 s horizon (the trees judge at 1 s)",
+        options={"horizon_s": 2.0, "judge_after_s": 1.0},
+    ),
+    "dt-rh/3s": Variant("dt-rh", "a 3 s horizon", options={"horizon_s": 3.0}),
+    "dt-rh/wide": Variant("dt-rh", "lanes -5..5 m (not -3..3 m)", grid="wide"),
+    "dt-rh/hysteresis": Variant(
+        "dt-rh",
+        "clearances ranked to 0.1 m, the least change deciding among equals",
+        options={"safety_resolution_m": 0.1},
+    ),
+    "dt-rh/margin0.5": Variant(
+        "dt-rh",
+        "0.5 m of clearance demanded beyond delta_th (not 0.2 m)",
+        options={"margin_m": 0.5},
+    ),
+    "dt-rh/discount": Variant(
+        "dt-rh",
+        "a prediction t s ahead needs 0.1 t m less clearance",
+        options={"clearance_growth_mps": -0.1},
+    ),
 }
 
 

@@ -407,11 +407,18 @@ def rollout_planner(
     planner_config = config.planner
     if decision_every_steps is not None:
         planner_config = replace(planner_config, decision_every_steps=decision_every_steps)
-    candidates = (
-        CandidateSet.fine(max_speed_mps=config.robot.max_speed_mps)
-        if grid == "fine"
-        else CandidateSet.of_grid(scenario.grid)
-    )
+    if grid == "fine":
+        candidates = CandidateSet.fine(max_speed_mps=config.robot.max_speed_mps)
+    elif grid == "retreat":
+        candidates = CandidateSet.fine(
+            max_speed_mps=config.robot.max_speed_mps, retreat_mps=planner_config.nominal_speed_mps
+        )
+    elif grid == "wide":
+        candidates = CandidateSet.fine(max_speed_mps=config.robot.max_speed_mps, max_lane_m=5.0)
+    elif grid == "capped":
+        candidates = CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps)
+    else:
+        candidates = CandidateSet.of_grid(scenario.grid)
     common: dict[str, object] = {
         "candidates": candidates,
         "planner_config": planner_config,

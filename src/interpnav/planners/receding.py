@@ -137,6 +137,15 @@ class RolloutPlanner:
     contact_m : float or None
         Centre distance of contact (robot radius plus a person's), m: safety first ranks by
         the time of the first predicted contact (later first), then by clearance; None: off.
+    clearance_growth_mps : float
+        A prediction ``t`` seconds ahead counts as ``distance - clearance_growth_mps * t``
+        (m/s; positive: more clearance demanded of later predictions; an ablation, 0: off).
+    safety_resolution_m : float
+        Clearances are ranked to this resolution, m, the least change deciding among those
+        equal to it (an ablation; 0: exactly).
+    progress_first : bool
+        Rank progress before the least change (default); off: the command closest to the
+        current and nominal ones first (ORCA's preference; an ablation).
     """
 
     name = "rollout"
@@ -155,11 +164,21 @@ class RolloutPlanner:
         pull_nominal: bool = False,
         evade_within_m: float | None = None,
         contact_m: float | None = None,
+        clearance_growth_mps: float = 0.0,
+        safety_resolution_m: float = 0.0,
+        progress_first: bool = True,
     ) -> None:
         if safety not in ("clearance", "breach-time"):
             raise InterpnavError(
                 f"rollout planner safety must be 'clearance' or 'breach-time', got {safety!r}"
             )
+        if not math.isfinite(clearance_growth_mps):
+            raise InterpnavError(
+                f"rollout planner clearance_growth_mps must be finite, got {clearance_growth_mps}"
+            )
+        self.clearance_growth_mps = clearance_growth_mps
+        self.safety_resolution_m = safety_resolution_m
+        self.progress_first = progress_first
         self.contact_m = contact_m
         self.safety = safety
         self.pull_nominal = pull_nominal
@@ -241,7 +260,7 @@ class RolloutPlanner:
         people = self.predict(observation, times)
         goal_frame = np.array([self._goal_x, 0.0])
         before = float(np.hypot(*(goal_frame - start)))
-        per_person = clearances(held, people)
+        per_person = clearances(held, people, self.clearance_growth_mps)
         breach = None
         if self.safety == "breach-time":
             breach = breach_times(held, people, self.required_clearance_m)
@@ -261,6 +280,8 @@ class RolloutPlanner:
             candidates=self.candidates,
             breach_s=breach,
             nominal_speed_mps=self._nominal[0] if self.pull_nominal else None,
+            safety_resolution_m=self.safety_resolution_m,
+            progress_first=self.progress_first,
         )
         return Evaluation(
             order=order,
@@ -284,6 +305,9 @@ class RolloutPlanner:
         speed, lane = self._command
         along = float(self._frame.to_frame(robot.position)[0])
         lookahead = lookahead_distance(self.config, robot.speed)
+        if speed < 0.0:  # a retreat: the lane line away from the goal
+            point = lane_point(self._frame, robot, lane, -lookahead)
+            return pursue_point(robot, point, -speed, self.robot_model)
         to_goal = float(math.dist(robot.position, self._goal))
         speed = min(speed, stopping_speed(to_goal, GOAL_DECEL_MPS2, GOAL_CREEP_MPS))
         if self._goal_x - along <= lookahead and abs(lane) < 1e-9:
@@ -394,7 +418,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
     label_horizon_s : float or None
         Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
     planner_config, robot, delta_th_m, margin_m, horizon_s, dt_s, safety, pull_nominal, \
-evade_within_m, contact_m
+evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_first
         As for :class:`RolloutPlanner`.
     """
 
@@ -423,8 +447,14 @@ evade_within_m, contact_m
         pull_nominal: bool = False,
         evade_within_m: float | None = None,
         contact_m: float | None = None,
+        clearance_growth_mps: float = 0.0,
+        safety_resolution_m: float = 0.0,
+        progress_first: bool = True,
     ) -> None:
         super().__init__(
+            progress_first=progress_first,
+            clearance_growth_mps=clearance_growth_mps,
+            safety_resolution_m=safety_resolution_m,
             safety=safety,
             pull_nominal=pull_nominal,
             evade_within_m=evade_within_m,
@@ -522,7 +552,8 @@ evade_within_m, contact_m
         rows = attributes_batch(
             np.repeat(robot_world[None, :], n, axis=0),
             np.repeat((v * direction)[None, :], n, axis=0),
-            np.full(n, self._frame.angle),
+            # A retreat drives the lane the other way round.
+            np.full(n, self._frame.angle + (math.pi if v < 0 else 0.0)),
             human_positions,
             np.array([h.velocity for h in humans]),
             self.grid.lanes,
@@ -632,7 +663,9 @@ evade_within_m, contact_m
             best = int(order[0])
         else:  # the trees alone: yield, the slowest candidate in the current lane
             best = int(
-                np.lexsort((np.abs(self.commands[:, 1] - self._command[1]), self.commands[:, 0]))[0]
+                np.lexsort(
+                    (np.abs(self.commands[:, 1] - self._command[1]), np.abs(self.commands[:, 0]))
+                )[0]
             )
         command = (float(self.commands[best, 0]), float(self.commands[best, 1]))
         if self.judge == "trees+cv":

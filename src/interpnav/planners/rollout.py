@@ -48,7 +48,8 @@ class CandidateSet:
     Parameters
     ----------
     speeds_mps : tuple of float
-        Candidate speeds, ascending, m/s (0 is a stop).
+        Candidate speeds, ascending, m/s (0 is a stop; a negative speed drives the lane line
+        away from the goal at ``|v|``: a retreat, which a unicycle makes by turning round).
     lanes_m : tuple of float
         Candidate lanes, ascending, lateral offsets from the start-goal line, m.
     """
@@ -62,8 +63,6 @@ class CandidateSet:
                 raise InterpnavError(f"candidate {name} must be distinct and ascending: {values}")
             if not all(math.isfinite(v) for v in values):
                 raise InterpnavError(f"candidate {name} must be finite: {values}")
-        if self.speeds_mps[0] < 0:
-            raise InterpnavError(f"candidate speeds must be >= 0, got {self.speeds_mps}")
 
     @classmethod
     def of_grid(cls, grid: TrainingGrid) -> CandidateSet:
@@ -71,15 +70,19 @@ class CandidateSet:
         return cls(speeds_mps=tuple(sorted({0.0, *grid.velocities})), lanes_m=tuple(grid.lanes))
 
     @classmethod
-    def fine(cls, max_speed_mps: float = 1.2, max_lane_m: float = 3.0) -> CandidateSet:
+    def fine(
+        cls, max_speed_mps: float = 1.2, max_lane_m: float = 3.0, retreat_mps: float | None = None
+    ) -> CandidateSet:
         """Speeds ``0, 0.2, ..., max_speed`` m/s and lanes ``-max_lane..max_lane`` every 0.5 m.
 
-        The set of the planner issue's row 16 (7 speeds with a stop, 13 half-metre lanes).
+        The set of the planner issue's row 16 (7 speeds with a stop, 13 half-metre lanes);
+        ``retreat_mps`` adds the speed ``-retreat_mps`` (every lane driven away from the goal).
         """
         n_speeds = round(max_speed_mps / 0.2)
         n_lanes = round(max_lane_m / 0.5)
+        retreat = () if retreat_mps is None else (-abs(retreat_mps),)
         return cls(
-            speeds_mps=tuple(round(0.2 * k, 10) for k in range(n_speeds + 1)),
+            speeds_mps=(*retreat, *(round(0.2 * k, 10) for k in range(n_speeds + 1))),
             lanes_m=tuple(round(0.5 * k, 10) for k in range(-n_lanes, n_lanes + 1)),
         )
 
@@ -182,7 +185,9 @@ def rollout(
     Rollouts
     """
     n = commands.shape[0]
-    target_speed = commands[:, 0]
+    target_speed = np.abs(commands[:, 0])
+    # A negative speed follows the lane line away from the goal (its look-ahead point behind).
+    forward = commands[:, 0] >= 0.0
     lane = commands[:, 1]
     x = np.full(n, float(start[0]))
     y = np.full(n, float(start[1]))
@@ -206,11 +211,15 @@ def rollout(
             planner.lookahead_max_m,
         )
         ahead = np.maximum(np.minimum(lookahead, np.maximum(goal_x_m - x, 0.0)), 1e-3)
-        ox = ahead
+        ox = np.where(forward, ahead, -lookahead)
         oy = lane - y
         to_goal = np.hypot(goal_x_m - x, y)
         # The planner's stop at the goal (pursuit.stopping_speed), within the model's limit.
-        stopping = np.maximum(np.sqrt(2.0 * GOAL_DECEL_MPS2 * to_goal), GOAL_CREEP_MPS)
+        stopping = np.where(
+            forward,
+            np.maximum(np.sqrt(2.0 * GOAL_DECEL_MPS2 * to_goal), GOAL_CREEP_MPS),
+            np.inf,
+        )
         wanted = np.clip(np.minimum(target_speed, stopping), 0.0, robot.max_speed_mps)
         if omni:
             norm = np.hypot(ox, oy)
@@ -293,7 +302,7 @@ def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> F
     return np.where(first > 0, first * rollouts.dt_s, np.inf)
 
 
-def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
+def clearances(rollouts: Rollouts, people: FloatArray, growth_mps: float = 0.0) -> FloatArray:
     """The closest each predicted person comes to each rollout, m.
 
     Parameters
@@ -303,11 +312,16 @@ def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
     people : array of shape (steps, h, 2)
         Predicted frame positions of ``h`` people at the same steps, m; NaN where a person is
         not there (gone, or not predicted that far).
+    growth_mps : float
+        The distance at prediction time ``t`` counts as ``distance - growth_mps * t``, m/s:
+        positive demands more clearance of a later (less certain) prediction, negative less
+        (a later conflict can still be re-planned); 0 counts every step alike.
 
     Returns
     -------
     array of shape (n, h)
-        Minimum centre distance over the horizon, m (inf for a person never there).
+        Minimum (growth-adjusted) centre distance over the horizon, m (inf for a person never
+        there).
     """
     if people.shape[1] == 0:
         return np.full((rollouts.positions.shape[0], 0), np.inf)
@@ -315,6 +329,9 @@ def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
     with np.errstate(invalid="ignore"):
         distance = np.hypot(offset[..., 0], offset[..., 1])
     distance = np.where(np.isnan(distance), np.inf, distance)
+    if growth_mps != 0.0:
+        times = rollouts.dt_s * np.arange(1, distance.shape[1] + 1, dtype=np.float64)
+        distance = distance - growth_mps * times[None, :, None]
     return np.asarray(distance.min(axis=1), dtype=np.float64)
 
 
@@ -347,6 +364,8 @@ def rank_candidates(
     admissible: np.ndarray | None = None,
     breach_s: FloatArray | None = None,
     nominal_speed_mps: float | None = None,
+    safety_resolution_m: float = 0.0,
+    progress_first: bool = True,
 ) -> IntArray:
     """Candidate indices, best first.
 
@@ -379,8 +398,17 @@ def rank_candidates(
         s (inf: never): consulted before the clearance itself (later first) when given.
     nominal_speed_mps : float, optional
         Also count the speed's distance from this one in the effort, m/s.
+    safety_resolution_m : float
+        Clearances are compared to this resolution, m (0: exactly), so that nearly equally
+        safe candidates tie and the least change decides between them.
+    progress_first : bool
+        Progress before effort (the default); off, the least effort (with ``nominal_speed_mps``:
+        the command closest to the nominal one, as ORCA keeps the velocity closest to the
+        preferred one) comes before progress.
     """
     safety = np.minimum(worst_clearance_m, required_clearance_m)
+    if safety_resolution_m > 0:
+        safety = np.floor(safety / safety_resolution_m) * safety_resolution_m
     progress = np.round(np.minimum(progress_m, progress_cap_m) / PROGRESS_RESOLUTION_M)
     effort = (
         np.abs(commands[:, 1]) / candidates.lane_span_m
@@ -389,7 +417,11 @@ def rank_candidates(
     )
     if nominal_speed_mps is not None:
         effort = effort + np.abs(commands[:, 0] - nominal_speed_mps) / candidates.speed_span_mps
-    keys: list[np.ndarray] = [-commands[:, 0], np.round(effort, 9), -progress]
+    keys: list[np.ndarray] = (
+        [-commands[:, 0], np.round(effort, 9), -progress]
+        if progress_first
+        else [-commands[:, 0], -progress, np.round(effort, 9)]
+    )
     if admissible is not None:
         keys.append(~np.asarray(admissible, dtype=bool))
     keys.append(-np.round(safety, 9))
