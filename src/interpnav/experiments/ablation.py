@@ -30,9 +30,9 @@ class Variant:
         ``cv-mpc``, ``oracle-visible``, ``dt-rh`` or a planner of the benchmark.
     what : str
         What the row changes, in a sentence.
-    grid : {"fine", "training"}
-        The candidate set: the fine set (7 speeds with a stop, 13 half-metre lanes) or the
-        training grid plus a stop.
+    grid : {"fine", "forward", "wide", "capped", "training"}
+        The candidate set (see :func:`~interpnav.experiments.planners.rollout_planner`): the
+        fine set (7 speeds with a stop and a retreat, 13 half-metre lanes) by default.
     options : dict
         Keyword arguments of the planner.
     decision_every_steps : int or None
@@ -63,7 +63,7 @@ VARIANTS: dict[str, Variant] = {
         "as direct, and returns to nominal on the first clear prediction",
         options={"ghost_query": False, "pursuit": False, "return_after_clear_s": 0.0},
     ),
-    "cv-mpc": Variant("cv-mpc", "constant velocity, fine candidates, 4 s, 10 Hz"),
+    "cv-mpc": Variant("cv-mpc", "constant velocity, fine candidates with a retreat, 4 s, 10 Hz"),
     "cv-mpc/grid": Variant("cv-mpc", "cv-mpc on the training grid plus a stop", grid="training"),
     "cv-mpc/5hz": Variant("cv-mpc", "cv-mpc re-planned at 5 Hz", decision_every_steps=2),
     "cv-mpc/8s": Variant("cv-mpc", "cv-mpc with an 8 s horizon", options={"horizon_s": 8.0}),
@@ -105,7 +105,9 @@ VARIANTS: dict[str, Variant] = {
         options={"contact_m": 0.65},
     ),
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
-    "dt-rh": Variant("dt-rh", "trees and the clearance check judge, fine candidates"),
+    "dt-rh": Variant(
+        "dt-rh", "trees and the clearance check judge, fine candidates with a retreat"
+    ),
     "dt-rh/trees": Variant("dt-rh", "the trees judge alone", options={"judge": "trees"}),
     "dt-rh/trees-grid": Variant(
         "dt-rh", "the trees judge alone, training grid", grid="training", options={"judge": "trees"}
@@ -132,15 +134,15 @@ VARIANTS: dict[str, Variant] = {
         "a prediction t s ahead needs 0.1 t m more clearance",
         options={"clearance_growth_mps": 0.1},
     ),
-    "dt-rh/retreat": Variant(
+    "dt-rh/forward": Variant(
         "dt-rh",
-        "adds a retreat: every lane driven away from the goal at nominal speed",
-        grid="retreat",
+        "no retreat: forward candidates only (the design before the retreat)",
+        grid="forward",
     ),
-    "cv-mpc/retreat": Variant(
+    "cv-mpc/forward": Variant(
         "cv-mpc",
-        "adds a retreat: every lane driven away from the goal at nominal speed",
-        grid="retreat",
+        "no retreat: forward candidates only (the design before the retreat)",
+        grid="forward",
     ),
     "dt-rh/yield": Variant(
         "dt-rh",

@@ -391,9 +391,11 @@ def rollout_planner(
         Which one.
     context : PlannerContext
         Scenario, training data (``dt-rh``), seed (``oracle-visible``) and learning switch.
-    grid : {"fine", "training"}
-        Candidates: speeds 0, 0.2, ..., the robot's top speed (m/s) and lanes -3..3 m every
-        0.5 m, or the training grid plus a stop.
+    grid : {"fine", "forward", "wide", "capped", "training"}
+        Candidates: ``fine``, speeds 0, 0.2, ..., the robot's top speed (m/s) and a retreat at
+        the nominal speed, lanes -3..3 m every 0.5 m; ``forward``, the same without the
+        retreat; ``wide``, lanes -5..5 m; ``capped``, speeds up to the nominal one, no
+        retreat; ``training``, the training grid plus a stop.
     options : mapping, optional
         Further keyword arguments of the planner (the ablation's changes).
     decision_every_steps : int or None
@@ -407,14 +409,14 @@ def rollout_planner(
     planner_config = config.planner
     if decision_every_steps is not None:
         planner_config = replace(planner_config, decision_every_steps=decision_every_steps)
+    top = config.robot.max_speed_mps
+    retreat = planner_config.nominal_speed_mps
     if grid == "fine":
-        candidates = CandidateSet.fine(max_speed_mps=config.robot.max_speed_mps)
-    elif grid == "retreat":
-        candidates = CandidateSet.fine(
-            max_speed_mps=config.robot.max_speed_mps, retreat_mps=planner_config.nominal_speed_mps
-        )
+        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=retreat)
+    elif grid == "forward":
+        candidates = CandidateSet.fine(max_speed_mps=top)
     elif grid == "wide":
-        candidates = CandidateSet.fine(max_speed_mps=config.robot.max_speed_mps, max_lane_m=5.0)
+        candidates = CandidateSet.fine(max_speed_mps=top, max_lane_m=5.0, retreat_mps=retreat)
     elif grid == "capped":
         candidates = CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps)
     else:

@@ -4,7 +4,9 @@ Every decision step (``PlannerConfig.decision_every_steps``, 10 Hz by default) b
 robot's motion under every candidate command for ``horizon_s`` (:func:`~interpnav.planners.
 rollout.rollout`), predict the people in sensing range over the same horizon, and pick one
 command; the robot then follows that command's lane line directly with pure pursuit (no
-ghost) until the next decision.
+ghost) until the next decision. A negative speed is a retreat: the lane line driven away from
+the goal at ``|v|`` (a unicycle turns round to do it), for a person who walks at the robot
+faster than any forward command can clear.
 
 ``cv-mpc`` (:class:`CvMpcPlanner`) is what a roboticist would try first: people extrapolated at
 constant velocity (Schöller et al., "What the constant velocity model can teach us about
