@@ -23,9 +23,10 @@ def test_demo_runs_baseline_and_says_where_the_files_are(
     assert metrics["scenario"] == "baseline" and metrics["planner"] == "dt-rh"
     assert metrics["interference_free"] and metrics["reached_goal"]
     assert "first interfering prediction" in printed
-    assert "Interfering because: {" in printed
-    # The candidates the trees rejected, each with the person and the rule.
+    # The candidates the trees rejected, each with the person and the rule; the one taken,
+    # with the rule that clears it.
     assert ": rejected (human 0 interfering because {" in printed
+    assert ": admissible (human 0 not interfering because {" in printed
     assert "runs/baseline-0/" in printed
     assert str(built_in_cache()) in printed  # the dataset used, from the cache
     figures = {p.name for p in (out / "figures").iterdir()}
