@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Iterator
+
+import pytest
 
 
 def pytest_configure() -> None:
@@ -14,3 +17,13 @@ def pytest_configure() -> None:
     libraries build them once per session (``tests/experiments/_closed_loop.py``).
     """
     os.environ["INTERPNAV_CACHE"] = tempfile.mkdtemp(prefix="interpnav-test-cache-")
+
+
+@pytest.fixture
+def without_numba() -> Iterator[None]:
+    """The monitor's compiled path switched off for one test, everywhere at once (the CART,
+    the index's walks, the helpers): what a machine without numba runs."""
+    from interpnav.monitor import compiled
+
+    with compiled.disabled():
+        yield

@@ -16,11 +16,13 @@ import pytest
 from monitor_synthetic import GRID, synthetic_samples
 
 from interpnav.monitor import InterferenceMonitor
-from interpnav.monitor import monitor as monitor_module
+from interpnav.monitor import store as store_module
 from interpnav.monitor.ball_index import BallIndexError, CompiledBallIndex
-from interpnav.monitor.fast_cart import numba_available
+from interpnav.monitor.compiled import enabled as compiled_path_enabled
 
-pytestmark = pytest.mark.skipif(not numba_available(), reason="background rebuilds are compiled")
+pytestmark = pytest.mark.skipif(
+    not compiled_path_enabled(), reason="background rebuilds are compiled"
+)
 
 N_HUMAN, K = 7, 9
 
@@ -155,16 +157,15 @@ def test_whatif_walk_copies_are_made_in_a_thread_and_read_by_row_meanwhile(
     )
     rows = monitor.attributes_[np.random.default_rng(8).integers(10_000, size=30)]
     monitor.add_samples(synthetic_samples(3000, 9))  # > 1% of the tree: a rebuild
-    monitor._ball_index.wait()
-    assert monitor._ball_index.rebuilds == 1
-    monkeypatch.setattr(monitor_module, "threading", SimpleNamespace(Thread=_HeldThread))
+    monitor.store_.index.wait()
+    assert monitor.store_.index.rebuilds == 1
+    monkeypatch.setattr(store_module, "threading", SimpleNamespace(Thread=_HeldThread))
     pending = _verdicts(monitor, rows)  # the copies for the new order are held back
-    assert monitor._walk_copies() is None
-    state = monitor._walk_copy_pending
-    assert state is not None and state[0] is monitor._ball_index.walk_order
-    copies = monitor._walk_copies(block=True)
-    assert copies is not None and monitor._walk_copy_pending is None
-    order = monitor._ball_index.walk_order
+    assert monitor.store_.walk_copies() is None
+    assert monitor.store_.copying
+    copies = monitor.store_.walk_copies(block=True)
+    assert copies is not None and not monitor.store_.copying
+    order = monitor.store_.index.walk_order
     np.testing.assert_array_equal(copies[0], monitor.attributes_[order])
     np.testing.assert_array_equal(copies[1], monitor.interfering_[order])
     assert _verdicts(monitor, rows) == pending

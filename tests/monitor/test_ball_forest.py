@@ -17,9 +17,9 @@ from monitor_synthetic import GRID, synthetic_samples
 
 from interpnav.monitor import InterferenceMonitor
 from interpnav.monitor.ball_index import CompiledBallIndex
-from interpnav.monitor.fast_cart import numba_available
+from interpnav.monitor.compiled import enabled as compiled_path_enabled
 
-pytestmark = pytest.mark.skipif(not numba_available(), reason="the forest is a numba path")
+pytestmark = pytest.mark.skipif(not compiled_path_enabled(), reason="the forest is a numba path")
 
 N_HUMAN = 7
 K = 9
@@ -167,13 +167,13 @@ def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
     monitor = InterferenceMonitor(random_state=0, correction="whatif").fit(
         synthetic_samples(10_000, 5), GRID
     )
-    assert monitor._ball_index.n_forest_trees > 1
+    assert monitor.store_.index.n_forest_trees > 1
     rng = np.random.default_rng(5)
     checked = 0
     for extra in (0, 40, 3000):  # 3,000 > 1% of 10,040: a rebuild
         if extra:
             monitor.add_samples(synthetic_samples(extra, 6 + extra))
-            monitor._ball_index.wait()  # the rebuild runs in a thread: check its structures
+            monitor.store_.index.wait()  # the rebuild runs in a thread: check its structures
         rows = monitor.attributes_[rng.integers(monitor.n_samples_, size=25)]
         for row in rows:
             indices, _, positions = monitor._local_set(row)
@@ -195,4 +195,4 @@ def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
                     by_row.tree.tree_.threshold, local.tree.tree_.threshold
                 )
             checked += 1
-    assert monitor._ball_index.rebuilds == 1 and checked > 40
+    assert monitor.store_.index.rebuilds == 1 and checked > 40

@@ -11,13 +11,13 @@ from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
 from interpnav.monitor.ball_index import BallIndexError, CompiledBallIndex
-from interpnav.monitor.fast_cart import numba_available
+from interpnav.monitor.compiled import enabled as compiled_path_enabled
 from interpnav.monitor.neighbourhood import split_ball
 from interpnav.types import InterpnavError
 
 #: Both query paths; the compiled one only where numba is installed.
 PATHS = [
-    pytest.param(True, marks=pytest.mark.skipif(not numba_available(), reason="no numba")),
+    pytest.param(True, marks=pytest.mark.skipif(not compiled_path_enabled(), reason="no numba")),
     False,
 ]
 
@@ -183,7 +183,7 @@ def test_property_grid_points(n: int, k: int, data: st.DataObject) -> None:
     # A radius equal to some sample's distance puts at least that sample on the sphere.
     r = float(np.sqrt(np.sum((points[rng.integers(n)] - q) ** 2)))
     expected = brute_force(points, codes, 5, n_human, q, r)
-    for compiled in (True, False) if numba_available() else (False,):
+    for compiled in (True, False) if compiled_path_enabled() else (False,):
         index = CompiledBallIndex(points, codes, 5, n_human, leaf_size, compiled=compiled)
         assert_same(index, q, r, expected)
 
@@ -192,7 +192,7 @@ def test_memory_and_paths() -> None:
     rng = np.random.default_rng(8)
     points, codes = rng.normal(size=(5000, 9)), rng.integers(0, 40, size=5000)
     index = CompiledBallIndex(points, codes, 40, 7)
-    assert index.compiled == numba_available()
+    assert index.compiled == compiled_path_enabled()
     # At least the coordinates and codes themselves, at most a few times them.
     assert points.nbytes <= index.nbytes <= 4 * (points.nbytes + codes.nbytes)
     # n_codes is a least length: a larger one pads the counts with zeros.

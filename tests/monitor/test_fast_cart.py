@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from sklearn.tree import DecisionTreeClassifier
 
+from interpnav.monitor.compiled import cart_enabled
 from interpnav.monitor.fast_cart import (
+    LocalRows,
     TreeScratch,
-    compiled_cart_available,
     fit_gini_tree,
     fit_local_tree,
     gather_rows,
@@ -17,7 +18,7 @@ from interpnav.monitor.fast_cart import (
 from interpnav.monitor.rules import TreeArrays
 
 pytestmark = pytest.mark.skipif(
-    not compiled_cart_available(),
+    not cart_enabled(),
     reason="compiled CART unavailable here (numba, sklearn version, machine)",
 )
 
@@ -206,13 +207,9 @@ def test_tree_arrays_from_the_kernel_equal_those_read_from_the_estimator() -> No
             continue
         rows = np.arange(n)
         local = fit_local_tree(
-            x,
-            y,
-            x,
-            y,
+            LocalRows.by_row(x, y),
             rows,
             rows,
-            n,
             max_depth=5,
             min_samples_leaf=1,
             random_state=int(rng.integers(1000)),
@@ -243,7 +240,7 @@ def test_gather_rows_reads_walk_copies_then_rows() -> None:
     where = np.argsort(order)  # walk position of each of the first 40 rows
     positions = np.where(rows < 40, where[np.minimum(rows, 39)], rows)
     results = [
-        gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40),
+        gather_rows(LocalRows(walk_x, walk_y, all_x, all_y, 40), rows, positions),
         compiled_gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, 40),
     ]
     for x, y, n_true in results:
@@ -266,13 +263,9 @@ def test_local_tree_path_and_box_are_leaf_path_and_leaf_rule() -> None:
         rows = np.arange(n)
         query = x[int(rng.integers(n))] + rng.normal(0.0, 0.3, 5) * (rng.random() < 0.5)
         local = fit_local_tree(
-            x,
-            y,
-            x,
-            y,
+            LocalRows.by_row(x, y),
             rows,
             rows,
-            n,
             max_depth=int(rng.integers(1, 7)),
             min_samples_leaf=1,
             random_state=int(rng.integers(1000)),

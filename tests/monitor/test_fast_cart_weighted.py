@@ -9,10 +9,11 @@ from hypothesis import strategies as st
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.utils._sorting import _py_simultaneous_sort
 
-from interpnav.monitor.fast_cart import compiled_cart_available, fit_gini_tree
+from interpnav.monitor.compiled import cart_enabled
+from interpnav.monitor.fast_cart import fit_gini_tree
 
 pytestmark = pytest.mark.skipif(
-    not compiled_cart_available(),
+    not cart_enabled(),
     reason="compiled CART unavailable here (numba, sklearn version, machine)",
 )
 

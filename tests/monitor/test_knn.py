@@ -16,13 +16,13 @@ import pytest
 from scipy.spatial import cKDTree
 
 from interpnav.monitor.ball_index import BallIndexError, CompiledBallIndex
-from interpnav.monitor.fast_cart import numba_available
+from interpnav.monitor.compiled import enabled as compiled_path_enabled
 from interpnav.monitor.neighbourhood import BufferedIndex, NeighbourhoodError, exact_nearest
 from interpnav.types import InterpnavError
 
 #: Both paths of CompiledBallIndex; the compiled one only where numba is installed.
 PATHS = [
-    pytest.param(True, marks=pytest.mark.skipif(not numba_available(), reason="no numba")),
+    pytest.param(True, marks=pytest.mark.skipif(not compiled_path_enabled(), reason="no numba")),
     False,
 ]
 
@@ -103,7 +103,7 @@ def test_nearest_equals_brute_force(
         index = CompiledBallIndex(
             points, np.zeros(n, dtype=np.int64), 1, n_human, leaf_size, compiled=compiled
         )
-        assert index.compiled == (compiled and numba_available())
+        assert index.compiled == (compiled and compiled_path_enabled())
         check_all(
             index,
             BufferedIndex(points),
@@ -218,7 +218,7 @@ def test_a_pickled_index_finds_the_same_nearest(compiled: bool) -> None:
             )
 
 
-@pytest.mark.skipif(not numba_available(), reason="no numba")
+@pytest.mark.skipif(not compiled_path_enabled(), reason="no numba")
 def test_compiled_and_numpy_paths_agree_on_clustered_data() -> None:
     # Tight clusters of near-duplicates: the boxes' distances nearly equal the k-th one, where
     # pruning with >= instead of > would drop equally distant lower rows.

@@ -266,13 +266,13 @@ def test_record_violation_and_additions_reach_the_local_sets() -> None:
     assert after.local_set_size == before + 40
     # Decisions walk the compiled index: the KD trees are built only when asked for, from
     # every sample so far.
-    assert monitor._kd_indices is None
+    assert not monitor.store_.has_kd_trees
     assert len(monitor.index_) == len(monitor.human_index_) == 3040
     # Enough additions to merge the buffers into the trees: the ball is the brute-force one.
     extra = synthetic_samples(2000, 9)
     monitor.add_samples(extra)
-    monitor._ball_index.wait()  # its rebuild runs in a thread
-    assert monitor.index_.rebuilds == 1 and monitor._ball_index.rebuilds == 1
+    monitor.store_.index.wait()  # its rebuild runs in a thread
+    assert monitor.index_.rebuilds == 1 and monitor.store_.index.rebuilds == 1
     # A fresh point: the 40 identical additions would make the nearest ones a tie.
     point = monitor.scaler_.embed(synthetic_samples(1, 77).attributes)[0]
     all_points = monitor.scaler_.embed(monitor.attributes_)

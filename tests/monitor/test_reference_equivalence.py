@@ -90,8 +90,9 @@ def test_fast_decisions_equal_reference_decisions(
     assert len(chosen) >= (200 if correction == "tree" else 35)
     corrections = _assert_same_decisions(fast, reference, chosen)
     assert corrections > 10  # the correction stage was exercised, not only nominal decisions
-    # The fast neighbourhoods came from the compiled index (numba is a test dependency).
-    assert fast._ball_index.compiled
+    # The fast neighbourhoods came from the compiled index (numba is a test dependency); the
+    # reference's from its numpy form.
+    assert fast.store_.index.compiled and not reference.store_.index.compiled
 
 
 def test_equal_after_samples_are_added_and_with_a_leaf_size_limit(
@@ -109,13 +110,11 @@ def test_equal_after_samples_are_added_and_with_a_leaf_size_limit(
     _assert_same_decisions(fast, reference, snapshots[30:60])
 
 
-def test_equal_without_numba(snapshots: list[Snapshot], monkeypatch: pytest.MonkeyPatch) -> None:
-    from interpnav.monitor import fast_cart
-
+@pytest.mark.usefixtures("without_numba")
+def test_equal_without_numba(snapshots: list[Snapshot]) -> None:
     # The package must work, with the same decisions, where numba is not installed.
-    monkeypatch.setattr(fast_cart, "numba_available", lambda: False)
-    monkeypatch.setattr(fast_cart, "compiled_cart_available", lambda: False)
     samples = synthetic_samples(4_000, seed=8)
     fast = InterferenceMonitor(random_state=2).fit(samples)
     reference = ReferenceMonitor(random_state=2).fit(samples)
+    assert not fast.store_.index.compiled
     assert _assert_same_decisions(fast, reference, snapshots[:40]) > 0

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from interpnav.monitor.fast_cart import compiled_cart_available
+from interpnav.monitor.compiled import cart_enabled
 
 # A fresh interpreter: in this one, other tests have long since called every kernel.
 _PROGRAM = """
@@ -30,7 +30,7 @@ print(json.dumps({"before": before, "after": [len(k.signatures) for k in kernels
 """
 
 
-@pytest.mark.skipif(not compiled_cart_available(), reason="compiled kernels unavailable here")
+@pytest.mark.skipif(not cart_enabled(), reason="compiled kernels unavailable here")
 def test_fit_loads_every_kernel_a_decision_calls() -> None:
     done = subprocess.run(
         [sys.executable, "-c", _PROGRAM], capture_output=True, text=True, check=True, timeout=300

@@ -1,4 +1,4 @@
-"""The 8 attributes of a (human, robot) pair (paper Eq. 2, DESIGN.md section 1).
+"""The 8 attributes of a (human, robot) pair (paper Eq. 2; ``docs/architecture.md``, "Terms").
 
 ``dx, dy`` are the human's position minus the robot's, ``theta`` the human's heading minus the
 robot's (degrees, wrapped to [-180, 180)), ``d`` their distance, ``d_dot`` its rate of change,
@@ -14,6 +14,8 @@ of a track too (with whatever velocity the tracker reports for a new track).
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -37,6 +39,7 @@ __all__ = [
     "attributes_batch",
     "compute_attributes",
     "nearest_lane",
+    "observation_rows",
     "wrap_degrees",
 ]
 
@@ -166,3 +169,41 @@ def compute_attributes(
         frame,
     )
     return np.asarray(batch[0], dtype=np.float64)
+
+
+def observation_rows(
+    robot: RobotState,
+    humans: Sequence[TrackedHuman],
+    lanes_m: tuple[float, ...],
+    frame: LaneFrame | None = None,
+) -> FloatArray:
+    """The attributes of the robot with each of ``humans``, shape (len(humans), 8).
+
+    Parameters
+    ----------
+    robot : RobotState
+        The robot (or the ghost standing in for it).
+    humans : sequence of TrackedHuman
+        The tracked people, in order.
+    lanes_m : tuple of float
+        The lane set, m.
+    frame : LaneFrame, optional
+        The start-goal frame; the world frame by default.
+
+    Returns
+    -------
+    array of shape (len(humans), 8)
+        One row of :func:`compute_attributes` per human (no rows for no human).
+    """
+    n = len(humans)
+    if n == 0:
+        return np.zeros((0, N_ATTRIBUTES))
+    return attributes_batch(
+        np.repeat(robot.position[None, :], n, axis=0),
+        np.repeat(robot.velocity[None, :], n, axis=0),
+        np.full(n, robot.motion_heading),
+        np.array([h.position for h in humans]),
+        np.array([h.velocity for h in humans]),
+        lanes_m,
+        frame,
+    )

@@ -25,22 +25,22 @@ Samples added later go to a buffer searched by brute force with the same arithme
 rebuilt when the buffer outgrows ``max(1024, 1 %`` of the tree), as in
 :class:`~interpnav.monitor.neighbourhood.BufferedIndex`.
 
-Without numba the same answers come from a numpy path (a scipy KD tree over the human
+With the compiled path off (:mod:`interpnav.monitor.compiled`) the same answers come from a
+numpy path (a scipy KD tree over the human
 coordinates asked for a slightly larger ball, filtered with the same arithmetic; for the
 nearest samples :func:`~interpnav.monitor.neighbourhood.exact_nearest`): slower, equal.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import threading
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 from scipy.spatial import cKDTree
 
+from interpnav.monitor.compiled import ball_kernels
 from interpnav.monitor.neighbourhood import MIN_REBUILD_BUFFER, buffer_outgrown, exact_nearest
 from interpnav.types import FloatArray, IntArray, InterpnavError
 
@@ -63,19 +63,6 @@ _SUPERSET_ABSOLUTE = 1e-150
 
 class BallIndexError(InterpnavError):
     """Bad input to :class:`CompiledBallIndex`."""
-
-
-@functools.cache
-def _kernels() -> ModuleType | None:
-    """The numba kernels, compiled (or loaded from numba's disk cache) on first use; None
-    without numba."""
-    from interpnav.monitor.fast_cart import numba_available
-
-    if not numba_available():
-        return None
-    from interpnav.monitor import _ball_kernels
-
-    return _ball_kernels
 
 
 def _check_points(points: object, k: int | None, what: str) -> FloatArray:
@@ -187,7 +174,7 @@ class CompiledBallIndex:
         self.n_human = int(n_human)
         self.leaf_size = int(leaf_size)
         self.n_codes = max(int(n_codes), int(code_array.max()) + 1)
-        self._kernel = _kernels() if compiled else None
+        self._kernel = ball_kernels() if compiled else None
         self.full_space_forest = bool(full_space_forest)
         self.background_rebuild = bool(background_rebuild)
         # A rebuild running in a thread: (thread, its outcome, buffered samples it covers).
@@ -217,7 +204,7 @@ class CompiledBallIndex:
     def __setstate__(self, state: dict[str, object]) -> None:
         compiled = bool(state.pop("_kernel"))
         self.__dict__.update(state)
-        self._kernel = _kernels() if compiled else None
+        self._kernel = ball_kernels() if compiled else None
         if compiled and self._kernel is None:
             raise BallIndexError(
                 "CompiledBallIndex: this index was pickled with numba's kernels, and numba "
@@ -278,8 +265,7 @@ class CompiledBallIndex:
         large enough: then the single tree serves (None).
         """
         kernel = self._kernel
-        # getattr: an index pickled before the option existed has no such attribute.
-        if kernel is None or self.n_human == self.k or not getattr(self, "full_space_forest", 0):
+        if kernel is None or self.n_human == self.k or not self.full_space_forest:
             return None
         # Groups by sorting (numpy's unique over rows took ~2 s at 1M samples, this ~0.15 s).
         robot = points[:, self.n_human :]
@@ -324,7 +310,7 @@ class CompiledBallIndex:
     @property
     def n_forest_trees(self) -> int:
         """Trees the full-space ball walks (1: the single tree, or the numpy path)."""
-        forest = getattr(self, "_forest", None)
+        forest = self._forest
         return 1 if forest is None else int(forest[4].size)
 
     def __len__(self) -> int:
@@ -340,9 +326,8 @@ class CompiledBallIndex:
         """Bytes of the index's numpy arrays (the scipy tree of the numpy path excluded)."""
         names = ("_points", "_packed", "_codes", "_rows", "_nodes", "_boxes", "_hist")
         arrays = [getattr(self, name) for name in names if hasattr(self, name)]
-        arrays += [self._buffer_points, self._buffer_codes, self._full_rows]
-        arrays += [getattr(self, "_full_positions", np.empty(0))]
-        arrays += list(getattr(self, "_forest", None) or ())
+        arrays += [self._buffer_points, self._buffer_codes, self._full_rows, self._full_positions]
+        arrays += list(self._forest or ())
         return int(sum(a.nbytes for a in arrays))
 
     def add(self, points: FloatArray, codes: IntArray) -> None:
@@ -409,7 +394,7 @@ class CompiledBallIndex:
 
     def _swap_if_done(self, *, block: bool = False) -> None:
         """Swap in a finished background rebuild (waiting for it with ``block``)."""
-        pending = getattr(self, "_pending", None)
+        pending = self._pending
         if pending is None:
             return
         thread, outcome, covered = pending
@@ -596,10 +581,6 @@ class CompiledBallIndex:
             raise BallIndexError("CompiledBallIndex.query_full_unchecked: not compiled")
         self._swap_if_done()
         packed, tree_rows, nodes, boxes, roots = self._walked(full_space=True)
-        # getattr: an index pickled before positions existed has no such array.
-        positions = getattr(self, "_full_positions", None)
-        if positions is None or positions.size != self._full_rows.size:
-            self._full_positions = np.empty(self._full_rows.size, dtype=np.int64)
         while True:
             n_full = kernel.query_full_ball(
                 packed,
@@ -645,8 +626,7 @@ class CompiledBallIndex:
         """The arrays a compiled walk reads, ``(packed, rows, nodes, boxes, roots)``: the
         forest's for a full-space query when there is one (it prunes whole ``(v_r, lane)``
         groups; in the human space every group can hold members), else the single tree's."""
-        # getattr: an index pickled before the forest existed has none.
-        forest = getattr(self, "_forest", None) if full_space else None
+        forest = self._forest if full_space else None
         if forest is None:
             return self._packed, self._rows, self._nodes, self._boxes, _SINGLE_ROOT
         return tuple(forest)
@@ -708,8 +688,7 @@ class CompiledBallIndex:
         if human_space:
             tree = self._scipy_tree
         else:
-            # getattr: an index pickled before this tree existed has no such attribute.
-            full_tree = getattr(self, "_scipy_full_tree", None)
+            full_tree = self._scipy_full_tree
             if full_tree is None:
                 full_tree = cKDTree(self._points, leafsize=self.leaf_size)
                 self._scipy_full_tree = full_tree

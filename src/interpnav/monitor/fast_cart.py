@@ -48,39 +48,36 @@ Weights that are negative, not finite, or all zero go to scikit-learn itself. Te
 whole trees with scikit-learn's on many random data sets of both kinds, ties and constant
 features included, and the sort's permutation with scikit-learn's own.
 
+Whether the kernel is used is decided by :func:`interpnav.monitor.compiled.cart_enabled` alone;
 numba is imported lazily, on the first compiled fit, and its machine code is cached on disk
-(``cache=True``), so importing interpnav never pays for JIT compilation. Without numba,
-:func:`fit_gini_tree` falls back to scikit-learn itself.
+(``cache=True``), so importing interpnav never pays for JIT compilation. With the compiled path
+off, :func:`fit_gini_tree` fits with scikit-learn itself.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib.util
-import platform
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import sklearn
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.tree._tree import Tree
 
+from interpnav.monitor.compiled import cart_enabled, tree_kernels
 from interpnav.monitor.rules import TreeArrays, leaf_box, leaf_path
 from interpnav.types import BoolArray, FloatArray, IntArray
 
 __all__ = [
-    "VERIFIED_MACHINES",
-    "VERIFIED_SKLEARN_VERSIONS",
     "CompiledTreeClassifier",
+    "LocalRows",
     "LocalTree",
     "TreeScratch",
-    "compiled_cart_available",
     "fit_gini_tree",
     "fit_local_tree",
     "gather_rows",
-    "numba_available",
     "repeated_sum",
     "sklearn_rand_r_seed",
 ]
@@ -96,39 +93,9 @@ def sklearn_rand_r_seed(random_state: int) -> int:
     return int(np.random.RandomState(random_state).randint(0, _RAND_R_MAX))
 
 
-#: scikit-learn versions (major, minor) whose tree builder the kernel was checked against; on
-#: any other version the monitor fits with scikit-learn itself, which is always right.
-VERIFIED_SKLEARN_VERSIONS = ((1, 9),)
-
-#: Machines (``platform.machine()``) the equality was checked on. On x86-64 neither numba (no
-#: fastmath) nor scikit-learn's generic wheels fuse ``a * b + c`` into one rounding; compilers
-#: for aarch64 contract by default, which would move proxies in the last bit and could break
-#: ties differently, so other machines fit with scikit-learn.
-VERIFIED_MACHINES = ("x86_64", "AMD64")
-
-
-@functools.cache
-def numba_available() -> bool:
-    """Whether numba can be imported."""
-    return importlib.util.find_spec("numba") is not None
-
-
-@functools.cache
-def compiled_cart_available() -> bool:
-    """Whether the compiled CART is used: numba is installed, scikit-learn is a version whose
-    trees the kernel reproduces (:data:`VERIFIED_SKLEARN_VERSIONS`) on a machine it was checked
-    on (:data:`VERIFIED_MACHINES`)."""
-    major, minor = (int(part) for part in sklearn.__version__.split(".")[:2])
-    return (
-        numba_available()
-        and (major, minor) in VERIFIED_SKLEARN_VERSIONS
-        and platform.machine() in VERIFIED_MACHINES
-    )
-
-
-def repeated_sum(value: float, n: int) -> float:
+def repeated_sum(value: float, n: int, *, compiled: bool = True) -> float:
     """``value`` added up ``n`` times in order, in float64: the last entry of
-    ``numpy.cumsum(numpy.full(n, value))`` (compiled when numba is installed: ~5x faster).
+    ``numpy.cumsum(numpy.full(n, value))`` (compiled when the compiled path is on: ~5x faster).
 
     Parameters
     ----------
@@ -136,6 +103,8 @@ def repeated_sum(value: float, n: int) -> float:
         The term.
     n : int
         How many times, >= 0.
+    compiled : bool
+        Use the kernel when the compiled path is on; False: numpy.
 
     Returns
     -------
@@ -144,24 +113,16 @@ def repeated_sum(value: float, n: int) -> float:
     """
     if n <= 0:
         return 0.0
-    if numba_available():
-        return float(_kernels().repeated_sum(float(value), int(n)))
+    kernels = tree_kernels() if compiled else None
+    if kernels is not None:
+        return float(kernels.repeated_sum(float(value), int(n)))
     return float(np.cumsum(np.full(n, float(value)))[-1])
 
 
-def gather_rows(
-    walk_x: FloatArray,
-    walk_y: BoolArray,
-    all_x: FloatArray,
-    all_y: BoolArray,
-    rows: IntArray,
-    positions: IntArray,
-    n_walk: int,
-) -> tuple[FloatArray, BoolArray, int]:
-    """The training rows of a local set, read from copies in an index's walk order.
-
-    The numpy form of the compiled path's gather (``_kernels.gather_rows``, which
-    :func:`fit_local_tree` runs inside its one compiled call), for when that path is off.
+class LocalRows(NamedTuple):
+    """Where a local set's training rows are read from: the first ``n_walk`` samples from
+    copies in an index's walk order (where a ball's members lie in a few blocks), the rest by
+    row.
 
     Parameters
     ----------
@@ -173,12 +134,38 @@ def gather_rows(
         Attributes of every sample, by row (samples ``>= n_walk`` are read from here).
     all_y : bool array of shape (n,)
         Labels by row.
+    n_walk : int
+        Number of samples the walk-order copies hold.
+    """
+
+    walk_x: FloatArray
+    walk_y: BoolArray
+    all_x: FloatArray
+    all_y: BoolArray
+    n_walk: int
+
+    @classmethod
+    def by_row(cls, x: FloatArray, y: BoolArray) -> LocalRows:
+        """Every row read by row (the 'walk order' is the rows' own; positions are rows)."""
+        return cls(x, y, x, y, int(x.shape[0]))
+
+
+def gather_rows(
+    source: LocalRows, rows: IntArray, positions: IntArray
+) -> tuple[FloatArray, BoolArray, int]:
+    """The training rows of a local set, read from ``source``.
+
+    The numpy form of the compiled path's gather (``_kernels.gather_rows``, which
+    :func:`fit_local_tree` runs inside its one compiled call), for when that path is off.
+
+    Parameters
+    ----------
+    source : LocalRows
+        Where the rows are read from.
     rows : int array of shape (m,)
         The samples wanted.
     positions : int array of shape (m,)
-        Where each of ``rows`` below ``n_walk`` lies in ``walk_x``.
-    n_walk : int
-        Number of samples the walk-order copies hold.
+        Where each of ``rows`` below ``source.n_walk`` lies in ``source.walk_x``.
 
     Returns
     -------
@@ -187,6 +174,7 @@ def gather_rows(
     n_true : int
         Number of True labels in ``y``.
     """
+    walk_x, walk_y, all_x, all_y, n_walk = source
     in_walk = rows < n_walk
     x = np.empty((rows.size, all_x.shape[1]))
     y = np.empty(rows.size, dtype=np.bool_)
@@ -197,13 +185,11 @@ def gather_rows(
     return x, y, int(np.count_nonzero(y))
 
 
-@functools.cache
 def _kernels() -> Any:
-    """The numba kernels' module, imported (their code compiled or loaded from numba's disk
-    cache on first call) only when a compiled fit is first asked for, so that importing
-    interpnav never imports numba."""
-    from interpnav.monitor import _kernels as kernels
-
+    """The CART kernels, for a caller that checked
+    :func:`~interpnav.monitor.compiled.cart_enabled`."""
+    kernels = tree_kernels()
+    assert kernels is not None
     return kernels
 
 
@@ -254,8 +240,8 @@ def fit_gini_tree(
     random_state : int
         scikit-learn's ``random_state`` (fixes the order features are visited in).
     compiled : bool
-        Use the numba kernel when :func:`compiled_cart_available`; False always fits with
-        scikit-learn.
+        Use the numba kernel when :func:`interpnav.monitor.compiled.cart_enabled`; False
+        always fits with scikit-learn.
     sample_weight : array of shape (n,), optional
         Weight of each row (dimensionless). None: unit weights. Non-negative finite weights
         with a positive one are grown by the compiled weighted kernel; any others are passed
@@ -272,7 +258,7 @@ def fit_gini_tree(
     x32 = np.ascontiguousarray(x, dtype=np.float32)
     labels = np.ascontiguousarray(y, dtype=np.bool_)
     weights = None if sample_weight is None else np.ascontiguousarray(sample_weight, np.float64)
-    use_kernel = compiled and compiled_cart_available()
+    use_kernel = compiled and cart_enabled()
     if labels.shape != (x32.shape[0],):
         use_kernel = False  # scikit-learn reports the mismatch; the kernel would read past y
     if weights is not None and not _weights_compiled_exactly(weights, x32.shape[0]):
@@ -441,13 +427,9 @@ class TreeScratch:
 
 
 def fit_local_tree(
-    walk_x: FloatArray,
-    walk_y: BoolArray,
-    all_x: FloatArray,
-    all_y: BoolArray,
+    source: LocalRows,
     rows: IntArray,
     positions: IntArray,
-    n_walk: int,
     *,
     max_depth: int | None,
     min_samples_leaf: int,
@@ -457,11 +439,11 @@ def fit_local_tree(
 ) -> LocalTree:
     """A local set's rows (see :func:`gather_rows`) and, when it holds both classes, the
     unweighted Gini tree fit on them with the leaf of ``query``, in one compiled call when
-    :func:`compiled_cart_available`.
+    :func:`interpnav.monitor.compiled.cart_enabled`.
 
     Parameters
     ----------
-    walk_x, walk_y, all_x, all_y, rows, positions, n_walk
+    source, rows, positions
         As for :func:`gather_rows`.
     max_depth, min_samples_leaf, random_state
         As for :func:`fit_gini_tree`.
@@ -474,8 +456,8 @@ def fit_local_tree(
     -------
     LocalTree
     """
-    if not compiled_cart_available():
-        x, y, _ = gather_rows(walk_x, walk_y, all_x, all_y, rows, positions, n_walk)
+    if not cart_enabled():
+        x, y, _ = gather_rows(source, rows, positions)
         return LocalTree.grown_by(
             x,
             y,
@@ -491,13 +473,13 @@ def fit_local_tree(
     scratch.reserve(rows.size)
     depth_limit = _UNLIMITED_DEPTH if max_depth is None else int(max_depth)
     x, y, n_true, node_count, depth, links, numbers, path, box = _kernels().fit_local_tree(
-        walk_x,
-        walk_y,
-        all_x,
-        all_y,
+        source.walk_x,
+        source.walk_y,
+        source.all_x,
+        source.all_y,
         rows,
         positions,
-        n_walk,
+        source.n_walk,
         depth_limit,
         int(min_samples_leaf),
         sklearn_rand_r_seed_cached(random_state),

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from interpnav.monitor.compiled import tree_kernels
 from interpnav.types import (
     ATTRIBUTE_INDEX,
     HUMAN_ATTRIBUTES,
@@ -145,6 +146,20 @@ class BufferedIndex:
     def n_buffered(self) -> int:
         """Samples currently outside the KD tree."""
         return int(self._buffer_points.shape[0])
+
+    @property
+    def kdtree(self) -> cKDTree:
+        """The scipy KD tree over the first ``len(self) - n_buffered`` samples."""
+        return self._tree
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the tree: its points and permutation, and ~2 n / leafsize nodes of a few
+        dozen bytes and two k-vectors each (estimated; the buffer is not counted)."""
+        tree = self._tree
+        n_nodes = int(tree.size)
+        node_bytes = n_nodes * (48 + 16 * int(tree.m))
+        return int(self._tree_points.nbytes) + int(tree.indices.nbytes) + node_bytes
 
     def add(self, points: FloatArray) -> None:
         """Append normalized points of shape (m, k)."""
@@ -350,7 +365,7 @@ def split_ball(
     radius : float
         Ball radius, dimensionless.
     compiled : bool
-        Use the numba kernel when numba is installed.
+        Use the numba kernel when the compiled path is on (:mod:`interpnav.monitor.compiled`).
 
     Returns
     -------
@@ -359,13 +374,10 @@ def split_ball(
     full_ball : int array
         Those also within ``radius`` in all coordinates, ascending.
     """
-    from interpnav.monitor.fast_cart import numba_available
-
     radius_sq = radius * radius
-    if compiled and numba_available():
-        from interpnav.monitor import _kernels
-
-        human, full = _kernels.split_ball(points, candidates, query, n_human, radius_sq)
+    kernels = tree_kernels() if compiled else None
+    if kernels is not None:
+        human, full = kernels.split_ball(points, candidates, query, n_human, radius_sq)
         return np.asarray(human, dtype=np.int64), np.asarray(full, dtype=np.int64)
     rows = points[candidates]
     total = np.zeros(candidates.size)

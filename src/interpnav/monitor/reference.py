@@ -10,7 +10,9 @@ parts are replaced by the obvious code:
   ``(v_r, lane, label)`` rows with ``numpy.unique`` human by human (a row's weight is
   ``sum_i count_i / |S_c,i|``, the humans in order), and fitted with scikit-learn.
 
-The method is the same: decisions of the two must be identical (prediction, explanation,
+Nothing of it runs compiled code (``docs/architecture.md``, "The compiled path"): its sample
+store is built with the compiled path off and its trees are scikit-learn's. The method is the
+same: decisions of the two must be identical (prediction, explanation,
 counterfactuals, correction), which a test checks on recorded observations; the benchmark
 ``benchmarks/decision_latency.py`` times both in the same run.
 """
@@ -18,17 +20,16 @@ counterfactuals, correction), which a test checks on recorded observations; the 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Self
+from typing import ClassVar, Self
 
 import numpy as np
 import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.monitor.fast_cart import LocalTree
-from interpnav.monitor.monitor import CorrectionSet, InterferenceMonitor
+from interpnav.monitor.monitor import InterferenceMonitor
+from interpnav.monitor.store import ROBOT_COLUMNS, CorrectionSet
 from interpnav.types import (
-    ATTRIBUTE_INDEX,
-    ROBOT_ATTRIBUTES,
     BoolArray,
     FloatArray,
     IntArray,
@@ -38,11 +39,15 @@ from interpnav.types import (
 
 __all__ = ["ReferenceMonitor"]
 
-_ROBOT_COLUMNS = [ATTRIBUTE_INDEX[a] for a in ROBOT_ATTRIBUTES]
-
 
 class ReferenceMonitor(InterferenceMonitor):
-    """The monitor computed the plain way (same parameters, same decisions, slower)."""
+    """The monitor computed the plain way (same parameters, same decisions, slower).
+
+    It never takes the compiled path: its sample store keeps the index's numpy form (scipy
+    KD trees), its trees are scikit-learn's, and nothing is warmed up.
+    """
+
+    _compiled_path: ClassVar[bool] = False
 
     def fit(self, samples: SampleBatch, grid: TrainingGrid | None = None) -> Self:
         """:meth:`InterferenceMonitor.fit`, and the two KD trees built now, not at the first
@@ -64,7 +69,7 @@ class ReferenceMonitor(InterferenceMonitor):
         correction_expanded = correction.size < self.min_local_size
         if correction_expanded:
             correction = self.human_index_.nearest(human_point, self.min_local_size)
-        return local, local_expanded, self._correction_set_of(correction), correction_expanded
+        return local, local_expanded, self.store_.correction_set_of(correction), correction_expanded
 
     def _local_set(
         self, row: FloatArray, point: FloatArray | None = None
@@ -108,7 +113,7 @@ class ReferenceMonitor(InterferenceMonitor):
         count: dict[tuple[float, float, bool], int] = {}
         for correction_set in sets:
             members = correction_set.sample_members()
-            x = self.attributes_[members][:, _ROBOT_COLUMNS]
+            x = self.attributes_[members][:, ROBOT_COLUMNS]
             y = self.interfering_[members]
             rows = np.column_stack([x, y.astype(np.float64)])
             unique, counts = np.unique(rows, axis=0, return_counts=True)
