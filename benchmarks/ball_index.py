@@ -38,39 +38,29 @@ Writes ``benchmarks/results/ball_index.json`` and prints two tables.
 
 from __future__ import annotations
 
-import os
+import _common  # before numpy: one thread per library
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+# isort: split
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import numpy as np
+from scipy.spatial import cKDTree
 
-import numpy as np  # noqa: E402
-from scipy.spatial import cKDTree  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from decision_latency import observations, percentiles, resampled  # noqa: E402
-from interpnav.experiments.run import builtin_library  # noqa: E402
-from interpnav.monitor import InterferenceMonitor  # noqa: E402
-from interpnav.monitor.attributes import attributes_batch  # noqa: E402
-from interpnav.monitor.ball_index import CompiledBallIndex  # noqa: E402
-from interpnav.monitor.neighbourhood import (  # noqa: E402
+from _workload import observations, resampled
+from interpnav.experiments.run import builtin_library
+from interpnav.monitor import InterferenceMonitor
+from interpnav.monitor.attributes import attributes_batch
+from interpnav.monitor.ball_index import CompiledBallIndex
+from interpnav.monitor.neighbourhood import (
     BufferedIndex,
     split_ball,
     squared_distances,
 )
-from interpnav.types import FloatArray, IntArray  # noqa: E402
+from interpnav.types import FloatArray, IntArray
 
 RESULTS = Path(__file__).resolve().parent / "results" / "ball_index.json"
 #: Human-side coordinates of the 9 normalized ones.
@@ -162,7 +152,7 @@ def time_queries(
                 scipy_way(monitor, codes, n_codes, q, radius)
                 theirs.append((time.perf_counter() - started) * 1e3)
         sizes.append((size, full.size))
-    ours_stats, theirs_stats = percentiles(ours), percentiles(theirs)
+    ours_stats, theirs_stats = _common.percentiles(ours), _common.percentiles(theirs)
     size_array = np.asarray(sizes, dtype=np.float64)
     return {
         "queries": int(queries.shape[0]),
@@ -179,7 +169,7 @@ def ckdtree_nearest(index: BufferedIndex, point: FloatArray, k: int) -> IntArray
     """``BufferedIndex.nearest`` before the exact definition: ``cKDTree.query``'s own k
     nearest (its rounding, its choice among equidistant samples), sorted; no buffer here."""
     assert index.n_buffered == 0
-    _, rows = index._tree.query(point, k=min(k, len(index)))
+    _, rows = index.kdtree.query(point, k=min(k, len(index)))
     return np.sort(np.atleast_1d(np.asarray(rows, dtype=np.int64)))
 
 
@@ -232,7 +222,7 @@ def time_nearest(
             brute_identical += bool(
                 np.array_equal(answers["compiled"], brute_nearest(points, q, k, n_coords))
             )
-    stats = {name: percentiles(values) for name, values in latencies.items()}
+    stats = {name: _common.percentiles(values) for name, values in latencies.items()}
     return {
         "queries": int(queries.shape[0]),
         "k": k,
@@ -266,12 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     results: dict[str, Any] = {
         "command": "python benchmarks/ball_index.py" + (" --quick" if quick else ""),
-        "machine": {
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "load_average_at_start": os.getloadavg(),
-        },
+        "machine": _common.machine_info(),
         "cases": [],
         "nearest": [],
     }
@@ -288,8 +273,9 @@ def main(argv: list[str] | None = None) -> int:
         monitor = InterferenceMonitor(random_state=0).fit(samples)
         radius = monitor.delta_
         points = monitor.scaler_.embed(samples.attributes)
-        codes = 2 * monitor._cell_code[:size] + monitor._labels[:size].astype(np.int64)
-        n_codes = 2 * len(monitor._cell_pairs)
+        store = monitor.store_
+        codes = 2 * store.cell_codes + store.labels.astype(np.int64)
+        n_codes = store.n_codes
         crowd = crowd_queries(monitor, 10, n_snapshots)
         picked = points[rng.choice(size, size=n_sample_queries, replace=False)]
         near_samples = picked + rng.normal(0.0, SAMPLE_NOISE, size=picked.shape)
@@ -301,12 +287,10 @@ def main(argv: list[str] | None = None) -> int:
         scipy_build_s = time.perf_counter() - started
         scipy_nbytes = 0
         for buffered in (monitor.index_, monitor.human_index_):
-            tree = buffered._tree
             # Points, permutation and ~2 n / leafsize nodes of a few dozen bytes + two k-vectors.
-            scipy_nbytes += int(buffered._tree_points.nbytes) + int(tree.indices.nbytes)
-            scipy_nbytes += int(tree.size) * (48 + 16 * tree.m)
+            scipy_nbytes += buffered.nbytes
 
-        superset_tree = monitor.human_index_._tree
+        superset_tree = monitor.human_index_.kdtree
         for leaf_size in LEAF_SIZES:
             started = time.perf_counter()
             index = CompiledBallIndex(points, codes, n_codes, N_HUMAN, leaf_size)
@@ -358,9 +342,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table(results))
     print()
     print(nearest_table(results))
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 0
 
 

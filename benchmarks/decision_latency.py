@@ -29,145 +29,30 @@ Writes ``benchmarks/results/decision_latency.json`` and prints a table.
 
 from __future__ import annotations
 
+import _common  # before numpy: one thread per library
+
+# isort: split
+import argparse
+import gc
 import os
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+from typing import Any
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+import numpy as np
 
-import argparse  # noqa: E402
-import gc  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-import tracemalloc  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from interpnav.experiments.run import builtin_library  # noqa: E402
-from interpnav.monitor import Decision, InterferenceMonitor  # noqa: E402
-from interpnav.monitor.reference import ReferenceMonitor  # noqa: E402
-from interpnav.sim import HumanSpec, World  # noqa: E402
-from interpnav.types import (  # noqa: E402
-    ATTRIBUTE_INDEX,
-    Command,
-    LaneFrame,
-    RobotState,
-    SampleBatch,
-    TrackedHuman,
-)
+from _workload import Snapshot, comparable, observations, resampled
+from interpnav.experiments.run import builtin_library
+from interpnav.monitor import Decision, InterferenceMonitor
+from interpnav.monitor.reference import ReferenceMonitor
 
 RESULTS = Path(__file__).resolve().parent / "results" / "decision_latency.json"
 #: Stands in the list of sizes for the default library's own size.
 DEFAULT_LIBRARY = -1
-#: Robot speed of the crowd runs, m/s (a grid speed, as a straight robot would hold).
-ROBOT_SPEED_MPS = 0.6
-#: Length of the robot's straight run, m.
-RUN_LENGTH_M = 16.0
-#: Jitter added to resampled samples: position (m), heading (deg), speeds (m/s).
-JITTER_POSITION_M = 0.02
-JITTER_HEADING_DEG = 1.0
-JITTER_SPEED_MPS = 0.02
-
 #: The human count whose decisions are timed again with the collector frozen after setup.
 GC_FROZEN_HUMANS = 10
-
-Snapshot = tuple[RobotState, tuple[TrackedHuman, ...], LaneFrame]
-
-
-def crowd_run(n_people: int, rng: np.random.Generator) -> list[Snapshot]:
-    """One run of a crossing crowd past a straight robot: every step's (robot, humans, frame).
-
-    People start 4-7 m to one side of the robot's line and walk to the other side, at
-    0.8-1.5 m/s, appearing during the first 8 s, their crossing points spread along the run.
-    """
-    humans = []
-    for i in range(n_people):
-        x = rng.uniform(2.0, RUN_LENGTH_M - 2.0)
-        side = float(rng.choice([-1.0, 1.0]))
-        humans.append(
-            HumanSpec(
-                i,
-                start=(x + rng.normal(0.0, 1.5), side * rng.uniform(4.0, 7.0)),
-                goal=(x + rng.normal(0.0, 1.5), -side * rng.uniform(4.0, 7.0)),
-                preferred_speed_mps=rng.uniform(0.8, 1.5),
-                start_time_s=rng.uniform(0.0, 8.0),
-            )
-        )
-    world = World(
-        humans, robot_start=(0.0, 0.0), robot_goal=(RUN_LENGTH_M, 0.0), shadow=False, record=False
-    )
-    observation = world.reset(seed=int(rng.integers(2**31)))
-    frame = observation.lane_frame
-    steps: list[Snapshot] = []
-    while not (world.terminated or world.truncated):
-        steps.append((observation.robot, observation.humans, frame))
-        observation = world.step(Command(speed=ROBOT_SPEED_MPS)).observation
-    return steps
-
-
-def observations(n_humans: int, n_wanted: int, seed: int) -> list[Snapshot]:
-    """``n_wanted`` consecutive-step snapshots with the ``n_humans`` nearest people in range."""
-    rng = np.random.default_rng(seed)
-    n_people = max(6, 4 * n_humans)
-    out: list[Snapshot] = []
-    while len(out) < n_wanted:
-        for step in crowd_run(n_people, rng):
-            robot, humans, frame = step
-            if len(humans) < n_humans:
-                continue
-            distance = [float(np.hypot(*(h.position - robot.position))) for h in humans]
-            nearest = tuple(humans[i] for i in np.argsort(distance, kind="stable")[:n_humans])
-            out.append((robot, nearest, frame))
-            if len(out) == n_wanted:
-                break
-    return out
-
-
-def resampled(base: SampleBatch, n: int, rng: np.random.Generator) -> SampleBatch:
-    """``n`` samples from ``base``: a subsample when ``n <= len(base)``, else resampled with a
-    small jitter on the continuous human-side attributes (``d`` kept equal to ``|(dx, dy)|``)."""
-    if n <= len(base):
-        pick = np.sort(rng.choice(len(base), size=n, replace=False))
-        return SampleBatch.from_attributes(base.attributes[pick], base.interfering[pick])
-    pick = rng.integers(0, len(base), size=n)
-    a = base.attributes[pick].copy()
-    dx, dy, theta = ATTRIBUTE_INDEX["dx"], ATTRIBUTE_INDEX["dy"], ATTRIBUTE_INDEX["theta"]
-    a[:, dx] += rng.normal(0.0, JITTER_POSITION_M, n)
-    a[:, dy] += rng.normal(0.0, JITTER_POSITION_M, n)
-    a[:, ATTRIBUTE_INDEX["d"]] = np.hypot(a[:, dx], a[:, dy])
-    a[:, theta] = (a[:, theta] + rng.normal(0.0, JITTER_HEADING_DEG, n) + 180.0) % 360.0 - 180.0
-    a[:, ATTRIBUTE_INDEX["d_dot"]] += rng.normal(0.0, JITTER_SPEED_MPS, n)
-    v_h = ATTRIBUTE_INDEX["v_h"]
-    a[:, v_h] = np.abs(a[:, v_h] + rng.normal(0.0, JITTER_SPEED_MPS, n))
-    return SampleBatch.from_attributes(a, base.interfering[pick])
-
-
-def percentiles(values: list[float]) -> dict[str, float]:
-    """p50, p95, p99, max and mean of latencies, ms."""
-    array = np.asarray(values, dtype=np.float64)
-    return {
-        "p50": float(np.percentile(array, 50)),
-        "p95": float(np.percentile(array, 95)),
-        "p99": float(np.percentile(array, 99)),
-        "max": float(array.max()),
-        "mean": float(array.mean()),
-        "n": int(array.size),
-    }
-
-
-def comparable(decision: Decision) -> dict[str, Any]:
-    """A decision's JSON form without its timings."""
-    data = decision.to_dict()
-    data.pop("timings_ms")
-    return data
 
 
 def run_decisions(
@@ -193,23 +78,7 @@ def rss_bytes() -> int:
 def index_nbytes(monitor: InterferenceMonitor) -> int:
     """Bytes of the numpy arrays the fitted monitor holds for its data and indices (the KD
     trees only the reference pipeline uses are counted when the monitor has built them)."""
-    arrays = [
-        monitor._attributes,
-        monitor._labels,
-        monitor._cell_code,
-    ]
-    total = sum(int(a.nbytes) for a in arrays) + monitor._ball_index.nbytes
-    # The what-if monitor's attributes and labels in the forest's order.
-    walk_copy = getattr(monitor, "_walk_copy", None)
-    total += sum(int(a.nbytes) for a in walk_copy[1:]) if walk_copy is not None else 0
-    for index in monitor._kd_indices or ():
-        tree = index._tree
-        total += int(index._tree_points.nbytes)
-        total += int(tree.indices.nbytes)
-        # cKDTree nodes: ~ 2 n / leafsize nodes of a few dozen bytes plus two k-vectors each.
-        n_nodes = int(tree.size)
-        total += n_nodes * (48 + 16 * tree.m)
-    return total
+    return monitor.store_.nbytes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -233,12 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     snapshots = {n: observations(n, n_obs, seed=100 + n) for n in human_counts}
     results: dict[str, Any] = {
         "command": "python benchmarks/decision_latency.py" + (" --quick" if quick else ""),
-        "machine": {
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "load_average_at_start": os.getloadavg(),
-        },
+        "machine": _common.machine_info(),
         "base_dataset_samples": len(base),
         "observations_per_case": n_obs,
         "reference_observations_per_case": n_reference,
@@ -284,13 +148,13 @@ def main(argv: list[str] | None = None) -> int:
                 comparable(a) == comparable(b)
                 for a, b in zip(decisions[:n_reference], ref_decisions, strict=True)
             )
-            fast_subset = percentiles(latencies[:n_reference])
-            ref_stats = percentiles(ref_latencies)
+            fast_subset = _common.percentiles(latencies[:n_reference])
+            ref_stats = _common.percentiles(ref_latencies)
             results["cases"].append(
                 {
                     "samples": size,
                     "humans": n_humans,
-                    "latency_ms": percentiles(latencies),
+                    "latency_ms": _common.percentiles(latencies),
                     "stages_p50_ms": stages,
                     "corrections": int(sum(d.any_interfering for d in decisions)),
                     "reference_latency_ms": ref_stats,
@@ -307,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
                     _, frozen = run_decisions(monitor, snapshots[n_humans])
                 finally:
                     gc.unfreeze()
-                row["latency_gc_frozen_ms"] = percentiles(frozen)
+                row["latency_gc_frozen_ms"] = _common.percentiles(frozen)
                 started = time.perf_counter()
                 gc.collect()
                 row["full_gc_collection_ms"] = (time.perf_counter() - started) * 1e3
@@ -335,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
                 {
                     "samples": size,
                     "humans": n_humans,
-                    "latency_ms": percentiles(latencies),
+                    "latency_ms": _common.percentiles(latencies),
                     "with_interference": int(sum(d.any_interfering for d in decisions)),
                     "options_judged_mean": float(np.mean([len(d.whatif) for d in decisions])),
                     "index_nbytes": index_nbytes(whatif_monitor),
@@ -351,9 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     results["elapsed_s"] = time.perf_counter() - started_all
     print()
     print(table(results))
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 0
 
 

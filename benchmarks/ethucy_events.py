@@ -34,9 +34,12 @@ Writes ``benchmarks/results/ethucy_events.json`` and prints a table.
 
 from __future__ import annotations
 
+import _common
+
+# isort: split
+
 import argparse
 import csv
-import json
 import statistics
 import sys
 import time
@@ -391,9 +394,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table(results))
     for problem in problems:
         print(f"disagreement: {problem}", file=sys.stderr)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 1 if problems else 0
 
 

@@ -21,8 +21,11 @@ Usage::
 
 from __future__ import annotations
 
+import _common
+
+# isort: split
+
 import argparse
-import json
 import math
 from pathlib import Path
 from typing import Any, Final
@@ -208,8 +211,7 @@ def main() -> None:
         },
         "scenes": results,
     }
-    args.out.write_text(json.dumps(document, indent=2) + "\n")
-    print(f"wrote {args.out}")
+    _common.write_results(args.out, document)
 
 
 if __name__ == "__main__":

@@ -26,8 +26,11 @@ Writes ``benchmarks/results/ethucy_transfer.json`` and prints a table.
 
 from __future__ import annotations
 
+import _common
+
+# isort: split
+
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -140,9 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     print()
     print(table(results))
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 0
 
 

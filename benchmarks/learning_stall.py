@@ -21,31 +21,23 @@ Writes ``benchmarks/results/learning_stall.json`` and prints a table.
 
 from __future__ import annotations
 
-import os
+import _common  # before numpy: one thread per library
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+# isort: split
+import argparse
+import gc
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
 
-import argparse  # noqa: E402
-import gc  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from decision_latency import Snapshot, comparable, observations, percentiles, resampled  # noqa: E402
-from interpnav.experiments.run import builtin_library  # noqa: E402
-from interpnav.monitor import InterferenceMonitor  # noqa: E402
-from interpnav.types import SampleBatch  # noqa: E402
+from _workload import Snapshot, comparable, observations, resampled
+from interpnav.experiments.run import builtin_library
+from interpnav.monitor import InterferenceMonitor
+from interpnav.types import SampleBatch
 
 RESULTS = Path(__file__).resolve().parent / "results" / "learning_stall.json"
 #: Rebuilds the added samples should cross in one replay (the buffer limit is 1% of the tree).
@@ -65,17 +57,17 @@ def replay(
     a what-if monitor's walk-order copies are made before the decision, not in a thread."""
     decisions = []
     latencies = []
-    ordered = monitor._ordered_reads
+    ordered = monitor.store_.ordered_reads
     for (robot, humans, frame), batch in zip(snapshots, batches, strict=True):
         started = time.perf_counter()
         monitor.add_samples(batch)
         if in_line and ordered:
-            monitor._walk_copies(block=True)
+            monitor.store_.walk_copies(block=True)
         decision = monitor.decide(robot, humans, frame=frame)
         latencies.append((time.perf_counter() - started) * 1e3)
         decisions.append(json.dumps(comparable(decision)))
-    monitor._ball_index.wait()
-    return decisions, latencies, int(monitor._ball_index.rebuilds)
+    monitor.store_.wait()
+    return decisions, latencies, monitor.store_.rebuilds
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -91,12 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     results: dict[str, Any] = {
         "command": "python benchmarks/learning_stall.py" + (" --quick" if args.quick else ""),
-        "machine": {
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "load_average_at_start": os.getloadavg(),
-        },
+        "machine": _common.machine_info(),
         "humans": HUMANS,
         "steps": n_steps,
         "cases": [],
@@ -115,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             for mode in ("background", "in_line"):
                 monitor = InterferenceMonitor(random_state=0, correction=correction).fit(samples)
                 # The index's option (the monitor always sets it): off for the yardstick.
-                monitor._ball_index.background_rebuild = mode == "background"
+                monitor.store_.index.background_rebuild = mode == "background"
                 gc.collect()
                 gc.freeze()
                 decisions, latencies, rebuilds = replay(
@@ -123,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 gc.unfreeze()
                 runs[mode] = decisions
-                case[mode] = {"latency_ms": percentiles(latencies), "rebuilds": rebuilds}
+                case[mode] = {"latency_ms": _common.percentiles(latencies), "rebuilds": rebuilds}
                 del monitor
             case["identical_decisions"] = runs["background"] == runs["in_line"]
             case["max_ratio_in_line_over_background"] = (
@@ -139,11 +126,9 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     results["elapsed_s"] = time.perf_counter() - started_all
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print()
     print(table(results))
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 0 if all(c["identical_decisions"] for c in results["cases"]) else 1
 
 

@@ -12,8 +12,11 @@ identical sample for sample, which is checked). ``--quick`` generates a tenth of
 
 from __future__ import annotations
 
+import _common
+
+# isort: split
+
 import argparse
-import json
 import os
 import platform
 import time
@@ -86,9 +89,7 @@ def main() -> None:
             f"one job: {one_s:.1f} s, speed-up x{one_s / wall_s:.2f}, "
             f"identical samples: {identical}"
         )
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"wrote {RESULTS}")
+    _common.write_results(RESULTS, result)
 
 
 if __name__ == "__main__":

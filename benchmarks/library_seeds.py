@@ -31,44 +31,36 @@ Writes ``benchmarks/results/library_seeds.json`` (or ``--out FILE``) and prints 
 
 from __future__ import annotations
 
+import _common  # before numpy: one thread per library
+
+# isort: split
+import argparse
 import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+import numpy as np
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import shutil  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from interpnav import __version__  # noqa: E402
-from interpnav.experiments.library import build_dataset  # noqa: E402
-from interpnav.experiments.planners import (  # noqa: E402
+from interpnav import __version__
+from interpnav.experiments.library import build_dataset
+from interpnav.experiments.planners import (
     DatasetTraining,
     PlannerContext,
     build_planner,
 )
-from interpnav.experiments.run import (  # noqa: E402
+from interpnav.experiments.run import (
     LIBRARY_SEED,
     builtin_library_config,
     run_episode,
     scenario_dataset,
 )
-from interpnav.io import Dataset, create, load  # noqa: E402
-from interpnav.scenarios import Scenario, load_scenario  # noqa: E402
+from interpnav.io import Dataset, create, load
+from interpnav.scenarios import Scenario, load_scenario
 
 RESULTS = Path(__file__).resolve().parent / "results" / "library_seeds.json"
 DEFAULT_SEEDS = tuple(range(10))
@@ -235,12 +227,7 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, Any] = {
         "command": command,
         "interpnav": __version__,
-        "machine": {
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "load_average_at_start": os.getloadavg(),
-        },
+        "machine": _common.machine_info(),
         "source": source_state(),
         "seeds": list(seeds),
         "scenarios": list(names),
@@ -285,10 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     results["elapsed_s"] = time.perf_counter() - started_all
     print()
     print(table(results))
-    out: Path = args.out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {out} in {results['elapsed_s']:.0f} s")
+    _common.write_results(args.out, results)
     return 0
 
 

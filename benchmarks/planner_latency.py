@@ -44,43 +44,35 @@ Writes ``benchmarks/results/planner_latency.json`` and prints a table.
 
 from __future__ import annotations
 
+import _common  # before numpy: one thread per library
+
+# isort: split
+import argparse
+import gc
 import os
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, ParamSpec, TypeVar
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+import numpy as np
 
-import argparse  # noqa: E402
-import gc  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from collections import defaultdict  # noqa: E402
-from collections.abc import Callable, Iterator  # noqa: E402
-from contextlib import contextmanager  # noqa: E402
-from dataclasses import dataclass, field  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any, ParamSpec, TypeVar  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-import interpnav.planners.receding as receding  # noqa: E402
-from interpnav.experiments.planners import (  # noqa: E402
+import interpnav.planners.receding as receding
+from interpnav.experiments.planners import (
     DatasetTraining,
     PlannerContext,
     build_planner,
 )
-from interpnav.experiments.run import builtin_library, start_episode  # noqa: E402
-from interpnav.metrics import episode_metrics  # noqa: E402
-from interpnav.planners.base import Planner, PlannerOutput  # noqa: E402
-from interpnav.scenarios import Scenario, load_scenario  # noqa: E402
-from interpnav.types import Observation  # noqa: E402
+from interpnav.experiments.run import builtin_library, start_episode
+from interpnav.metrics import episode_metrics
+from interpnav.planners.base import Planner, PlannerOutput
+from interpnav.scenarios import Scenario, load_scenario
+from interpnav.types import Observation
 
 RESULTS = Path(__file__).resolve().parent / "results" / "planner_latency.json"
 #: Ten people (the issue's case), and twenty: in ``crowd`` no more than ~5 are ever within
@@ -196,21 +188,6 @@ def source_state() -> dict[str, Any]:
     return {
         "commit": git("rev-parse", "HEAD").strip() or None,
         "src_changes": [line[3:] for line in changed.splitlines()],
-    }
-
-
-def percentiles(values: list[float]) -> dict[str, float | int | None]:
-    """p50, p95, p99, max and mean of latencies (ms), and their number."""
-    if not values:
-        return {"p50": None, "p95": None, "p99": None, "max": None, "mean": None, "n": 0}
-    array = np.asarray(values, dtype=np.float64)
-    return {
-        "p50": float(np.percentile(array, 50)),
-        "p95": float(np.percentile(array, 95)),
-        "p99": float(np.percentile(array, 99)),
-        "max": float(array.max()),
-        "mean": float(array.mean()),
-        "n": int(array.size),
     }
 
 
@@ -408,16 +385,16 @@ def summarize(samples: list[Sample]) -> dict[str, Any]:
     by_people: dict[str, Any] = {}
     for k in sorted({s.people for s in samples}):
         chosen = [s.decision_ms for s in samples if s.people == k]
-        stats = percentiles(chosen)
+        stats = _common.percentiles(chosen)
         by_people[str(k)] = {"n": stats["n"], "p50": stats["p50"], "p95": stats["p95"]}
     actions: dict[str, int] = defaultdict(int)
     for s in samples:
         actions[s.action] += 1
     return {
-        "decision_ms": percentiles([s.decision_ms for s in samples]),
-        "decision_ms_crowded": percentiles([s.decision_ms for s in crowded]),
-        "act_ms": percentiles([s.act_ms for s in samples]),
-        "act_cpu_ms": percentiles([s.act_cpu_ms for s in samples]),
+        "decision_ms": _common.percentiles([s.decision_ms for s in samples]),
+        "decision_ms_crowded": _common.percentiles([s.decision_ms for s in crowded]),
+        "act_ms": _common.percentiles([s.act_ms for s in samples]),
+        "act_cpu_ms": _common.percentiles([s.act_cpu_ms for s in samples]),
         "questions": counts([s.questions for s in samples]),
         "questions_crowded": counts([s.questions for s in crowded]),
         "people_in_range": counts([s.people for s in samples]),
@@ -580,12 +557,7 @@ def main(argv: list[str] | None = None) -> int:
         command += " --scenarios " + " ".join(scenarios)
     results: dict[str, Any] = {
         "command": command,
-        "machine": {
-            "python": platform.python_version(),
-            "platform": platform.platform(),
-            "cpus": os.cpu_count(),
-            "load_average_at_start": os.getloadavg(),
-        },
+        "machine": _common.machine_info(),
         "source": source_state(),
         "planners": list(PLANNERS),
         "baseline": BASELINE,
@@ -602,9 +574,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"## {name} ({part['people']} people, seeds {part['seeds']})")
         print()
         print(table(part))
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 0
 
 

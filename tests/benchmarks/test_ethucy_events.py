@@ -19,6 +19,8 @@ SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "ethucy_events.py"
 
 
 def _load() -> ModuleType:
+    # As when the script is run: its folder (with ``_common``) on the path.
+    sys.path.insert(0, str(SCRIPT.parent))
     spec = importlib.util.spec_from_file_location("ethucy_events", SCRIPT)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)

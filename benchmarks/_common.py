@@ -1,0 +1,73 @@
+"""What the benchmark scripts share: one thread per process, the machine, the result file.
+
+Importing this module pins BLAS, OpenMP and numba to one thread each (their variables are read
+when those libraries load), so a script imports it before numpy, in a block of its own::
+
+    from __future__ import annotations
+
+    import _common  # before numpy: one thread per library
+
+    # isort: split
+    import numpy as np
+
+Run the scripts as ``python benchmarks/NAME.py``: their folder is then on ``sys.path``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+#: The thread-count variables set to 1 on import.
+THREAD_VARIABLES = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "NUMBA_NUM_THREADS",
+)
+
+for _variable in THREAD_VARIABLES:
+    os.environ[_variable] = "1"
+
+#: Where the scripts write their results.
+RESULTS_DIR = Path(__file__).resolve().parent / "results"
+
+
+def machine_info() -> dict[str, Any]:
+    """Python, platform, CPU count and the load average now (1, 5, 15 min)."""
+    return {
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "cpus": os.cpu_count(),
+        "load_average_at_start": os.getloadavg(),
+    }
+
+
+def write_results(path: Path, results: dict[str, Any]) -> None:
+    """Write ``results`` as indented JSON (with a final newline), making the folder, and say
+    so (with the run's ``elapsed_s`` when it has one)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(results, indent=2) + "\n")
+    elapsed = results.get("elapsed_s")
+    print(f"\nwrote {path}" + (f" in {elapsed:.0f} s" if elapsed is not None else ""))
+
+
+def percentiles(values: list[float]) -> dict[str, float | int | None]:
+    """p50, p95, p99, max and mean of latencies (ms), and how many there were (None for
+    each statistic of no values)."""
+    import numpy as np
+
+    if not values:
+        return {"p50": None, "p95": None, "p99": None, "max": None, "mean": None, "n": 0}
+    array = np.asarray(values, dtype=np.float64)
+    return {
+        "p50": float(np.percentile(array, 50)),
+        "p95": float(np.percentile(array, 95)),
+        "p99": float(np.percentile(array, 99)),
+        "max": float(array.max()),
+        "mean": float(array.mean()),
+        "n": int(array.size),
+    }
