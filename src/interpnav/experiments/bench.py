@@ -60,6 +60,7 @@ from interpnav.monitor.global_tree import GlobalTreeMonitor
 from interpnav.planners.base import Planner
 from interpnav.scenarios import Scenario
 from interpnav.types import InterpnavError, SampleBatch
+from interpnav.viz.bench_figures import plot_bench_figures
 
 __all__ = [
     "DEFAULT_PLANNERS",
@@ -649,131 +650,11 @@ def write_benchmark(result: BenchResult, out_dir: str | Path, *, figures: bool =
     )
     _write_csv(out / "trials.csv", [o.row() for o in result.outcomes])
     if figures:
-        draw_figures(result, out)
+        plot_bench_figures(
+            result.summaries,
+            result.outcomes,
+            scenario_name=result.scenario_name,
+            delta_th_m=result.delta_th_m,
+            out_dir=out,
+        )
     return out
-
-
-# ------------------------------------------------------------------------------ figures
-
-
-def _figure(width_in: float, height_in: float) -> Any:
-    # A Figure on the Agg canvas, no pyplot: no global figure state, no display needed.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=(width_in, height_in), dpi=110)
-    FigureCanvasAgg(figure)
-    return figure
-
-
-def draw_figures(result: BenchResult, out_dir: str | Path) -> list[Path]:
-    """The interference-free rate, minimum distance and decision time figures, as PNG.
-
-    Returns
-    -------
-    list of Path
-        ``interference_free.png``, ``min_distance.png``, ``decision_time.png``.
-    """
-    out = Path(out_dir)
-    names = [s.planner for s in result.summaries]
-    x = np.arange(len(names))
-    width_in = max(5.0, 1.1 * len(names) + 1.5)
-    paths = []
-
-    figure = _figure(width_in, 3.6)
-    ax = figure.add_subplot()
-    rates = np.array(
-        [
-            np.nan if s.interference_free_rate is None else s.interference_free_rate
-            for s in result.summaries
-        ]
-    )
-    low = np.array(
-        [
-            np.nan
-            if s.interference_free_rate_ci95_low is None
-            else s.interference_free_rate_ci95_low
-            for s in result.summaries
-        ]
-    )
-    high = np.array(
-        [
-            np.nan
-            if s.interference_free_rate_ci95_high is None
-            else s.interference_free_rate_ci95_high
-            for s in result.summaries
-        ]
-    )
-    ax.bar(x, np.nan_to_num(rates), color="tab:blue", alpha=0.8)
-    ax.errorbar(x, rates, yerr=[rates - low, high - rates], fmt="none", ecolor="black", capsize=4)
-    for i, rate in enumerate(rates):
-        label = "n/a" if np.isnan(rate) else f"{rate:.2f}"
-        ax.text(x[i] + 0.08, 0.01 if np.isnan(rate) else rate + 0.01, label, fontsize=8)
-    ax.set_xticks(x, names, rotation=20)
-    ax.set_ylim(0.0, 1.05)
-    ax.set_ylabel("interference-free trials")
-    ax.set_title(f"{result.scenario_name}: interference-free rate, 95% Wilson interval")
-    figure.tight_layout()
-    paths.append(out / "interference_free.png")
-    figure.savefig(paths[-1])
-
-    figure = _figure(width_in, 3.6)
-    ax = figure.add_subplot()
-    distances = [
-        [
-            o.min_distance_m
-            for o in result.outcomes
-            if o.planner == name
-            and o.status == "ok"
-            and o.min_distance_m is not None
-            and math.isfinite(o.min_distance_m)
-        ]
-        for name in names
-    ]
-    ax.boxplot([d if d else [np.nan] for d in distances], positions=x)
-    ax.axhline(
-        result.delta_th_m,
-        color="tab:red",
-        linestyle="--",
-        label=f"delta_th = {result.delta_th_m:g} m",
-    )
-    ax.set_xticks(x, names, rotation=20)
-    ax.set_ylabel("minimum robot-human distance (m)")
-    ax.set_title(f"{result.scenario_name}: minimum distance per trial")
-    ax.legend(loc="best")
-    figure.tight_layout()
-    paths.append(out / "min_distance.png")
-    figure.savefig(paths[-1])
-
-    figure = _figure(width_in, 3.6)
-    ax = figure.add_subplot()
-    p50 = np.array(
-        [np.nan if s.decision_ms_p50 is None else s.decision_ms_p50 for s in result.summaries]
-    )
-    p95 = np.array(
-        [np.nan if s.decision_ms_p95 is None else s.decision_ms_p95 for s in result.summaries]
-    )
-    # Reactive baselines take microseconds, the monitor tens of milliseconds: log scale.
-    ax.bar(x - 0.2, p50, width=0.4, label="p50", color="tab:green")
-    ax.bar(x + 0.2, p95, width=0.4, label="p95", color="tab:orange")
-    ax.set_yscale("log")
-    for i, s in enumerate(result.summaries):
-        if s.decision_ms_p50 is None:
-            ax.text(
-                x[i],
-                0.5,
-                "no decisions",
-                ha="center",
-                va="center",
-                fontsize=8,
-                rotation=90,
-                transform=ax.get_xaxis_transform(),
-            )
-    ax.set_xticks(x, names, rotation=20)
-    ax.set_ylabel("decision time per step (ms, log)")
-    ax.set_title(f"{result.scenario_name}: decision time")
-    ax.legend(loc="best")
-    figure.tight_layout()
-    paths.append(out / "decision_time.png")
-    figure.savefig(paths[-1])
-    return paths

@@ -18,6 +18,7 @@ On the command line: ``interpnav figures RUN_DIR [--animate] [--dataset PATH]`` 
 """
 
 from interpnav.viz.animation import RunAnimation, animate_run, caption_at, ffmpeg_available
+from interpnav.viz.bench_figures import plot_bench_figures
 from interpnav.viz.bounds import BoundsFigure, LocalBounds, local_bounds, plot_bounds_before_after
 from interpnav.viz.common import VizError
 from interpnav.viz.importance import (
@@ -61,6 +62,7 @@ __all__ = [
     "local_bounds",
     "make_run_figures",
     "plot_attribute_importance",
+    "plot_bench_figures",
     "plot_bounds_before_after",
     "plot_correction_tree",
     "plot_distances",
