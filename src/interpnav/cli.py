@@ -119,7 +119,6 @@ def _run_scenario(
         TrainingSource,
         planner_entry,
     )
-    from interpnav.experiments.records import write_run
     from interpnav.experiments.run import (
         LearningMode,
         first_interfering,
@@ -130,6 +129,7 @@ def _run_scenario(
         run_episode,
         scenario_dataset,
     )
+    from interpnav.io.run_dir import write_run
     from interpnav.planners.validation import LearningPlanner
 
     entry = planner_entry(planner_name)  # an unknown name fails first, listing the known ones

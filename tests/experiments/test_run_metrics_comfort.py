@@ -7,7 +7,7 @@ import math
 from dataclasses import replace
 from typing import Any
 
-from interpnav.experiments.records import RunMetrics
+from interpnav.io.run_dir import RunMetrics
 
 COMFORT_KEYS = (
     "collisions",

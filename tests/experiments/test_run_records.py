@@ -12,7 +12,9 @@ import pytest
 from _closed_loop import small_library_path
 from sklearn.tree import DecisionTreeClassifier
 
-from interpnav.experiments.records import (
+from interpnav.experiments.run import make_planner, run_episode, scenario_dataset
+from interpnav.io import load
+from interpnav.io.run_dir import (
     DECISIONS_FILE,
     HUMANS_FILE,
     METRICS_FILE,
@@ -24,8 +26,6 @@ from interpnav.experiments.records import (
     tree_to_dict,
     write_run,
 )
-from interpnav.experiments.run import make_planner, run_episode, scenario_dataset
-from interpnav.io import load
 from interpnav.metrics import episode_metrics
 from interpnav.scenarios import load_scenario
 from interpnav.types import ATTRIBUTE_NAMES

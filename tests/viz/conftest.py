@@ -1,15 +1,14 @@
 """Fixtures for the figure tests: a small dataset and a run directory in the run contract.
 
-The run is written here, by hand, in the format the closed-loop runner promises
-(``trajectory.csv``, ``humans.csv``, ``decisions.jsonl``, ``scenario.toml``, ``metrics.json``):
-a straight robot crossing two people, the real monitor deciding every other step, and a ghost
-placed beside the robot whenever the monitor asks for a correction.
+The run is simulated here and written with the run directory's own writer
+(:func:`interpnav.io.run_dir.write_run`): a straight robot crossing two people, the real monitor
+deciding every other step, and a ghost placed beside the robot whenever the monitor asks for a
+correction.
 """
 
 from __future__ import annotations
 
-import csv
-import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,8 @@ import pytest
 from interpnav.config import DatasetConfig, LibraryConfig
 from interpnav.experiments.library import build_dataset
 from interpnav.io import DatasetMetadata, create
+from interpnav.io.run_dir import PlannerTrace, RunMetrics, RunRecord, write_run
+from interpnav.metrics import episode_metrics
 from interpnav.monitor import InterferenceMonitor
 from interpnav.sim import HumanSpec, World
 from interpnav.types import ATTRIBUTE_NAMES, ROBOT_ATTRIBUTES, Command, EpisodeRecord, SampleBatch
@@ -54,7 +55,7 @@ def monitor(samples: SampleBatch) -> InterferenceMonitor:
 
 
 def write_fixture_run(run_dir: Path, monitor: InterferenceMonitor) -> EpisodeRecord:
-    """Simulate the fixture run and write it to ``run_dir`` in the run contract."""
+    """Simulate the fixture run and write it to ``run_dir`` with the run directory's writer."""
     humans = [
         HumanSpec(
             human_id=3,
@@ -75,17 +76,18 @@ def write_fixture_run(run_dir: Path, monitor: InterferenceMonitor) -> EpisodeRec
         humans, robot_start=np.zeros(2), robot_goal=goal, robot_initial_speed_mps=ROBOT_SPEED_MPS
     )
     observation = world.reset(seed=0)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    trajectory: list[dict[str, object]] = []
-    decisions: list[str] = []
+    modes: list[str] = []
+    ghosts: list[tuple[float, float]] = []
+    decision_times: list[float] = []
+    decisions: list[dict[str, object]] = []
     step = 0
     ghost_left = 0
     while True:
-        mode, decision_ms, ghost = "nominal", "", None
+        mode, decision_ms, ghost = "nominal", float("nan"), None
         if step % DECISION_EVERY_STEPS == 0:
             robot = observation.robot
             decision = monitor.decide(robot, observation.humans, frame=observation.lane_frame)
-            decision_ms = f"{decision.timings_ms['total']:.3f}"
+            decision_ms = decision.timings_ms["total"]
             if decision.action != "nominal":
                 ghost_left = 6
             mode = decision.action
@@ -96,79 +98,76 @@ def write_fixture_run(run_dir: Path, monitor: InterferenceMonitor) -> EpisodeRec
             }
             correction = decision.correction
             decisions.append(
-                json.dumps(
-                    {
-                        "step": step,
-                        "time_s": observation.time,
-                        "query": "robot",
-                        "query_state": {
-                            "x": float(robot.position[0]),
-                            "y": float(robot.position[1]),
-                            "heading": robot.heading,
-                            "speed": robot.speed,
-                            "lane": decision.current_command[1],
-                        },
-                        "mode": mode,
-                        "decision": decision.to_dict(),
-                        "local_trees": local_trees,
-                        "correction_tree": (
-                            TreeView.from_estimator(correction.tree, ROBOT_ATTRIBUTES).to_dict()
-                            if correction is not None and correction.tree is not None
-                            else None
-                        ),
-                    }
-                )
+                {
+                    "step": step,
+                    "time_s": observation.time,
+                    "query": "robot",
+                    "query_state": {
+                        "x": float(robot.position[0]),
+                        "y": float(robot.position[1]),
+                        "heading": robot.heading,
+                        "speed": robot.speed,
+                        "lane": decision.current_command[1],
+                    },
+                    "mode": mode,
+                    "decision": decision.to_dict(),
+                    "local_trees": local_trees,
+                    "correction_tree": (
+                        TreeView.from_estimator(correction.tree, ROBOT_ATTRIBUTES).to_dict()
+                        if correction is not None and correction.tree is not None
+                        else None
+                    ),
+                }
             )
         if ghost_left > 0:
             ghost = observation.robot.position + np.array([0.0, -GHOST_OFFSET_M])
             mode = "correct" if mode in ("nominal", "correct") else mode
             ghost_left -= 1
-        r = observation.robot
-        trajectory.append(
-            {
-                "step": step,
-                "time_s": observation.time,
-                "x": r.position[0],
-                "y": r.position[1],
-                "heading": r.heading,
-                "vx": r.velocity[0],
-                "vy": r.velocity[1],
-                "ghost_x": "" if ghost is None else ghost[0],
-                "ghost_y": "" if ghost is None else ghost[1],
-                "mode": mode,
-                "query_is_ghost": int(ghost is not None),
-                "decision_ms": decision_ms,
-            }
-        )
+        modes.append(mode)
+        ghosts.append((math.nan, math.nan) if ghost is None else (ghost[0], ghost[1]))
+        decision_times.append(decision_ms)
         if world.terminated or world.truncated or step >= 140:
             break
         observation = world.step(Command(speed=ROBOT_SPEED_MPS)).observation
         step += 1
     episode = world.episode()
-    with (run_dir / "trajectory.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(trajectory[0]))
-        writer.writeheader()
-        writer.writerows(trajectory)
-    with (run_dir / "humans.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(
-            ["step", "time_s", "human_id", "x", "y", "vx", "vy", "intended_x", "intended_y"]
-        )
-        for row in range(episode.times.shape[0]):
-            for j, human_id in enumerate(episode.human_ids):
-                position = episode.human_position[row, j]
-                if not np.all(np.isfinite(position)):
-                    continue
-                velocity = episode.human_velocity[row, j]
-                intended = episode.intended_position[row, j]
-                writer.writerow(
-                    [row, episode.times[row], int(human_id), *position, *velocity, *intended]
-                )
-    (run_dir / "decisions.jsonl").write_text("\n".join(decisions) + "\n")
-    (run_dir / "scenario.toml").write_text('name = "fixture"\n')
-    (run_dir / "metrics.json").write_text(
-        json.dumps({"steps": step, "delta_th_m": episode.delta_th_m, "robot_goal": goal.tolist()})
+    assert episode.times.shape[0] == len(modes)
+    metrics = episode_metrics(episode)
+    actions = [str(d["mode"]) for d in decisions]
+    run_metrics = RunMetrics(
+        scenario="fixture",
+        seed=0,
+        planner="fixture",
+        interference_free=metrics.interference_free,
+        interference_events=metrics.interference_count,
+        min_distance_m=metrics.min_robot_human_distance_m,
+        max_path_deviation_m=metrics.max_path_deviation_m,
+        reached_goal=metrics.reached_goal,
+        time_to_goal_s=metrics.time_to_goal_s,
+        path_length_m=metrics.robot_path_length_m,
+        corrections=actions.count("correct"),
+        explorations=actions.count("explore"),
+        failsafe_steps=modes.count("failsafe"),
+        samples_added=0,
+        decision_ms={},
+        delta_th_m=episode.delta_th_m,
+        decisions=len(decisions),
+        steps=step,
     )
+    trace = PlannerTrace(
+        ghost_position=np.array(ghosts, dtype=np.float64),
+        mode=np.array(modes, dtype=np.str_),
+        query_is_ghost=np.array([not math.isnan(g[0]) for g in ghosts]),
+        decision_ms=np.array(decision_times, dtype=np.float64),
+    )
+    record = RunRecord(
+        metrics=run_metrics,
+        episode=episode,
+        trace=trace,
+        decisions=tuple(decisions),
+        scenario_toml='name = "fixture"\n',
+    )
+    write_run(record, run_dir)
     return episode
 
 

@@ -174,10 +174,11 @@ def test_missing_or_broken_run_files_are_named(tmp_path: Path, run_dir: Path) ->
         read_run_view(tmp_path / "nowhere")
     broken = tmp_path / "broken"
     broken.mkdir()
-    (broken / "trajectory.csv").write_text((run_dir / "trajectory.csv").read_text())
-    with pytest.raises(VizError, match=r"humans\.csv is missing"):
+    for name in ("metrics.json", "trajectory.csv", "scenario.toml", "decisions.jsonl"):
+        (broken / name).write_text((run_dir / name).read_text())
+    with pytest.raises(VizError, match=r"humans\.csv: no such file"):
         read_run_view(broken)
     (broken / "humans.csv").write_text((run_dir / "humans.csv").read_text())
     (broken / "decisions.jsonl").write_text('{"step": 0, "time_s": 0.0, "decision": {}}\n{oops\n')
-    with pytest.raises(VizError, match=r"decisions\.jsonl line 2: not JSON"):
+    with pytest.raises(VizError, match=r"decisions\.jsonl:2: not valid JSON"):
         read_run_view(broken)

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 from sklearn.tree import DecisionTreeClassifier
 
-from interpnav.experiments.records import tree_to_dict
+from interpnav.io.run_dir import tree_to_dict
 from interpnav.monitor import InterferenceMonitor
 from interpnav.monitor.rules import format_number
 from interpnav.types import ATTRIBUTE_NAMES, RobotState, TrackedHuman

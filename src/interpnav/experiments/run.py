@@ -33,13 +33,6 @@ from interpnav.experiments.planners import (
     build_planner,
     planner_names,
 )
-from interpnav.experiments.records import (
-    PlannerTrace,
-    RunMetrics,
-    RunRecord,
-    leaf_tree_dict,
-    tree_to_dict,
-)
 from interpnav.io import (
     Dataset,
     append,
@@ -48,6 +41,13 @@ from interpnav.io import (
     load_or_create,
 )
 from interpnav.io.dataset import SCHEMA_VERSION
+from interpnav.io.run_dir import (
+    PlannerTrace,
+    RunMetrics,
+    RunRecord,
+    leaf_tree_dict,
+    tree_to_dict,
+)
 from interpnav.metrics import episode_metrics
 from interpnav.monitor import Decision
 from interpnav.planners.base import Planner, PlannerOutput

@@ -1,6 +1,7 @@
-"""Persistence: the crash-safe dataset store and its cache.
+"""Persistence: the crash-safe dataset store and its cache, and the run directory.
 
-See :mod:`interpnav.io.dataset` for the on-disk layout and the crash-safety design.
+See :mod:`interpnav.io.dataset` for the dataset's on-disk layout and the crash-safety design,
+:mod:`interpnav.io.run_dir` for the run directory (its one reader and writer).
 """
 
 from interpnav.io.cache import default_cache_dir, load_or_create
@@ -13,6 +14,7 @@ from interpnav.io.dataset import (
     create,
     load,
 )
+from interpnav.io.run_dir import RunRecord, RunRecordError, read_run, write_run
 from interpnav.io.summary import AttributeRange, CommandBalance, DatasetSummary, summarize
 
 __all__ = [
@@ -23,10 +25,14 @@ __all__ = [
     "DatasetError",
     "DatasetMetadata",
     "DatasetSummary",
+    "RunRecord",
+    "RunRecordError",
     "append",
     "create",
     "default_cache_dir",
     "load",
     "load_or_create",
+    "read_run",
     "summarize",
+    "write_run",
 ]

@@ -1,16 +1,13 @@
 """A recorded run as the figures need it: arrays per step, and every decision with its trees.
 
-:func:`read_run_view` reads a run directory (``trajectory.csv``, ``humans.csv``,
-``decisions.jsonl``, ``scenario.toml``, ``metrics.json``) into a :class:`RunView`. Row ``k`` of
+:func:`read_run_view` reads a run directory with the one reader of the run-directory contract,
+:func:`interpnav.io.run_dir.read_run`, and arranges it into a :class:`RunView`. Row ``k`` of
 every per-step array is the ``k``-th row of ``trajectory.csv``; humans are columns in the order
 of their ids.
 """
 
 from __future__ import annotations
 
-import csv
-import json
-import math
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -19,16 +16,19 @@ from typing import Any
 
 import numpy as np
 
-from interpnav.config import HumanConfig, MonitorConfig, RobotConfig, WorldConfig, from_mapping
+from interpnav.config import HumanConfig, MonitorConfig, RobotConfig, from_mapping
+from interpnav.io.run_dir import (
+    DECISIONS_FILE,
+    SCENARIO_FILE,
+    TRAJECTORY_FILE,
+    RunRecordError,
+    read_run,
+)
 from interpnav.types import BoolArray, FloatArray, IntArray, TrainingGrid
 from interpnav.viz.common import VizError
 from interpnav.viz.trees import TreeView
 
 __all__ = ["DecisionRecord", "RunView", "read_run_view"]
-
-#: Robot columns of ``trajectory.csv`` (the run-directory contract of
-#: :mod:`interpnav.experiments.records`).
-_ROBOT_COLUMNS = ("x", "y", "heading", "vx", "vy", "ghost_x", "ghost_y")
 
 
 @dataclass(frozen=True, eq=False)
@@ -234,36 +234,8 @@ class RunView:
         return next((d for d in self.decisions if d.interfering_ids), None)
 
 
-def _read_csv(path: Path) -> list[dict[str, str]]:
-    if not path.is_file():
-        raise VizError(f"{path} is missing")
-    with path.open(newline="") as handle:
-        return list(csv.DictReader(handle))
-
-
-def _column(rows: list[dict[str, str]], names: Sequence[str], path: Path) -> FloatArray:
-    """A numeric column (empty cells are NaN) under the first of ``names`` present."""
-    header = rows[0].keys() if rows else ()
-    name = next((n for n in names if n in header), None)
-    if name is None:
-        raise VizError(f"{path} has no column {' or '.join(names)}")
-    values = np.full(len(rows), math.nan)
-    for i, row in enumerate(rows):
-        cell = (row.get(name) or "").strip()
-        if cell:
-            try:
-                values[i] = float(cell)
-            except ValueError:
-                raise VizError(f"{path} line {i + 2}: {name} = {cell!r} is not a number") from None
-    return values
-
-
-def _truthy(cell: str) -> bool:
-    return cell.strip().lower() in ("1", "true", "yes")
-
-
 def _find_key(table: Any, names: Sequence[str]) -> Any:
-    """The first value under any of ``names`` in a nested TOML/JSON table (depth first)."""
+    """The first value under any of ``names`` in a nested TOML table (depth first)."""
     if isinstance(table, Mapping):
         for name in names:
             if name in table:
@@ -276,99 +248,44 @@ def _find_key(table: Any, names: Sequence[str]) -> Any:
 
 
 def read_run_view(run_dir: str | Path) -> RunView:
-    """Read a run directory.
+    """Read a run directory with :func:`interpnav.io.run_dir.read_run`, as the figures need it.
 
     Parameters
     ----------
     run_dir : str or Path
-        Holds ``trajectory.csv`` and ``humans.csv``; ``decisions.jsonl``, ``scenario.toml`` and
-        ``metrics.json`` are read when present.
+        A run directory as :func:`interpnav.io.run_dir.write_run` writes it.
 
     Returns
     -------
     RunView
+        Humans are the people present at some step, in ascending id order.
     """
     root = Path(run_dir)
     if not root.is_dir():
         raise VizError(f"run directory {root} does not exist")
-    trajectory_path = root / "trajectory.csv"
-    rows = _read_csv(trajectory_path)
-    if not rows:
-        raise VizError(f"{trajectory_path} has no rows")
-    steps = _column(rows, ("step",), trajectory_path).astype(np.int64)
-    if np.any(np.diff(steps) <= 0):
-        raise VizError(f"{trajectory_path}: steps must increase")
-    column = {name: _column(rows, (name,), trajectory_path) for name in _ROBOT_COLUMNS}
-    header = rows[0].keys()
-    n_rows = len(rows)
-    mode = np.array([r.get("mode", "") or "" for r in rows], dtype=np.str_)
-    query_is_ghost = np.array(
-        [_truthy(r.get("query_is_ghost", "") or "") for r in rows], dtype=np.bool_
+    try:
+        record = read_run(root)
+    except RunRecordError as error:
+        raise VizError(str(error)) from None
+    episode, trace = record.episode, record.trace
+    if episode.times.shape[0] == 0:
+        raise VizError(f"{root / TRAJECTORY_FILE} has no rows")
+    present = np.any(~np.isnan(episode.human_position[..., 0]), axis=0)
+    columns = np.flatnonzero(present)
+    columns = columns[np.argsort(episode.human_ids[columns], kind="stable")]
+    decisions_path = root / DECISIONS_FILE
+    decisions = sorted(
+        (
+            DecisionRecord.from_json(data, f"{decisions_path} record {number}")
+            for number, data in enumerate(record.decisions, start=1)
+        ),
+        key=lambda d: d.step,
     )
-    decision_ms = (
-        _column(rows, ("decision_ms",), trajectory_path)
-        if "decision_ms" in header
-        else np.full(n_rows, math.nan)
-    )
-
-    humans_path = root / "humans.csv"
-    human_rows = _read_csv(humans_path)
-    if human_rows:
-        h_step = _column(human_rows, ("step",), humans_path).astype(np.int64)
-        h_id = _column(human_rows, ("human_id",), humans_path).astype(np.int64)
-        h_cols = {
-            k: _column(human_rows, (k,), humans_path)
-            for k in ("x", "y", "vx", "vy", "intended_x", "intended_y")
-        }
-    else:
-        h_step = h_id = np.zeros(0, dtype=np.int64)
-        h_cols = {k: np.zeros(0) for k in ("x", "y", "vx", "vy", "intended_x", "intended_y")}
-    human_ids = np.unique(h_id)
-    human_xy = np.full((n_rows, human_ids.size, 2), math.nan)
-    human_velocity = np.full_like(human_xy, math.nan)
-    intended_xy = np.full_like(human_xy, math.nan)
-    if human_rows:
-        row_index = np.searchsorted(steps, h_step)
-        valid = (row_index < n_rows) & (steps[np.minimum(row_index, n_rows - 1)] == h_step)
-        if not np.all(valid):
-            bad = int(np.flatnonzero(~valid)[0])
-            raise VizError(
-                f"{humans_path} line {bad + 2}: step {h_step[bad]} is not in trajectory.csv"
-            )
-        col = np.searchsorted(human_ids, h_id)
-        human_xy[row_index, col] = np.stack([h_cols["x"], h_cols["y"]], axis=1)
-        human_velocity[row_index, col] = np.stack([h_cols["vx"], h_cols["vy"]], axis=1)
-        intended_xy[row_index, col] = np.stack([h_cols["intended_x"], h_cols["intended_y"]], axis=1)
-
-    decisions: list[DecisionRecord] = []
-    decisions_path = root / "decisions.jsonl"
-    if decisions_path.is_file():
-        with decisions_path.open() as handle:
-            for number, line in enumerate(handle, start=1):
-                if not line.strip():
-                    continue
-                where = f"{decisions_path} line {number}"
-                try:
-                    data = json.loads(line)
-                except json.JSONDecodeError as exc:
-                    raise VizError(f"{where}: not JSON ({exc.msg})") from None
-                decisions.append(DecisionRecord.from_json(data, where))
-    decisions.sort(key=lambda d: d.step)
-
-    settings: dict[str, Any] = {}
-    scenario_path = root / "scenario.toml"
-    if scenario_path.is_file():
-        try:
-            settings["scenario"] = tomllib.loads(scenario_path.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise VizError(f"{scenario_path}: {exc}") from None
-    metrics_path = root / "metrics.json"
-    if metrics_path.is_file():
-        try:
-            settings["metrics"] = json.loads(metrics_path.read_text())
-        except json.JSONDecodeError as exc:
-            raise VizError(f"{metrics_path}: not JSON ({exc.msg})") from None
-    scenario = settings.get("scenario", {})
+    scenario_path = root / SCENARIO_FILE
+    try:
+        scenario = tomllib.loads(record.scenario_toml)
+    except tomllib.TOMLDecodeError as exc:
+        raise VizError(f"{scenario_path}: {exc}") from None
     monitor_table = scenario.get("monitor")
     monitor_config = (
         from_mapping(MonitorConfig, monitor_table, source=str(scenario_path))
@@ -376,27 +293,26 @@ def read_run_view(run_dir: str | Path) -> RunView:
         else MonitorConfig()
     )
     radius = {part: (scenario.get(part) or {}).get("radius_m") for part in ("robot", "humans")}
-    delta_th = _find_key(settings, ("delta_th_m",))
-    goal = _find_key(settings, ("robot_goal", "goal"))
-    lanes = _find_key(settings, ("lanes_m", "lanes"))
+    delta_th = _find_key(scenario, ("delta_th_m",))
+    lanes = _find_key(scenario, ("lanes_m", "lanes"))
     return RunView(
         run_dir=root,
-        steps=steps,
-        times=_column(rows, ("time_s",), trajectory_path),
-        robot_xy=np.stack([column["x"], column["y"]], axis=1),
-        robot_heading=column["heading"],
-        robot_velocity=np.stack([column["vx"], column["vy"]], axis=1),
-        ghost_xy=np.stack([column["ghost_x"], column["ghost_y"]], axis=1),
-        mode=mode,
-        query_is_ghost=query_is_ghost,
-        decision_ms=decision_ms,
-        human_ids=human_ids,
-        human_xy=human_xy,
-        human_velocity=human_velocity,
-        intended_xy=intended_xy,
+        steps=np.arange(episode.times.shape[0], dtype=np.int64),
+        times=episode.times,
+        robot_xy=episode.robot_position,
+        robot_heading=episode.robot_heading,
+        robot_velocity=episode.robot_velocity,
+        ghost_xy=trace.ghost_position,
+        mode=trace.mode,
+        query_is_ghost=trace.query_is_ghost,
+        decision_ms=trace.decision_ms,
+        human_ids=episode.human_ids[columns],
+        human_xy=episode.human_position[:, columns],
+        human_velocity=episode.human_velocity[:, columns],
+        intended_xy=episode.intended_position[:, columns],
         decisions=tuple(decisions),
-        delta_th_m=float(delta_th) if delta_th is not None else WorldConfig().delta_th_m,
-        goal=np.asarray(goal, dtype=np.float64).reshape(2) if goal is not None else None,
+        delta_th_m=float(delta_th) if delta_th is not None else record.metrics.delta_th_m,
+        goal=np.asarray(episode.robot_goal, dtype=np.float64).reshape(2),
         lanes=tuple(float(x) for x in lanes) if lanes is not None else TrainingGrid().lanes,
         monitor_config=monitor_config,
         robot_radius_m=float(radius["robot"] or RobotConfig().radius_m),

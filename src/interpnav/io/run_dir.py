@@ -1,0 +1,653 @@
+"""The run directory: everything one closed-loop episode produced, as files anyone can read.
+
+A run directory holds::
+
+    metrics.json       the run's numbers (:class:`RunMetrics`) and the episode's end state
+    decisions.jsonl    one JSON object per monitor decision (see :func:`decision_record`)
+    trajectory.csv     per step: robot state, ghost, planner mode, decision time
+    humans.csv         per step and person present: true and intended (robot-free) position
+    scenario.toml      the resolved scenario, so that the directory describes itself
+
+``trajectory.csv`` columns: ``step, time_s, x, y, heading, vx, vy, ghost_x, ghost_y, mode,
+query_is_ghost, decision_ms`` (m, rad, m/s, ms; ghost and decision time empty when there is
+none). ``humans.csv`` columns: ``step, time_s, human_id, x, y, vx, vy, intended_x,
+intended_y`` (rows only where the person is in the scene; the intended position is empty
+where the shadow person is absent). Floats are written with ``repr``, so a file read back
+gives the same numbers bit for bit, and the same run writes the same bytes except for the
+wall-clock ``decision_ms`` column and the ``timings_ms`` of the decisions.
+
+A ``TREE`` (the local trees and the correction tree of a decision record) is the fitted
+scikit-learn tree as plain arrays, see :func:`tree_to_dict`.
+
+This module is the one reader and writer of the directory: the runner writes it
+(:func:`write_run`), the figures and the tests read it (:func:`read_run`); a new column is one
+edit here.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import MISSING, asdict, dataclass, fields
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from interpnav.types import (
+    BoolArray,
+    EpisodeRecord,
+    FloatArray,
+    InterferenceEvent,
+    InterpnavError,
+)
+
+__all__ = [
+    "DECISIONS_FILE",
+    "HUMANS_FILE",
+    "METRICS_FILE",
+    "SCENARIO_FILE",
+    "TRAJECTORY_FILE",
+    "PlannerTrace",
+    "RunMetrics",
+    "RunRecord",
+    "RunRecordError",
+    "leaf_tree_dict",
+    "read_run",
+    "tree_to_dict",
+    "write_run",
+]
+
+METRICS_FILE: Final[str] = "metrics.json"
+DECISIONS_FILE: Final[str] = "decisions.jsonl"
+TRAJECTORY_FILE: Final[str] = "trajectory.csv"
+HUMANS_FILE: Final[str] = "humans.csv"
+SCENARIO_FILE: Final[str] = "scenario.toml"
+
+TRAJECTORY_COLUMNS: Final[tuple[str, ...]] = (
+    "step",
+    "time_s",
+    "x",
+    "y",
+    "heading",
+    "vx",
+    "vy",
+    "ghost_x",
+    "ghost_y",
+    "mode",
+    "query_is_ghost",
+    "decision_ms",
+)
+HUMANS_COLUMNS: Final[tuple[str, ...]] = (
+    "step",
+    "time_s",
+    "human_id",
+    "x",
+    "y",
+    "vx",
+    "vy",
+    "intended_x",
+    "intended_y",
+)
+
+
+class RunRecordError(InterpnavError):
+    """A run directory is missing a file or holds a malformed one; the message names it."""
+
+
+# ------------------------------------------------------------------------------ trees
+
+
+def tree_to_dict(tree: Any, feature_names: Sequence[str]) -> dict[str, Any]:
+    """A fitted scikit-learn ``DecisionTreeClassifier`` on boolean labels as plain arrays.
+
+    Parameters
+    ----------
+    tree : sklearn.tree.DecisionTreeClassifier
+        Fitted on labels ``True`` (interfering) / ``False``, with both classes present.
+    feature_names : sequence of str
+        Names of the columns it was fitted on, in order.
+
+    Returns
+    -------
+    dict
+        ``feature_names``; per node (arrays of length n_nodes): ``feature`` (column index,
+        -2 at leaves), ``threshold`` (split value in the column's unit, -2 at leaves; the left
+        child takes ``x <= threshold``), ``children_left``, ``children_right`` (-1 at leaves),
+        ``n_samples`` (training samples reaching the node), ``value_interfering`` and
+        ``value_total`` (weighted sample counts), ``interfering`` (class predicted).
+    """
+    arrays = tree.tree_
+    classes = np.asarray(tree.classes_)
+    value = np.asarray(arrays.value[:, 0, :], dtype=np.float64)
+    # scikit-learn stores class fractions (>= 1.4) or counts; fractions times the node's
+    # weighted size give weighted counts either way.
+    sums = value.sum(axis=1, keepdims=True)
+    fractions = np.divide(value, sums, out=np.zeros_like(value), where=sums > 0)
+    total = np.asarray(arrays.weighted_n_node_samples, dtype=np.float64)
+    true_columns = np.flatnonzero(classes.astype(bool))
+    interfering_weight = (
+        fractions[:, int(true_columns[0])] * total if true_columns.size else np.zeros_like(total)
+    )
+    predicted = classes[np.argmax(value, axis=1)].astype(bool)
+    return {
+        "feature_names": list(feature_names),
+        "feature": [int(f) for f in arrays.feature],
+        "threshold": [float(t) for t in arrays.threshold],
+        "children_left": [int(c) for c in arrays.children_left],
+        "children_right": [int(c) for c in arrays.children_right],
+        "n_samples": [int(n) for n in arrays.n_node_samples],
+        "value_interfering": [float(v) for v in interfering_weight],
+        "value_total": [float(v) for v in total],
+        "interfering": [bool(p) for p in predicted],
+    }
+
+
+def leaf_tree_dict(
+    labels: BoolArray, feature_names: Sequence[str], weights: FloatArray | None = None
+) -> dict[str, Any]:
+    """The one-leaf TREE of a sample set with a single class (no tree was fitted).
+
+    Parameters
+    ----------
+    labels : bool array of shape (n,)
+        The samples' labels.
+    feature_names : sequence of str
+        Column names, as :func:`tree_to_dict` gives them.
+    weights : array of shape (n,), optional
+        Sample weights (1 each by default).
+    """
+    labels = np.asarray(labels, dtype=bool)
+    w = np.ones(labels.shape[0]) if weights is None else np.asarray(weights, dtype=np.float64)
+    interfering_weight = float(w[labels].sum())
+    total = float(w.sum())
+    return {
+        "feature_names": list(feature_names),
+        "feature": [-2],
+        "threshold": [-2.0],
+        "children_left": [-1],
+        "children_right": [-1],
+        "n_samples": [int(labels.shape[0])],
+        "value_interfering": [interfering_weight],
+        "value_total": [total],
+        "interfering": [bool(total > 0 and interfering_weight > total - interfering_weight)],
+    }
+
+
+# ------------------------------------------------------------------------------ records
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """The numbers of one run (the content of ``metrics.json`` besides the end state).
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario name.
+    seed : int
+        The run's seed.
+    planner : str
+        Planner name (``dt``, ``straight``, ...).
+    interference_free : bool
+        No interference event.
+    interference_events : int
+        Number of interference events (entries into ``delta_th``).
+    min_distance_m : float
+        Minimum robot-human distance, m (``inf`` written as null when nobody was there).
+    max_path_deviation_m : float
+        Largest deviation of any person from their intended path, m.
+    reached_goal : bool
+        The robot ended within its goal tolerance.
+    time_to_goal_s : float or None
+        Time at which it did, s.
+    path_length_m : float
+        Length of the robot's path, m.
+    corrections : int
+        Decisions whose action was ``correct``.
+    explorations : int
+        Decisions whose action was ``explore``.
+    failsafe_steps : int
+        Control steps driven in fail-safe mode.
+    samples_added : int
+        Samples learned at run time (Case 1 and Case 2).
+    decision_ms : dict
+        ``p50``, ``p95``, ``max`` of the decision wall time per decision, ms (0 without any).
+    delta_th_m : float
+        Interference threshold, m.
+    decisions : int
+        Number of monitor decisions.
+    interfering_predictions : int
+        Decisions with at least one interfering prediction.
+    steps : int
+        Control steps taken.
+    dt_s : float
+        Control step, s.
+    learning : str
+        ``off``, ``memory`` or ``disk``.
+    correction : str
+        The monitor's correction method (``tree`` / ``whatif``; empty for planners without).
+    robot_model : str
+        ``unicycle`` or ``omni``.
+    collisions : int or None
+        Contact events: entries into a centre distance below robot radius + person radius,
+        each counted once per person (:func:`interpnav.metrics.collision_count`).
+    collision_free : bool or None
+        No contact event.
+    min_time_to_collision_s : float or None
+        Smallest constant-velocity time to collision with any person, s (``inf``, written as
+        null, when nobody was on a collision course).
+    intimate_time_share, personal_time_share, social_time_share : float or None
+        Share of the episode's rows with somebody within 0.45, 1.2 and 3.6 m of the robot's
+        body edge (:func:`interpnav.metrics.zone_time_shares`), in [0, 1].
+    path_irregularity_rad : float or None
+        Mean absolute angle between the robot's heading and the direction to its goal, rad.
+    mean_jerk_mps3 : float or None
+        The robot's mean absolute jerk, m/s^3 (None for fewer than 3 rows).
+
+    The last eight are None when read from a ``metrics.json`` written before they existed.
+    """
+
+    scenario: str
+    seed: int
+    planner: str
+    interference_free: bool
+    interference_events: int
+    min_distance_m: float
+    max_path_deviation_m: float
+    reached_goal: bool
+    time_to_goal_s: float | None
+    path_length_m: float
+    corrections: int
+    explorations: int
+    failsafe_steps: int
+    samples_added: int
+    decision_ms: dict[str, float]
+    delta_th_m: float
+    decisions: int = 0
+    interfering_predictions: int = 0
+    steps: int = 0
+    dt_s: float = 0.1
+    learning: str = "off"
+    correction: str = ""
+    robot_model: str = "unicycle"
+    collisions: int | None = None
+    collision_free: bool | None = None
+    min_time_to_collision_s: float | None = None
+    intimate_time_share: float | None = None
+    personal_time_share: float | None = None
+    social_time_share: float | None = None
+    path_irregularity_rad: float | None = None
+    mean_jerk_mps3: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (an infinite distance or time to collision becomes null)."""
+        data = asdict(self)
+        if not math.isfinite(self.min_distance_m):
+            data["min_distance_m"] = None
+        ttc = self.min_time_to_collision_s
+        if ttc is not None and not math.isfinite(ttc):
+            data["min_time_to_collision_s"] = None
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = METRICS_FILE) -> RunMetrics:
+        """Metrics from their JSON form; unknown keys are ignored (newer writers may add)."""
+        names = {f.name for f in fields(cls)}
+        required = {f.name for f in fields(cls) if f.default is MISSING}
+        missing = sorted(k for k in required if k not in data)
+        if missing:
+            raise RunRecordError(f"{where}: key {missing[0]!r} is missing")
+        kwargs = {k: v for k, v in data.items() if k in names}
+        if kwargs.get("min_distance_m") is None:
+            kwargs["min_distance_m"] = math.inf
+        # null is "never on a collision course"; a missing key is an older file: None.
+        if "min_time_to_collision_s" in kwargs and kwargs["min_time_to_collision_s"] is None:
+            kwargs["min_time_to_collision_s"] = math.inf
+        return cls(**kwargs)
+
+
+@dataclass(frozen=True, eq=False)
+class PlannerTrace:
+    """What the planner did at every step (the planner columns of ``trajectory.csv``).
+
+    Parameters
+    ----------
+    ghost_position : array of shape (T, 2)
+        The ghost the robot pursued, m; NaN where there was none.
+    mode : str array of shape (T,)
+        The planner's mode at each step (``nominal``, ``correct``, ...); row 0 is the mode of
+        the first command (the reset row), the last row repeats the last command's mode.
+    query_is_ghost : bool array of shape (T,)
+        The monitor was asked with the ghost's state.
+    decision_ms : array of shape (T,)
+        Wall time of the step's decision, ms; NaN where no decision was made.
+    """
+
+    ghost_position: FloatArray
+    mode: NDArray[np.str_]
+    query_is_ghost: BoolArray
+    decision_ms: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class RunRecord:
+    """One closed-loop run: its metrics, the episode, the planner's trace and its decisions.
+
+    Parameters
+    ----------
+    metrics : RunMetrics
+        The run's numbers.
+    episode : EpisodeRecord
+        Robot and people at every step (T rows), with the intended paths and the events.
+    trace : PlannerTrace
+        The planner's ghost, mode, query and decision time at every row.
+    decisions : tuple of dict
+        The decision records, in time order (made by :mod:`interpnav.experiments.run`).
+    scenario_toml : str
+        The resolved scenario as TOML text.
+    """
+
+    metrics: RunMetrics
+    episode: EpisodeRecord
+    trace: PlannerTrace
+    decisions: tuple[dict[str, Any], ...]
+    scenario_toml: str
+
+    def __post_init__(self) -> None:
+        rows = self.episode.times.shape[0]
+        for name, array in (
+            ("ghost_position", self.trace.ghost_position),
+            ("mode", self.trace.mode),
+            ("query_is_ghost", self.trace.query_is_ghost),
+            ("decision_ms", self.trace.decision_ms),
+        ):
+            if np.asarray(array).shape[0] != rows:
+                raise RunRecordError(
+                    f"planner trace {name} has {np.asarray(array).shape[0]} rows, "
+                    f"the episode {rows}"
+                )
+
+
+# ------------------------------------------------------------------------------ writing
+
+
+def _num(value: float) -> str:
+    """A float as text that reads back bit for bit; empty for NaN."""
+    return "" if math.isnan(value) else repr(float(value))
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
+
+
+def _finite_json(value: Any) -> Any:
+    """Replace non-finite floats by null, recursively (JSON has no inf or NaN)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite_json(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_json(v) for v in value]
+    return value
+
+
+def _dumps(value: Any) -> str:
+    return json.dumps(_finite_json(value), default=_json_default, allow_nan=False)
+
+
+def _end_state(episode: EpisodeRecord) -> dict[str, Any]:
+    return {
+        "robot_goal": [float(v) for v in episode.robot_goal],
+        "terminated": bool(episode.terminated),
+        "truncated": bool(episode.truncated),
+        "events": [asdict(e) for e in episode.events],
+        "human_ids": [int(h) for h in episode.human_ids],
+    }
+
+
+def write_run(record: RunRecord, out_dir: str | Path) -> Path:
+    """Write a run directory (created if missing; the five files are replaced).
+
+    Parameters
+    ----------
+    record : RunRecord
+        The run.
+    out_dir : path-like
+        The directory.
+
+    Returns
+    -------
+    Path
+        ``out_dir``.
+    """
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise RunRecordError(f"{out}: cannot create the run directory ({error.strerror})") from None
+    metrics = {**record.metrics.to_dict(), **_end_state(record.episode)}
+    (out / METRICS_FILE).write_text(
+        json.dumps(_finite_json(metrics), indent=2, default=_json_default, allow_nan=False) + "\n"
+    )
+    with (out / DECISIONS_FILE).open("w") as handle:
+        for decision in record.decisions:
+            handle.write(_dumps(decision) + "\n")
+    episode, trace = record.episode, record.trace
+    with (out / TRAJECTORY_FILE).open("w", newline="") as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(TRAJECTORY_COLUMNS)
+        for k in range(episode.times.shape[0]):
+            writer.writerow(
+                [
+                    k,
+                    _num(episode.times[k]),
+                    _num(episode.robot_position[k, 0]),
+                    _num(episode.robot_position[k, 1]),
+                    _num(episode.robot_heading[k]),
+                    _num(episode.robot_velocity[k, 0]),
+                    _num(episode.robot_velocity[k, 1]),
+                    _num(trace.ghost_position[k, 0]),
+                    _num(trace.ghost_position[k, 1]),
+                    str(trace.mode[k]),
+                    int(bool(trace.query_is_ghost[k])),
+                    _num(trace.decision_ms[k]),
+                ]
+            )
+    with (out / HUMANS_FILE).open("w", newline="") as handle:
+        writer = csv.writer(handle, lineterminator="\n")
+        writer.writerow(HUMANS_COLUMNS)
+        present = ~np.isnan(episode.human_position[..., 0])
+        for k in range(episode.times.shape[0]):
+            for column in np.flatnonzero(present[k]):
+                writer.writerow(
+                    [
+                        k,
+                        _num(episode.times[k]),
+                        int(episode.human_ids[column]),
+                        _num(episode.human_position[k, column, 0]),
+                        _num(episode.human_position[k, column, 1]),
+                        _num(episode.human_velocity[k, column, 0]),
+                        _num(episode.human_velocity[k, column, 1]),
+                        _num(episode.intended_position[k, column, 0]),
+                        _num(episode.intended_position[k, column, 1]),
+                    ]
+                )
+    (out / SCENARIO_FILE).write_text(record.scenario_toml)
+    return out
+
+
+# ------------------------------------------------------------------------------ reading
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except FileNotFoundError:
+        raise RunRecordError(f"{path}: no such file (not a run directory?)") from None
+
+
+def _rows(path: Path, columns: tuple[str, ...]) -> Iterable[tuple[int, dict[str, str]]]:
+    lines = _read_text(path).splitlines()
+    reader = csv.DictReader(lines)
+    if tuple(reader.fieldnames or ()) != columns:
+        raise RunRecordError(
+            f"{path}: header {reader.fieldnames} differs from the expected {list(columns)}"
+        )
+    yield from enumerate(reader, start=2)
+
+
+def _float(text: str, path: Path, line: int, column: str) -> float:
+    if text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        raise RunRecordError(
+            f"{path}:{line}: column {column!r} is not a number: {text!r}"
+        ) from None
+
+
+def _int(text: str, path: Path, line: int, column: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise RunRecordError(
+            f"{path}:{line}: column {column!r} is not an integer: {text!r}"
+        ) from None
+
+
+def read_run(out_dir: str | Path) -> RunRecord:
+    """Read a run directory written by :func:`write_run`.
+
+    Parameters
+    ----------
+    out_dir : path-like
+        The run directory.
+
+    Returns
+    -------
+    RunRecord
+        The same numbers that were written, bit for bit.
+
+    Raises
+    ------
+    RunRecordError
+        A file is missing or malformed (named with its line where it applies).
+    """
+    out = Path(out_dir)
+    metrics_path = out / METRICS_FILE
+    try:
+        metrics_data = json.loads(_read_text(metrics_path))
+    except json.JSONDecodeError as error:
+        raise RunRecordError(f"{metrics_path}: not valid JSON: {error}") from None
+    if not isinstance(metrics_data, dict):
+        raise RunRecordError(f"{metrics_path}: expected a JSON object")
+    metrics = RunMetrics.from_dict(metrics_data, str(metrics_path))
+    for key in ("robot_goal", "terminated", "truncated", "events", "human_ids"):
+        if key not in metrics_data:
+            raise RunRecordError(f"{metrics_path}: key {key!r} is missing")
+
+    traj_path = out / TRAJECTORY_FILE
+    traj = list(_rows(traj_path, TRAJECTORY_COLUMNS))
+    n = len(traj)
+    times = np.empty(n)
+    position = np.empty((n, 2))
+    heading = np.empty(n)
+    velocity = np.empty((n, 2))
+    ghost = np.empty((n, 2))
+    modes: list[str] = []
+    query = np.zeros(n, dtype=bool)
+    decision_ms = np.empty(n)
+    for k, (line, row) in enumerate(traj):
+        if _int(row["step"], traj_path, line, "step") != k:
+            raise RunRecordError(f"{traj_path}:{line}: expected step {k}, got {row['step']}")
+
+        def f(column: str, _row: dict[str, str] = row, _line: int = line) -> float:
+            return _float(_row[column], traj_path, _line, column)
+
+        times[k] = f("time_s")
+        position[k] = (f("x"), f("y"))
+        heading[k] = f("heading")
+        velocity[k] = (f("vx"), f("vy"))
+        ghost[k] = (f("ghost_x"), f("ghost_y"))
+        modes.append(row["mode"])
+        query[k] = _int(row["query_is_ghost"], traj_path, line, "query_is_ghost") == 1
+        decision_ms[k] = f("decision_ms")
+
+    human_ids = np.array(metrics_data["human_ids"], dtype=np.int64)
+    column_of = {int(h): i for i, h in enumerate(human_ids)}
+    h = human_ids.shape[0]
+    human_position = np.full((n, h, 2), np.nan)
+    human_velocity = np.full((n, h, 2), np.nan)
+    intended = np.full((n, h, 2), np.nan)
+    humans_path = out / HUMANS_FILE
+    for line, row in _rows(humans_path, HUMANS_COLUMNS):
+        k = _int(row["step"], humans_path, line, "step")
+        human = _int(row["human_id"], humans_path, line, "human_id")
+        if not 0 <= k < n or human not in column_of:
+            raise RunRecordError(f"{humans_path}:{line}: unknown step {k} or human {human}")
+        c = column_of[human]
+
+        def g(column: str, _row: dict[str, str] = row, _line: int = line) -> float:
+            return _float(_row[column], humans_path, _line, column)
+
+        human_position[k, c] = (g("x"), g("y"))
+        human_velocity[k, c] = (g("vx"), g("vy"))
+        intended[k, c] = (g("intended_x"), g("intended_y"))
+
+    events = tuple(
+        InterferenceEvent(
+            human_id=int(e["human_id"]),
+            step=int(e["step"]),
+            time_s=float(e["time_s"]),
+            distance_m=float(e["distance_m"]),
+        )
+        for e in metrics_data["events"]
+    )
+    episode = EpisodeRecord(
+        dt_s=metrics.dt_s,
+        delta_th_m=metrics.delta_th_m,
+        times=times,
+        robot_position=position,
+        robot_heading=heading,
+        robot_velocity=velocity,
+        human_ids=human_ids,
+        human_position=human_position,
+        human_velocity=human_velocity,
+        intended_position=intended,
+        events=events,
+        robot_goal=np.asarray(metrics_data["robot_goal"], dtype=np.float64),
+        reached_goal=metrics.reached_goal,
+        terminated=bool(metrics_data["terminated"]),
+        truncated=bool(metrics_data["truncated"]),
+    )
+    decisions_path = out / DECISIONS_FILE
+    decisions: list[dict[str, Any]] = []
+    for line, text in enumerate(_read_text(decisions_path).splitlines(), start=1):
+        if not text.strip():
+            continue
+        try:
+            decisions.append(json.loads(text))
+        except json.JSONDecodeError as error:
+            raise RunRecordError(f"{decisions_path}:{line}: not valid JSON: {error}") from None
+    trace = PlannerTrace(
+        ghost_position=ghost,
+        mode=np.array(modes, dtype=np.str_),
+        query_is_ghost=query,
+        decision_ms=decision_ms,
+    )
+    return RunRecord(
+        metrics=metrics,
+        episode=episode,
+        trace=trace,
+        decisions=tuple(decisions),
+        scenario_toml=_read_text(out / SCENARIO_FILE),
+    )
