@@ -1,4 +1,4 @@
-"""The 8 attributes on hand-computed examples (DESIGN.md section 1)."""
+"""The 8 attributes on hand-computed examples (``docs/architecture.md``, "Terms")."""
 
 from __future__ import annotations
 

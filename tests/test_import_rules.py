@@ -1,4 +1,5 @@
-"""DESIGN.md section 3: arrows go one way; the monitor is pure."""
+"""``docs/architecture.md``, "Parts, and who may import whom": arrows go one way; the monitor
+is pure."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Case 2 bounds check and the exact hull test (paper Sec. IV-F, DESIGN.md section 2)."""
+"""Case 2 bounds check and the exact hull test (paper Sec. IV-F; ``docs/architecture.md``,
+"Terms")."""
 
 from __future__ import annotations
 

@@ -1,7 +1,11 @@
 """The interpretable interference monitor (paper Sec. IV-B to IV-F).
 
-Pure: numpy, scipy and scikit-learn only, plus :mod:`interpnav.types` and
-:mod:`interpnav.config`. :class:`InterferenceMonitor` predicts, explains and corrects
+Pure: numpy, scipy, scikit-learn and numba, plus :mod:`interpnav.types` and
+:mod:`interpnav.config`. numba is used for speed only: the local trees and the neighbourhood
+index run compiled kernels that give the same answers, bit for bit, as the plain
+numpy/scipy/scikit-learn code (:class:`~interpnav.monitor.reference.ReferenceMonitor`); one
+switch, :mod:`interpnav.monitor.compiled`, turns them on or off (``docs/architecture.md``,
+"The compiled path"). :class:`InterferenceMonitor` predicts, explains and corrects
 interference with local decision trees; the value types it returns serialize to JSON and
 render as the paper prints them.
 """
@@ -31,6 +35,7 @@ from interpnav.monitor.monitor import (
 )
 from interpnav.monitor.neighbourhood import AttributeScaler, BufferedIndex
 from interpnav.monitor.rules import Condition, Rule
+from interpnav.monitor.store import SampleStore
 from interpnav.monitor.validation import in_convex_hull, outside_bounds
 
 __all__ = [
@@ -46,6 +51,7 @@ __all__ = [
     "MonitorError",
     "Prediction",
     "Rule",
+    "SampleStore",
     "WhatIfOption",
     "attributes_batch",
     "command_change",

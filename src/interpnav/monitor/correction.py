@@ -1,6 +1,6 @@
 """The correction tree and the choice of its best non-interfering leaf (paper Sec. IV-C, IV-E).
 
-Scores (DESIGN.md section 2 corrects the paper's ``e_n = 1 - p(lambda)``):
+Scores (``docs/architecture.md``, "Terms", corrects the paper's ``e_n = 1 - p(lambda)``):
 
 ``node-risk``
     ``error * risk`` where ``error = w_int / w`` is the interfering fraction of the leaf's

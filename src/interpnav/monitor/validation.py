@@ -1,4 +1,4 @@
-"""Online validation checks (paper Sec. IV-F, corrected by DESIGN.md section 2).
+"""Online validation checks (paper Sec. IV-F, corrected as ``docs/architecture.md``, "Terms", says).
 
 The paper's Case 2 compares an observation with the per-attribute min/max of the convex hull of
 the local data. A hull's vertices are points of the set and every point of the set lies inside
