@@ -68,6 +68,124 @@ def _add_node(
             nodes[parent]["right_child"] = node
 
 
+# ---------------------------------------------------------- shared by grow and grow_weighted
+# The depth-first stack of nodes still to split (scikit-learn's ``StackRecord``s): one int row
+# ``(start, end, depth, parent, is_left, n_constant_features)`` and one impurity per record.
+_START, _END, _DEPTH, _PARENT, _IS_LEFT, _N_CONST = range(6)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _new_stack(capacity: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty stack of ``capacity`` records: their int fields and their impurities."""
+    return np.empty((capacity, 6), dtype=np.int64), np.empty(capacity, dtype=np.float64)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _push(
+    records: np.ndarray,
+    impurities: np.ndarray,
+    top: int,
+    start: int,
+    end: int,
+    depth: int,
+    parent: int,
+    is_left: bool,
+    impurity: float,
+    n_constant_features: int,
+) -> int:
+    """Push one record onto the stack; the new height."""
+    records[top, _START] = start
+    records[top, _END] = end
+    records[top, _DEPTH] = depth
+    records[top, _PARENT] = parent
+    records[top, _IS_LEFT] = is_left
+    records[top, _N_CONST] = n_constant_features
+    impurities[top] = impurity
+    return top + 1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _push_children(
+    records: np.ndarray,
+    impurities: np.ndarray,
+    top: int,
+    node: int,
+    start: int,
+    split: int,
+    end: int,
+    depth: int,
+    impurity_left: float,
+    impurity_right: float,
+    n_constant_features: int,
+) -> int:
+    """Push the right child ``[split, end)``, then the left ``[start, split)`` (popped first:
+    scikit-learn builds depth first, left first); the new height."""
+    top = _push(
+        records,
+        impurities,
+        top,
+        split,
+        end,
+        depth + 1,
+        node,
+        False,
+        impurity_right,
+        n_constant_features,
+    )
+    return _push(
+        records,
+        impurities,
+        top,
+        start,
+        split,
+        depth + 1,
+        node,
+        True,
+        impurity_left,
+        n_constant_features,
+    )
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _rand_r(state: int) -> tuple[int, int]:
+    """scikit-learn's ``our_rand_r`` (xorshift): the next state and its draw."""
+    if state == 0:
+        state = 1
+    state ^= (state << 13) & _MASK
+    state ^= state >> 17
+    state ^= (state << 5) & _MASK
+    return state, state % (_RAND_R_MAX + 1)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _swap_features(features: np.ndarray, i: int, j: int) -> None:
+    tmp = features[i]
+    features[i] = features[j]
+    features[j] = tmp
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _split_node(
+    nodes: np.ndarray, node: int, feature: int, threshold: float, go_left: bool
+) -> None:
+    """Turn the leaf ``node`` into a split (scikit-learn's ``_add_node`` for a split)."""
+    nodes[node]["feature"] = feature
+    nodes[node]["threshold"] = threshold
+    nodes[node]["missing_go_to_left"] = go_left
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _keep_constants(
+    features: np.ndarray, constant_features: np.ndarray, n_known: int, n_total: int
+) -> None:
+    """scikit-learn's constant-feature bookkeeping after a node's search: the known constants
+    go back to the front, the newly found ones are remembered for the children."""
+    for k in range(n_known):
+        features[k] = constant_features[k]
+    for k in range(n_known, n_total):
+        constant_features[k] = features[k]
+
+
 @njit(cache=True, nogil=True)
 def radix_argsort(
     keys: np.ndarray, out: np.ndarray, spare_keys: np.ndarray, spare_samples: np.ndarray
@@ -202,22 +320,8 @@ def grow(
     features = np.arange(n_features)
     constant_features = np.empty(n_features, dtype=np.int64)
 
-    st_start = np.empty(capacity, dtype=np.int64)
-    st_end = np.empty(capacity, dtype=np.int64)
-    st_depth = np.empty(capacity, dtype=np.int64)
-    st_parent = np.empty(capacity, dtype=np.int64)
-    st_is_left = np.empty(capacity, dtype=np.bool_)
-    st_impurity = np.empty(capacity, dtype=np.float64)
-    st_n_const = np.empty(capacity, dtype=np.int64)
-    top = 0
-    st_start[0] = 0
-    st_end[0] = n
-    st_depth[0] = 0
-    st_parent[0] = -1
-    st_is_left[0] = False
-    st_impurity[0] = np.inf
-    st_n_const[0] = 0
-    top = 1
+    records, impurities = _new_stack(capacity)
+    top = _push(records, impurities, 0, 0, n, 0, -1, False, np.inf, 0)
 
     state = rand_state
     node_count = 0
@@ -225,13 +329,13 @@ def grow(
     first = True
     while top > 0:
         top -= 1
-        start = st_start[top]
-        end = st_end[top]
-        depth = st_depth[top]
-        parent = st_parent[top]
-        is_left = st_is_left[top]
-        node_impurity = st_impurity[top]
-        n_known_constants = st_n_const[top]
+        start = records[top, _START]
+        end = records[top, _END]
+        depth = records[top, _DEPTH]
+        parent = records[top, _PARENT]
+        is_left = records[top, _IS_LEFT] != 0
+        node_impurity = impurities[top]
+        n_known_constants = records[top, _N_CONST]
         n_samples = end - start
 
         c0 = 0.0
@@ -265,17 +369,10 @@ def grow(
                 n_visited < n_features or n_visited <= n_found_constants + n_drawn_constants
             ):
                 n_visited += 1
-                if state == 0:
-                    state = 1
-                state ^= (state << 13) & _MASK
-                state ^= state >> 17
-                state ^= (state << 5) & _MASK
-                draw = state % (_RAND_R_MAX + 1)
+                state, draw = _rand_r(state)
                 f_j = n_drawn_constants + draw % (f_i - n_found_constants - n_drawn_constants)
                 if f_j < n_known_constants:
-                    tmp = features[n_drawn_constants]
-                    features[n_drawn_constants] = features[f_j]
-                    features[f_j] = tmp
+                    _swap_features(features, n_drawn_constants, f_j)
                     n_drawn_constants += 1
                     continue
                 f_j += n_found_constants
@@ -283,16 +380,12 @@ def grow(
                 for p in range(start, end):
                     values[p] = x[order[current, p], current]
                 if values[end - 1] <= values[start] + _FEATURE_THRESHOLD:
-                    tmp = features[f_j]
-                    features[f_j] = features[n_total_constants]
-                    features[n_total_constants] = tmp
+                    _swap_features(features, f_j, n_total_constants)
                     n_found_constants += 1
                     n_total_constants += 1
                     continue
                 f_i -= 1
-                tmp = features[f_i]
-                features[f_i] = features[f_j]
-                features[f_j] = tmp
+                _swap_features(features, f_i, f_j)
 
                 l0 = 0.0
                 l1 = 0.0
@@ -364,10 +457,7 @@ def grow(
                 )
             else:
                 improvement = -np.inf
-            for k in range(n_known_constants):
-                features[k] = constant_features[k]
-            for k in range(n_known_constants, n_total_constants):
-                constant_features[k] = features[k]
+            _keep_constants(features, constant_features, n_known_constants, n_total_constants)
             is_leaf = best_pos >= end or improvement + _EPSILON < 0.0
 
         node = node_count
@@ -376,25 +466,20 @@ def grow(
             nodes, class_fractions, node, parent, is_left, node_impurity, n_samples, w, c0, c1
         )
         if not is_leaf:
-            nodes[node]["feature"] = best_feature
-            nodes[node]["threshold"] = best_threshold
-            nodes[node]["missing_go_to_left"] = best_go_left
-            st_start[top] = best_pos
-            st_end[top] = end
-            st_depth[top] = depth + 1
-            st_parent[top] = node
-            st_is_left[top] = False
-            st_impurity[top] = impurity_right
-            st_n_const[top] = n_total_constants
-            top += 1
-            st_start[top] = start
-            st_end[top] = best_pos
-            st_depth[top] = depth + 1
-            st_parent[top] = node
-            st_is_left[top] = True
-            st_impurity[top] = impurity_left
-            st_n_const[top] = n_total_constants
-            top += 1
+            _split_node(nodes, node, best_feature, best_threshold, best_go_left)
+            top = _push_children(
+                records,
+                impurities,
+                top,
+                node,
+                start,
+                best_pos,
+                end,
+                depth,
+                impurity_left,
+                impurity_right,
+                n_total_constants,
+            )
         if depth > max_depth_seen:
             max_depth_seen = depth
     return node_count, max_depth_seen
@@ -622,21 +707,8 @@ def grow_weighted(
     node_sums = np.empty(3, dtype=np.float64)
     left_sums = np.empty(3, dtype=np.float64)
 
-    st_start = np.empty(capacity, dtype=np.int64)
-    st_end = np.empty(capacity, dtype=np.int64)
-    st_depth = np.empty(capacity, dtype=np.int64)
-    st_parent = np.empty(capacity, dtype=np.int64)
-    st_is_left = np.empty(capacity, dtype=np.bool_)
-    st_impurity = np.empty(capacity, dtype=np.float64)
-    st_n_const = np.empty(capacity, dtype=np.int64)
-    st_start[0] = 0
-    st_end[0] = n
-    st_depth[0] = 0
-    st_parent[0] = -1
-    st_is_left[0] = False
-    st_impurity[0] = np.inf
-    st_n_const[0] = 0
-    top = 1
+    records, impurities = _new_stack(capacity)
+    top = _push(records, impurities, 0, 0, n, 0, -1, False, np.inf, 0)
 
     state = rand_state
     node_count = 0
@@ -644,13 +716,13 @@ def grow_weighted(
     first = True
     while top > 0:
         top -= 1
-        start = st_start[top]
-        end = st_end[top]
-        depth = st_depth[top]
-        parent = st_parent[top]
-        is_left = st_is_left[top]
-        node_impurity = st_impurity[top]
-        n_known_constants = st_n_const[top]
+        start = records[top, _START]
+        end = records[top, _END]
+        depth = records[top, _DEPTH]
+        parent = records[top, _PARENT]
+        is_left = records[top, _IS_LEFT] != 0
+        node_impurity = impurities[top]
+        n_known_constants = records[top, _N_CONST]
         n_samples = end - start
 
         # Criterion.init: class weights and node weight, summed separately in sample order.
@@ -696,17 +768,10 @@ def grow_weighted(
                 n_visited < n_features or n_visited <= n_found_constants + n_drawn_constants
             ):
                 n_visited += 1
-                if state == 0:
-                    state = 1
-                state ^= (state << 13) & _MASK
-                state ^= state >> 17
-                state ^= (state << 5) & _MASK
-                draw = state % (_RAND_R_MAX + 1)
+                state, draw = _rand_r(state)
                 f_j = n_drawn_constants + draw % (f_i - n_found_constants - n_drawn_constants)
                 if f_j < n_known_constants:
-                    tmp = features[n_drawn_constants]
-                    features[n_drawn_constants] = features[f_j]
-                    features[f_j] = tmp
+                    _swap_features(features, n_drawn_constants, f_j)
                     n_drawn_constants += 1
                     continue
                 f_j += n_found_constants
@@ -715,16 +780,12 @@ def grow_weighted(
                     values[p] = x[samples[p], current]
                 simultaneous_sort(values, samples, start, n_samples, pending)
                 if values[end - 1] <= values[start] + _FEATURE_THRESHOLD:
-                    tmp = features[f_j]
-                    features[f_j] = features[n_total_constants]
-                    features[n_total_constants] = tmp
+                    _swap_features(features, f_j, n_total_constants)
                     n_found_constants += 1
                     n_total_constants += 1
                     continue
                 f_i -= 1
-                tmp = features[f_i]
-                features[f_i] = features[f_j]
-                features[f_j] = tmp
+                _swap_features(features, f_i, f_j)
 
                 left_sums[0] = 0.0
                 left_sums[1] = 0.0
@@ -788,10 +849,7 @@ def grow_weighted(
                 )
             else:
                 improvement = -np.inf
-            for k in range(n_known_constants):
-                features[k] = constant_features[k]
-            for k in range(n_known_constants, n_total_constants):
-                constant_features[k] = features[k]
+            _keep_constants(features, constant_features, n_known_constants, n_total_constants)
             is_leaf = best_pos >= end or improvement + _EPSILON < 0.0
 
         node = node_count
@@ -800,25 +858,20 @@ def grow_weighted(
             nodes, class_fractions, node, parent, is_left, node_impurity, n_samples, wn, c0, c1
         )
         if not is_leaf:
-            nodes[node]["feature"] = best_feature
-            nodes[node]["threshold"] = best_threshold
-            nodes[node]["missing_go_to_left"] = best_go_left
-            st_start[top] = best_pos
-            st_end[top] = end
-            st_depth[top] = depth + 1
-            st_parent[top] = node
-            st_is_left[top] = False
-            st_impurity[top] = impurity_right
-            st_n_const[top] = n_total_constants
-            top += 1
-            st_start[top] = start
-            st_end[top] = best_pos
-            st_depth[top] = depth + 1
-            st_parent[top] = node
-            st_is_left[top] = True
-            st_impurity[top] = impurity_left
-            st_n_const[top] = n_total_constants
-            top += 1
+            _split_node(nodes, node, best_feature, best_threshold, best_go_left)
+            top = _push_children(
+                records,
+                impurities,
+                top,
+                node,
+                start,
+                best_pos,
+                end,
+                depth,
+                impurity_left,
+                impurity_right,
+                n_total_constants,
+            )
         if depth > max_depth_seen:
             max_depth_seen = depth
     return node_count, max_depth_seen

@@ -67,7 +67,7 @@ from sklearn.tree import DecisionTreeClassifier
 from sklearn.tree._tree import Tree
 
 from interpnav.monitor.compiled import cart_enabled, tree_kernels
-from interpnav.monitor.rules import TreeArrays, leaf_box, leaf_path
+from interpnav.monitor.rules import Link, NodeTables, Number, TreeArrays, leaf_box, leaf_path
 from interpnav.types import BoolArray, FloatArray, IntArray
 
 __all__ = [
@@ -291,9 +291,9 @@ def fit_gini_tree(
         node_count, depth_seen = _kernels().grow_weighted(
             x32, labels, weights, depth_limit, int(min_samples_leaf), 0.0, seed, nodes, values
         )
-    links, numbers = _kernels().node_tables(nodes, values, node_count)
+    tables = NodeTables(*_kernels().node_tables(nodes, values, node_count))
     grown = _compiled_estimator(max_depth, min_samples_leaf, random_state)
-    grown._grown(links, numbers, int(depth_seen), x32.shape[1])
+    grown._grown(tables, int(depth_seen), x32.shape[1])
     return grown
 
 
@@ -317,9 +317,9 @@ class CompiledTreeClassifier(DecisionTreeClassifier):  # type: ignore[misc]  # s
     fit (measured in a decision).
     """
 
-    def _grown(self, links: np.ndarray, numbers: FloatArray, depth: int, n_features: int) -> None:
-        """Fitted from the kernel's node tables (see ``_kernels.node_tables``)."""
-        self._grown_state = (links, numbers, depth)
+    def _grown(self, tables: NodeTables, depth: int, n_features: int) -> None:
+        """Fitted from the kernel's node tables, ``depth`` deep, on ``n_features`` columns."""
+        self._grown_state = (tables, depth)
         self.n_features_in_ = n_features
         self.n_outputs_ = 1
         self.classes_ = _BOOL_CLASSES.copy()
@@ -333,20 +333,25 @@ class CompiledTreeClassifier(DecisionTreeClassifier):  # type: ignore[misc]  # s
         if tree is None:
             if "_grown_state" not in self.__dict__:
                 raise AttributeError("tree_")  # not fitted: what check_is_fitted expects
-            links, numbers, depth = self._grown_state
+            (links, numbers), depth = self._grown_state
             n_nodes = links.shape[0]
             nodes = np.zeros(n_nodes, dtype=_NODE_DTYPE)
-            for column, name in enumerate(
-                ("left_child", "right_child", "feature", "n_node_samples", "missing_go_to_left")
+            for column, name in (
+                (Link.LEFT, "left_child"),
+                (Link.RIGHT, "right_child"),
+                (Link.FEATURE, "feature"),
+                (Link.N_SAMPLES, "n_node_samples"),
+                (Link.MISSING_LEFT, "missing_go_to_left"),
             ):
                 nodes[name] = links[:, column]
-            for column, name in (
-                (0, "threshold"),
-                (3, "impurity"),
-                (4, "weighted_n_node_samples"),
+            for number, name in (
+                (Number.THRESHOLD, "threshold"),
+                (Number.IMPURITY, "impurity"),
+                (Number.WEIGHT, "weighted_n_node_samples"),
             ):
-                nodes[name] = numbers[:, column]
-            values = np.ascontiguousarray(numbers[:, 1:3]).reshape(n_nodes, 1, 2)
+                nodes[name] = numbers[:, number]
+            fractions = numbers[:, Number.FRACTION_FALSE : Number.FRACTION_TRUE + 1]
+            values = np.ascontiguousarray(fractions).reshape(n_nodes, 1, 2)
             tree = Tree(self.n_features_in_, np.array([2], dtype=np.intp), 1)
             tree.__setstate__(
                 {"max_depth": depth, "node_count": n_nodes, "nodes": nodes, "values": values}
@@ -489,9 +494,10 @@ def fit_local_tree(
     )
     if node_count == 0:
         return LocalTree(x, y, int(n_true), None, None, (), ())
+    tables = NodeTables(links, numbers)
     tree = _compiled_estimator(max_depth, min_samples_leaf, random_state)
-    tree._grown(links, numbers, int(depth), x.shape[1])
-    arrays = TreeArrays.from_tables(links, numbers)
+    tree._grown(tables, int(depth), x.shape[1])
+    arrays = TreeArrays.from_tables(tables)
     box_rows = tuple((int(column), lower, upper) for column, lower, upper in box.tolist())
     return LocalTree(x, y, int(n_true), tree, arrays, tuple(path.tolist()), box_rows)
 

@@ -12,7 +12,8 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from enum import IntEnum
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 
@@ -20,6 +21,9 @@ from interpnav.types import FloatArray, InterpnavError
 
 __all__ = [
     "Condition",
+    "Link",
+    "NodeTables",
+    "Number",
     "Rule",
     "TreeArrays",
     "box_rule",
@@ -30,6 +34,42 @@ __all__ = [
     "leaves_of",
     "render_disjunction",
 ]
+
+
+class Link(IntEnum):
+    """Columns of :attr:`NodeTables.links`."""
+
+    LEFT = 0  #: left child, -1 at leaves
+    RIGHT = 1  #: right child, -1 at leaves
+    FEATURE = 2  #: column tested, -2 at leaves
+    N_SAMPLES = 3  #: training samples reaching the node
+    MISSING_LEFT = 4  #: scikit-learn's missing-value side
+
+
+class Number(IntEnum):
+    """Columns of :attr:`NodeTables.numbers`."""
+
+    THRESHOLD = 0  #: the left child takes ``x <= threshold``
+    FRACTION_FALSE = 1  #: class False's weight as a fraction of the node's
+    FRACTION_TRUE = 2  #: class True's
+    IMPURITY = 3  #: Gini impurity
+    WEIGHT = 4  #: weighted samples reaching the node
+
+
+class NodeTables(NamedTuple):
+    """A fitted tree as the compiled kernel returns it (``_kernels.node_tables``): two plain
+    tables, one row per node in scikit-learn's node order.
+
+    Parameters
+    ----------
+    links : int array of shape (n_nodes, 5)
+        Columns named by :class:`Link`.
+    numbers : array of shape (n_nodes, 5)
+        Columns named by :class:`Number`.
+    """
+
+    links: np.ndarray
+    numbers: FloatArray
 
 
 def format_number(value: float) -> str:
@@ -214,26 +254,18 @@ class TreeArrays:
         )
 
     @classmethod
-    def from_tables(cls, links: np.ndarray, numbers: FloatArray) -> TreeArrays:
-        """Read a tree fit on boolean labels from the compiled kernel's node tables.
-
-        Parameters
-        ----------
-        links : int array of shape (n_nodes, >= 4)
-            Per node: left child, right child, feature, samples (then anything).
-        numbers : array of shape (n_nodes, >= 3)
-            Per node: threshold, fraction (or weight) of class False, of class True (then
-            anything).
-        """
-        class_weight = numbers[:, 1:3]
+    def from_tables(cls, tables: NodeTables) -> TreeArrays:
+        """Read a tree fit on boolean labels from the compiled kernel's node tables."""
+        links, numbers = tables
+        class_weight = numbers[:, Number.FRACTION_FALSE : Number.FRACTION_TRUE + 1]
         return cls(
-            children_left=links[:, 0],
-            children_right=links[:, 1],
-            feature=links[:, 2],
-            threshold=numbers[:, 0],
+            children_left=links[:, Link.LEFT],
+            children_right=links[:, Link.RIGHT],
+            feature=links[:, Link.FEATURE],
+            threshold=numbers[:, Number.THRESHOLD],
             # argmax's first-maximum rule: a tie predicts False, the first class.
             interfering=class_weight[:, 1] > class_weight[:, 0],
-            n_samples=links[:, 3],
+            n_samples=links[:, Link.N_SAMPLES],
             class_weight=class_weight,
         )
 
