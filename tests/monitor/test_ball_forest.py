@@ -176,16 +176,16 @@ def test_whatif_monitor_reads_local_sets_in_walk_order() -> None:
             monitor.store_.index.wait()  # the rebuild runs in a thread: check its structures
         rows = monitor.attributes_[rng.integers(monitor.n_samples_, size=25)]
         for row in rows:
-            indices, _, positions = monitor._local_set(row)
+            indices, _, positions = monitor.trees_.local_set(row)
             if positions is None:  # expanded to the nearest: read by row
                 continue
-            local = monitor._local_tree(row, indices, positions)
+            local = monitor.trees_.local_tree(row, indices, positions)
             np.testing.assert_array_equal(local.x, monitor.attributes_[indices])
             np.testing.assert_array_equal(local.y, monitor.interfering_[indices])
             assert local.n_true == np.count_nonzero(monitor.interfering_[indices])
             assert (local.tree is None) == (local.n_true in (0, local.y.size))
             # And by row, as the tree-correction monitor reads them: the same tree too.
-            by_row = monitor._local_tree(row, indices, None)
+            by_row = monitor.trees_.local_tree(row, indices, None)
             np.testing.assert_array_equal(by_row.x, local.x)
             np.testing.assert_array_equal(by_row.y, local.y)
             assert by_row.path == local.path and by_row.box == local.box

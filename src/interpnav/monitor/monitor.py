@@ -11,7 +11,8 @@ none left, a fail-safe. With ``correction="whatif"`` the grid commands are judge
 trees instead (:mod:`interpnav.monitor.whatif`).
 
 The samples and their indices live in a :class:`~interpnav.monitor.store.SampleStore`
-(``store_``); the answers are the value types of :mod:`interpnav.monitor.results`.
+(``store_``), the per-observation pipeline in a :class:`~interpnav.monitor.local_trees.
+LocalTrees` (``trees_``); the answers are the value types of :mod:`interpnav.monitor.results`.
 
 Fast path: the same decisions as :class:`interpnav.monitor.reference.ReferenceMonitor`, the
 plain cKDTree + scikit-learn pipeline (a test checks the identity on recorded crowd
@@ -26,19 +27,12 @@ from collections.abc import Sequence
 from typing import ClassVar, Literal, Self
 
 import numpy as np
-from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.config import MonitorConfig
 from interpnav.monitor.attributes import nearest_lane, observation_rows
 from interpnav.monitor.compiled import enabled as compiled_path_enabled
-from interpnav.monitor.correction_tree import correction_from_rows, pooled_cells, tree_choice
-from interpnav.monitor.fast_cart import (
-    LocalTree,
-    TreeScratch,
-    fit_gini_tree,
-    fit_local_tree,
-    repeated_sum,
-)
+from interpnav.monitor.correction_tree import tree_choice
+from interpnav.monitor.fast_cart import repeated_sum
 from interpnav.monitor.inputs import (
     MonitorError,
     check_decision_inputs,
@@ -46,6 +40,7 @@ from interpnav.monitor.inputs import (
     infer_grid,
 )
 from interpnav.monitor.inputs import check_attributes as _check_attributes
+from interpnav.monitor.local_trees import LocalTrees
 from interpnav.monitor.neighbourhood import AttributeScaler, BufferedIndex, data_driven_delta
 from interpnav.monitor.results import (
     COUNTERFACTUALS_NOT_COMPUTED,
@@ -54,7 +49,6 @@ from interpnav.monitor.results import (
     Decision,
     Prediction,
     WhatIfOption,
-    prediction_of,
 )
 from interpnav.monitor.store import CorrectionSet, SampleStore
 from interpnav.monitor.validation import outside_bounds
@@ -172,6 +166,8 @@ class InterferenceMonitor:
     #: Whether the monitor takes the compiled path when :mod:`interpnav.monitor.compiled` has
     #: it on (the reference pipeline never does).
     _compiled_path: ClassVar[bool] = True
+    #: The per-observation pipeline ``fit`` makes (the reference's computes it the plain way).
+    _local_trees: ClassVar[type[LocalTrees]] = LocalTrees
 
     def fit(self, samples: SampleBatch, grid: TrainingGrid | None = None) -> Self:
         """Learn the scales, index the samples and fix ``delta``.
@@ -204,8 +200,17 @@ class InterferenceMonitor:
             full_space_forest=self.correction == "whatif",
             compiled=self._compiled_path,
         )
-        self._tree_scratch = TreeScratch()
         self.delta_ = float(self.delta) if self.delta is not None else self._measured_delta(samples)
+        self.trees_ = self._local_trees(
+            self.store_,
+            self.scaler_,
+            delta=self.delta_,
+            min_local_size=self.min_local_size,
+            max_depth=self.max_depth,
+            min_samples_leaf=self.min_samples_leaf,
+            tree_seed=self.tree_seed_,
+            compiled=self._compiled_path,
+        )
         if self._compiled_path and compiled_path_enabled():
             self._warm_up()
         return self
@@ -232,8 +237,8 @@ class InterferenceMonitor:
         both = np.array([False, True])
         # The local tree's kernel, as a decision calls it (loading it does not need two
         # classes: the whole kernel's machine code is loaded at its first call).
-        self._local_tree(self.attributes_[0], np.zeros(1, dtype=np.int64), None)
-        self._fit_correction_tree(two_rows[:, :2], both, np.ones(2))
+        self.trees_.local_tree(self.attributes_[0], np.zeros(1, dtype=np.int64), None)
+        self.trees_.fit_correction_tree(two_rows[:, :2], both, np.ones(2))
         repeated_sum(1.0, 1)
 
     @property
@@ -337,57 +342,6 @@ class InterferenceMonitor:
 
     # ------------------------------------------------------------------ prediction
 
-    def _local_set(
-        self, row: FloatArray, point: FloatArray | None = None
-    ) -> tuple[IntArray, bool, IntArray | None]:
-        """:meth:`SampleStore.local_set` of ``row`` (``point``: ``row`` already embedded)."""
-        if point is None:
-            point = self.scaler_.embed(row[None, :])[0]
-        return self.store_.local_set(point, self.delta_, self.min_local_size)
-
-    def _local_tree(
-        self, row: FloatArray, indices: IntArray, positions: IntArray | None
-    ) -> LocalTree:
-        """The local set's rows (in ``indices`` order; ``positions``: where they lie in the
-        index's walk order, when known) and its local CART tree with the leaf of ``row``, in
-        one compiled call (scikit-learn's tree, see :func:`fit_local_tree`)."""
-        source, where = self.store_.local_rows(indices, positions)
-        return fit_local_tree(
-            source,
-            indices,
-            where,
-            max_depth=self.max_depth,
-            min_samples_leaf=self.min_samples_leaf,
-            random_state=self.tree_seed_,
-            scratch=self._tree_scratch,
-            query=row,
-        )
-
-    def _neighbourhoods(
-        self, row: FloatArray, point: FloatArray | None = None
-    ) -> tuple[IntArray, bool, CorrectionSet, bool]:
-        """:meth:`SampleStore.neighbourhoods` of ``row`` (``point``: ``row`` embedded); the
-        correction set's members are looked up only when the correction tree needs samples,
-        not counts (``min_samples_leaf > 1``)."""
-        if point is None:
-            point = self.scaler_.embed(row[None, :])[0]
-        return self.store_.neighbourhoods(
-            point, self.delta_, self.min_local_size, members=self.min_samples_leaf != 1
-        )
-
-    def _fit_correction_tree(
-        self, x: FloatArray, y: BoolArray, weight: FloatArray
-    ) -> DecisionTreeClassifier:
-        """The weighted correction tree on ``(v_r, lane)`` rows (compiled; scikit-learn's)."""
-        return fit_gini_tree(
-            x,
-            y,
-            max_depth=self.max_depth,
-            min_samples_leaf=self.min_samples_leaf,
-            random_state=self.tree_seed_,
-            sample_weight=weight,
-        )
-
     def _predict_row(
         self,
         row: FloatArray,
@@ -397,42 +351,9 @@ class InterferenceMonitor:
         counterfactuals: bool = True,
     ) -> Prediction:
         """The prediction for one row, only its local set looked up."""
-        return self._predict_with_sets(
+        return self.trees_.predict(
             row, human_id, correction_set=False, point=point, counterfactuals=counterfactuals
         )[0]
-
-    def _predict_with_sets(
-        self,
-        row: FloatArray,
-        human_id: int | None,
-        timings: dict[str, float] | None = None,
-        *,
-        correction_set: bool = True,
-        point: FloatArray | None = None,
-        counterfactuals: bool = True,
-    ) -> tuple[Prediction, CorrectionSet | None]:
-        """The prediction for one row and its correction set (None when ``correction_set`` is
-        False: then only the local set is looked up), around ``point``, the embedded row,
-        when given. Without ``counterfactuals`` only the explanation's rule is extracted."""
-        started = _time.perf_counter()
-        correction: CorrectionSet | None = None
-        positions: IntArray | None = None
-        if correction_set:
-            indices, expanded, correction, _ = self._neighbourhoods(row, point)
-        else:
-            indices, expanded, positions = self._local_set(row, point)
-        if timings is not None:
-            timings["neighbourhood"] += (_time.perf_counter() - started) * 1e3
-        local = self._local_tree(row, indices, positions)
-        prediction = prediction_of(
-            local,
-            row,
-            human_id,
-            expanded=expanded,
-            indices=indices,
-            counterfactuals=counterfactuals,
-        )
-        return prediction, correction
 
     def predict(self, attributes: FloatArray) -> list[Prediction]:
         """Local-tree predictions for attribute rows.
@@ -506,42 +427,6 @@ class InterferenceMonitor:
         rows = _check_attributes(observations, "correction_training_set")
         return self.store_.pooled_samples([self.correction_set(row)[0] for row in rows])
 
-    def _pooled_cells(
-        self, sets: Sequence[CorrectionSet]
-    ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
-        """The pooled correction sets as merged ``(v_r, lane, label)`` rows
-        (:func:`~interpnav.monitor.correction_tree.pooled_cells`)."""
-        return pooled_cells(sets, self.store_.cell_pairs)
-
-    def _correction_tree(
-        self,
-        predictions: Sequence[Prediction],
-        sets: Sequence[CorrectionSet],
-        current: tuple[float, float],
-    ) -> tuple[Correction, FloatArray]:
-        """The correction tree over the pooled correction sets ``sets`` (one per prediction),
-        and the ``(v_r, lane)`` rows it was fitted on.
-
-        With ``min_samples_leaf == 1`` the tree is fitted on the merged ``(v_r, lane, label)``
-        rows (:meth:`_pooled_cells`); a leaf-size limit counts samples, so then the pooled
-        samples themselves are used.
-        """
-        if self.min_samples_leaf != 1:
-            rows = self.store_.pooled_sample_rows(sets)
-        else:
-            rows = self._pooled_cells(sets)
-        correction = correction_from_rows(
-            rows,
-            predictions,
-            sets,
-            fit_tree=self._fit_correction_tree,
-            criterion=self.criterion,
-            grid=self.grid_,
-            current=current,
-            compiled=self._compiled_path,
-        )
-        return correction, rows[0]
-
     def current_command_of(
         self, robot: RobotState, frame: LaneFrame | None = None
     ) -> tuple[float, float]:
@@ -594,7 +479,7 @@ class InterferenceMonitor:
         for row, point, human in zip(rows, points, in_range, strict=True):
             human_id = int(human.human_id)
             # The what-if search needs no correction sets: only the local set is looked up.
-            prediction, correction_set = self._predict_with_sets(
+            prediction, correction_set = self.trees_.predict(
                 row,
                 human_id,
                 timings,
@@ -634,7 +519,9 @@ class InterferenceMonitor:
             )
             action, command, reason = whatif_choice(options, failsafe)
         else:
-            correction, pooled = self._correction_tree(predictions, correction_sets, current)
+            correction, pooled = self.trees_.correction(
+                predictions, correction_sets, current, criterion=self.criterion, grid=self.grid_
+            )
             action, command, reason = tree_choice(
                 correction,
                 pooled,

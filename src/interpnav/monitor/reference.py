@@ -27,6 +27,7 @@ import sklearn
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.monitor.fast_cart import LocalTree
+from interpnav.monitor.local_trees import LocalTrees
 from interpnav.monitor.monitor import InterferenceMonitor
 from interpnav.monitor.store import ROBOT_COLUMNS, CorrectionSet
 from interpnav.types import (
@@ -37,57 +38,45 @@ from interpnav.types import (
     TrainingGrid,
 )
 
-__all__ = ["ReferenceMonitor"]
+__all__ = ["ReferenceMonitor", "ReferenceTrees"]
 
 
-class ReferenceMonitor(InterferenceMonitor):
-    """The monitor computed the plain way (same parameters, same decisions, slower).
+class ReferenceTrees(LocalTrees):
+    """:class:`~interpnav.monitor.local_trees.LocalTrees` computed the plain way."""
 
-    It never takes the compiled path: its sample store keeps the index's numpy form (scipy
-    KD trees), its trees are scikit-learn's, and nothing is warmed up.
-    """
-
-    _compiled_path: ClassVar[bool] = False
-
-    def fit(self, samples: SampleBatch, grid: TrainingGrid | None = None) -> Self:
-        """:meth:`InterferenceMonitor.fit`, and the two KD trees built now, not at the first
-        decision (which would then pay for them)."""
-        super().fit(samples, grid)
-        _ = self.index_, self.human_index_
-        return self
-
-    def _neighbourhoods(
+    def neighbourhoods(
         self, row: FloatArray, point: FloatArray | None = None
     ) -> tuple[IntArray, bool, CorrectionSet, bool]:
-        full_point = self.scaler_.embed(row[None, :])[0]
-        human_point = self.scaler_.embed(row[None, :], human_only=True)[0]
-        local = self.index_.ball(full_point, self.delta_)
+        full_index, human_index = self.store.kd_trees()
+        full_point = self.scaler.embed(row[None, :])[0]
+        human_point = self.scaler.embed(row[None, :], human_only=True)[0]
+        local = full_index.ball(full_point, self.delta)
         local_expanded = local.size < self.min_local_size
         if local_expanded:
-            local = self.index_.nearest(full_point, self.min_local_size)
-        correction = self.human_index_.ball(human_point, self.delta_)
+            local = full_index.nearest(full_point, self.min_local_size)
+        correction = human_index.ball(human_point, self.delta)
         correction_expanded = correction.size < self.min_local_size
         if correction_expanded:
-            correction = self.human_index_.nearest(human_point, self.min_local_size)
-        return local, local_expanded, self.store_.correction_set_of(correction), correction_expanded
+            correction = human_index.nearest(human_point, self.min_local_size)
+        return local, local_expanded, self.store.correction_set_of(correction), correction_expanded
 
-    def _local_set(
+    def local_set(
         self, row: FloatArray, point: FloatArray | None = None
     ) -> tuple[IntArray, bool, IntArray | None]:
-        local, expanded = self._neighbourhoods(row)[:2]
+        local, expanded = self.neighbourhoods(row)[:2]
         return local, expanded, None
 
-    def _local_tree(
+    def local_tree(
         self, row: FloatArray, indices: IntArray, positions: IntArray | None
     ) -> LocalTree:
         return LocalTree.grown_by(
-            self.attributes_[indices],
-            self.interfering_[indices],
+            self.store.attributes[indices],
+            self.store.labels[indices],
             row,
             lambda x, y: self._sklearn_tree(x, y, None),
         )
 
-    def _fit_correction_tree(
+    def fit_correction_tree(
         self, x: FloatArray, y: BoolArray, weight: FloatArray
     ) -> DecisionTreeClassifier:
         return self._sklearn_tree(x, y, weight)
@@ -100,21 +89,21 @@ class ReferenceMonitor(InterferenceMonitor):
             criterion="gini",
             max_depth=self.max_depth,
             min_samples_leaf=self.min_samples_leaf,
-            random_state=self.tree_seed_,
+            random_state=self.tree_seed,
         )
         with sklearn.config_context(assume_finite=True, skip_parameter_validation=True):
             tree.fit(x, y, sample_weight=weight)
         return tree
 
-    def _pooled_cells(
+    def pooled_cells(
         self, sets: Sequence[CorrectionSet]
     ) -> tuple[FloatArray, BoolArray, FloatArray, IntArray]:
         weight: dict[tuple[float, float, bool], float] = {}
         count: dict[tuple[float, float, bool], int] = {}
         for correction_set in sets:
             members = correction_set.sample_members()
-            x = self.attributes_[members][:, ROBOT_COLUMNS]
-            y = self.interfering_[members]
+            x = self.store.attributes[members][:, ROBOT_COLUMNS]
+            y = self.store.labels[members]
             rows = np.column_stack([x, y.astype(np.float64)])
             unique, counts = np.unique(rows, axis=0, return_counts=True)
             for (v, lane, label), n in zip(unique.tolist(), counts.tolist(), strict=True):
@@ -128,3 +117,22 @@ class ReferenceMonitor(InterferenceMonitor):
             np.array([weight[k] for k in keys], dtype=np.float64),
             np.array([count[k] for k in keys], dtype=np.int64),
         )
+
+
+class ReferenceMonitor(InterferenceMonitor):
+    """The monitor computed the plain way (same parameters, same decisions, slower).
+
+    It never takes the compiled path: its sample store keeps the index's numpy form (scipy
+    KD trees), its trees are scikit-learn's (:class:`ReferenceTrees`), and nothing is warmed
+    up.
+    """
+
+    _compiled_path: ClassVar[bool] = False
+    _local_trees: ClassVar[type[LocalTrees]] = ReferenceTrees
+
+    def fit(self, samples: SampleBatch, grid: TrainingGrid | None = None) -> Self:
+        """:meth:`InterferenceMonitor.fit`, and the two KD trees built now, not at the first
+        decision (which would then pay for them)."""
+        super().fit(samples, grid)
+        _ = self.index_, self.human_index_
+        return self
