@@ -1,36 +1,8 @@
 """The run directory's records, kept here for the imports that name this module.
 
-They live in :mod:`interpnav.io.run_dir`, the one reader and writer of a run directory.
+They live in :mod:`interpnav.io.run_dir`, the one reader and writer of a run directory; every
+name of its ``__all__`` is importable from here too.
 """
 
-from interpnav.io.run_dir import (
-    DECISIONS_FILE,
-    HUMANS_FILE,
-    METRICS_FILE,
-    SCENARIO_FILE,
-    TRAJECTORY_FILE,
-    PlannerTrace,
-    RunMetrics,
-    RunRecord,
-    RunRecordError,
-    leaf_tree_dict,
-    read_run,
-    tree_to_dict,
-    write_run,
-)
-
-__all__ = [
-    "DECISIONS_FILE",
-    "HUMANS_FILE",
-    "METRICS_FILE",
-    "SCENARIO_FILE",
-    "TRAJECTORY_FILE",
-    "PlannerTrace",
-    "RunMetrics",
-    "RunRecord",
-    "RunRecordError",
-    "leaf_tree_dict",
-    "read_run",
-    "tree_to_dict",
-    "write_run",
-]
+from interpnav.io.run_dir import *  # noqa: F403
+from interpnav.io.run_dir import __all__ as __all__

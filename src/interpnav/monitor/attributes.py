@@ -40,6 +40,7 @@ __all__ = [
     "compute_attributes",
     "nearest_lane",
     "observation_rows",
+    "within_range",
     "wrap_degrees",
 ]
 
@@ -159,16 +160,7 @@ def compute_attributes(
     array of shape (8,)
         ``dx, dy`` (m), ``theta`` (deg), ``d`` (m), ``d_dot``, ``v_h``, ``v_r`` (m/s), ``lane`` (m).
     """
-    batch = attributes_batch(
-        robot.position[None, :],
-        robot.velocity[None, :],
-        np.array([robot.motion_heading]),
-        human.position[None, :],
-        human.velocity[None, :],
-        lanes_m,
-        frame,
-    )
-    return np.asarray(batch[0], dtype=np.float64)
+    return np.asarray(observation_rows(robot, [human], lanes_m, frame)[0], dtype=np.float64)
 
 
 def observation_rows(
@@ -207,3 +199,10 @@ def observation_rows(
         lanes_m,
         frame,
     )
+
+
+def within_range(
+    robot: RobotState, humans: Sequence[TrackedHuman], range_m: float
+) -> list[TrackedHuman]:
+    """The humans whose centre is at most ``range_m`` (m) from the robot's, in order."""
+    return [h for h in humans if float(np.hypot(*(h.position - robot.position))) <= range_m]

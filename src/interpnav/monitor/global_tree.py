@@ -29,8 +29,9 @@ import numpy as np
 from sklearn.tree import DecisionTreeClassifier
 
 from interpnav.config import MonitorConfig
-from interpnav.monitor.attributes import compute_attributes, nearest_lane
+from interpnav.monitor.attributes import nearest_lane, observation_rows, within_range
 from interpnav.monitor.correction import command_change
+from interpnav.monitor.inputs import check_decision_inputs
 from interpnav.monitor.monitor import Decision, MonitorError, Prediction, WhatIfOption
 from interpnav.monitor.rules import Rule, TreeArrays, class_label, leaf_rule, leaves_of
 from interpnav.types import (
@@ -311,23 +312,11 @@ class GlobalTreeMonitor:
         """
         start = _time.perf_counter()
         self._check_fitted()
-        if not isinstance(robot, RobotState):
-            raise MonitorError(f"decide expects a RobotState, got {type(robot).__name__}")
+        given = check_decision_inputs(robot, humans, current_command)
         frame = frame if frame is not None else LaneFrame()
-        if current_command is None:
-            current = self.current_command_of(robot, frame)
-        else:
-            current = (float(current_command[0]), float(current_command[1]))
-            if not all(math.isfinite(c) for c in current):
-                raise MonitorError(f"current_command must be finite, got {current_command}")
-        in_range = [
-            h
-            for h in humans
-            if float(np.hypot(*(h.position - robot.position))) <= self.sensing_range_m
-        ]
-        rows = np.array(
-            [compute_attributes(robot, h, self.grid_.lanes, frame) for h in in_range]
-        ).reshape(-1, len(ATTRIBUTE_NAMES))
+        current = given if given is not None else self.current_command_of(robot, frame)
+        in_range = within_range(robot, humans, self.sensing_range_m)
+        rows = observation_rows(robot, in_range, self.grid_.lanes, frame)
         ids = [h.human_id for h in in_range]
         predictions = (
             tuple(

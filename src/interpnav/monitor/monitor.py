@@ -29,7 +29,7 @@ from typing import ClassVar, Literal, Self
 import numpy as np
 
 from interpnav.config import MonitorConfig
-from interpnav.monitor.attributes import nearest_lane, observation_rows
+from interpnav.monitor.attributes import nearest_lane, observation_rows, within_range
 from interpnav.monitor.compiled import enabled as compiled_path_enabled
 from interpnav.monitor.correction_tree import tree_choice
 from interpnav.monitor.fast_cart import repeated_sum
@@ -466,11 +466,7 @@ class InterferenceMonitor:
         given = check_decision_inputs(robot, humans, current_command)
         frame = frame if frame is not None else LaneFrame()
         current = given if given is not None else self.current_command_of(robot, frame)
-        in_range = [
-            h
-            for h in humans
-            if float(np.hypot(*(h.position - robot.position))) <= self.sensing_range_m
-        ]
+        in_range = within_range(robot, humans, self.sensing_range_m)
         timings = {"neighbourhood": 0.0, "local_trees": 0.0, "correction": 0.0}
         predictions: list[Prediction] = []
         correction_sets: list[CorrectionSet] = []

@@ -15,6 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
+from interpnav.types import FloatArray
 from interpnav.viz.common import new_figure
 
 __all__ = ["PlannerRow", "TrialRow", "plot_bench_figures"]
@@ -46,6 +47,12 @@ class TrialRow(Protocol):
     def status(self) -> str: ...
     @property
     def min_distance_m(self) -> float | None: ...
+
+
+def _column(summaries: Sequence[PlannerRow], name: str) -> FloatArray:
+    """One figure of every planner's summary, NaN where it is None."""
+    values = (getattr(s, name) for s in summaries)
+    return np.array([np.nan if v is None else v for v in values], dtype=np.float64)
 
 
 def plot_bench_figures(
@@ -84,28 +91,9 @@ def plot_bench_figures(
 
     figure = new_figure(width_in, 3.6)
     ax = figure.add_subplot()
-    rates = np.array(
-        [
-            np.nan if s.interference_free_rate is None else s.interference_free_rate
-            for s in summaries
-        ]
-    )
-    low = np.array(
-        [
-            np.nan
-            if s.interference_free_rate_ci95_low is None
-            else s.interference_free_rate_ci95_low
-            for s in summaries
-        ]
-    )
-    high = np.array(
-        [
-            np.nan
-            if s.interference_free_rate_ci95_high is None
-            else s.interference_free_rate_ci95_high
-            for s in summaries
-        ]
-    )
+    rates = _column(summaries, "interference_free_rate")
+    low = _column(summaries, "interference_free_rate_ci95_low")
+    high = _column(summaries, "interference_free_rate_ci95_high")
     ax.bar(x, np.nan_to_num(rates), color="tab:blue", alpha=0.8)
     ax.errorbar(x, rates, yerr=[rates - low, high - rates], fmt="none", ecolor="black", capsize=4)
     for i, rate in enumerate(rates):
@@ -149,8 +137,8 @@ def plot_bench_figures(
 
     figure = new_figure(width_in, 3.6)
     ax = figure.add_subplot()
-    p50 = np.array([np.nan if s.decision_ms_p50 is None else s.decision_ms_p50 for s in summaries])
-    p95 = np.array([np.nan if s.decision_ms_p95 is None else s.decision_ms_p95 for s in summaries])
+    p50 = _column(summaries, "decision_ms_p50")
+    p95 = _column(summaries, "decision_ms_p95")
     # Reactive baselines take microseconds, the monitor tens of milliseconds: log scale.
     ax.bar(x - 0.2, p50, width=0.4, label="p50", color="tab:green")
     ax.bar(x + 0.2, p95, width=0.4, label="p95", color="tab:orange")
