@@ -169,24 +169,8 @@ def observation_rows(
     lanes_m: tuple[float, ...],
     frame: LaneFrame | None = None,
 ) -> FloatArray:
-    """The attributes of the robot with each of ``humans``, shape (len(humans), 8).
-
-    Parameters
-    ----------
-    robot : RobotState
-        The robot (or the ghost standing in for it).
-    humans : sequence of TrackedHuman
-        The tracked people, in order.
-    lanes_m : tuple of float
-        The lane set, m.
-    frame : LaneFrame, optional
-        The start-goal frame; the world frame by default.
-
-    Returns
-    -------
-    array of shape (len(humans), 8)
-        One row of :func:`compute_attributes` per human (no rows for no human).
-    """
+    """:func:`compute_attributes` of the robot with each of ``humans`` (a sequence, in order),
+    one row each: an array of shape (len(humans), 8)."""
     n = len(humans)
     if n == 0:
         return np.zeros((0, N_ATTRIBUTES))

@@ -294,21 +294,10 @@ class GlobalTreeMonitor:
     ) -> Decision:
         """Predict, explain and, if needed, correct at one instant (see the module docstring).
 
-        Parameters
-        ----------
-        robot : RobotState
-            The robot (or its ghost).
-        humans : sequence of TrackedHuman
-            Tracked people; those beyond ``sensing_range_m`` are ignored.
-        frame : LaneFrame, optional
-            The start-goal frame; the world frame by default.
-        current_command : tuple of (float, float), optional
-            The command now followed, (m/s, m); by default the robot's speed and lane.
-
-        Returns
-        -------
-        Decision
-            ``correction`` is None; the options are in ``whatif``.
+        The parameters are those of :meth:`InterferenceMonitor.decide
+        <interpnav.monitor.monitor.InterferenceMonitor.decide>`; the returned
+        :class:`~interpnav.monitor.results.Decision` has ``correction`` None and the options
+        in ``whatif``.
         """
         start = _time.perf_counter()
         self._check_fitted()
