@@ -53,8 +53,8 @@ from numpy.typing import NDArray
 
 from interpnav.experiments.bench import BenchSpec, TrainingData, TrialTask, make_planner
 from interpnav.experiments.ethucy import resolve_scenario, scenario_spec
-from interpnav.experiments.records import RunRecord
 from interpnav.experiments.run import run_episode, scenario_dataset
+from interpnav.io.run_dir import RunRecord
 from interpnav.types import InterpnavError
 
 ROOT = Path(__file__).resolve().parent
