@@ -34,9 +34,12 @@ Writes ``benchmarks/results/ethucy_events.json`` and prints a table.
 
 from __future__ import annotations
 
+import _common
+
+# isort: split
+
 import argparse
 import csv
-import json
 import statistics
 import sys
 import time
@@ -50,8 +53,8 @@ from numpy.typing import NDArray
 
 from interpnav.experiments.bench import BenchSpec, TrainingData, TrialTask, make_planner
 from interpnav.experiments.ethucy import resolve_scenario, scenario_spec
-from interpnav.experiments.records import RunRecord
 from interpnav.experiments.run import run_episode, scenario_dataset
+from interpnav.io.run_dir import RunRecord
 from interpnav.types import InterpnavError
 
 ROOT = Path(__file__).resolve().parent
@@ -391,9 +394,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table(results))
     for problem in problems:
         print(f"disagreement: {problem}", file=sys.stderr)
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"\nwrote {RESULTS} in {results['elapsed_s']:.0f} s")
+    _common.write_results(RESULTS, results)
     return 1 if problems else 0
 
 

@@ -1,4 +1,4 @@
-"""The 8 attributes of a (human, robot) pair (paper Eq. 2, DESIGN.md section 1).
+"""The 8 attributes of a (human, robot) pair (paper Eq. 2; ``docs/architecture.md``, "Terms").
 
 ``dx, dy`` are the human's position minus the robot's, ``theta`` the human's heading minus the
 robot's (degrees, wrapped to [-180, 180)), ``d`` their distance, ``d_dot`` its rate of change,
@@ -14,6 +14,8 @@ of a track too (with whatever velocity the tracker reports for a new track).
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -37,6 +39,8 @@ __all__ = [
     "attributes_batch",
     "compute_attributes",
     "nearest_lane",
+    "observation_rows",
+    "within_range",
     "wrap_degrees",
 ]
 
@@ -156,13 +160,33 @@ def compute_attributes(
     array of shape (8,)
         ``dx, dy`` (m), ``theta`` (deg), ``d`` (m), ``d_dot``, ``v_h``, ``v_r`` (m/s), ``lane`` (m).
     """
-    batch = attributes_batch(
-        robot.position[None, :],
-        robot.velocity[None, :],
-        np.array([robot.motion_heading]),
-        human.position[None, :],
-        human.velocity[None, :],
+    return np.asarray(observation_rows(robot, [human], lanes_m, frame)[0], dtype=np.float64)
+
+
+def observation_rows(
+    robot: RobotState,
+    humans: Sequence[TrackedHuman],
+    lanes_m: tuple[float, ...],
+    frame: LaneFrame | None = None,
+) -> FloatArray:
+    """:func:`compute_attributes` of the robot with each of ``humans`` (a sequence, in order),
+    one row each: an array of shape (len(humans), 8)."""
+    n = len(humans)
+    if n == 0:
+        return np.zeros((0, N_ATTRIBUTES))
+    return attributes_batch(
+        np.repeat(robot.position[None, :], n, axis=0),
+        np.repeat(robot.velocity[None, :], n, axis=0),
+        np.full(n, robot.motion_heading),
+        np.array([h.position for h in humans]),
+        np.array([h.velocity for h in humans]),
         lanes_m,
         frame,
     )
-    return np.asarray(batch[0], dtype=np.float64)
+
+
+def within_range(
+    robot: RobotState, humans: Sequence[TrackedHuman], range_m: float
+) -> list[TrackedHuman]:
+    """The humans whose centre is at most ``range_m`` (m) from the robot's, in order."""
+    return [h for h in humans if float(np.hypot(*(h.position - robot.position))) <= range_m]
