@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from interpnav import __version__
-from interpnav.config import LibraryConfig, load_toml
+from interpnav.config import LibraryConfig, load_toml, replace
 from interpnav.types import InterpnavError, SampleBatch
 
 EXIT_USAGE = 2
@@ -54,6 +54,8 @@ def _cmd_dataset_generate(args: argparse.Namespace) -> int:
     from interpnav.io import create, summarize
 
     config = LibraryConfig() if args.config is None else load_toml(LibraryConfig, args.config)
+    if args.counterfactual:
+        config = replace(config, dataset=replace(config.dataset, counterfactual=True))
     out = Path(args.out)
     if out.exists() and not args.force:
         raise InterpnavError(f"{out} exists; pass --force to replace it")
@@ -384,6 +386,12 @@ def build_parser() -> argparse.ArgumentParser:
         nargs="+",
         metavar="FILE",
         help="ETH/UCY recordings whose people replace the simulated walkers",
+    )
+    generate.add_argument(
+        "--counterfactual",
+        action="store_true",
+        help="fork every encounter and follow every grid command from each fork (the "
+        "counterfactual library; [dataset] counterfactual = true in the TOML)",
     )
     generate.set_defaults(handler=_cmd_dataset_generate)
     info = dataset_commands.add_parser("info", help="summarise a dataset")

@@ -209,6 +209,17 @@ class DatasetConfig:
         Range of the distance a person walks before and after the crossing point, m.
     tracking_noise_m : float
         Standard deviation of the tracker's position noise, m.
+    counterfactual : bool
+        Generate the counterfactual library (issue 18) instead of the paper's: every
+        encounter is forked at ``forks_per_run`` seeded moments and, from each, the robot
+        follows each command of the grid from its real pose and speed (see
+        :mod:`interpnav.experiments.library`).
+    forks_per_run : int
+        Fork moments per encounter (counterfactual library), drawn among the decision steps
+        with someone in sensing range.
+    commands_per_fork : int
+        Commands followed from each fork, a seeded subset of the grid's; 0: all of them
+        (counterfactual library).
     """
 
     velocities_mps: tuple[float, ...] = (0.2, 0.4, 0.6, 0.8, 1.0)
@@ -222,6 +233,9 @@ class DatasetConfig:
     corridor_half_width_m: float = 4.0
     approach_distance_m: tuple[float, float] = (4.0, 9.0)
     tracking_noise_m: float = 0.0
+    counterfactual: bool = False
+    forks_per_run: int = 13
+    commands_per_fork: int = 0
 
     def __post_init__(self) -> None:
         try:
@@ -254,6 +268,14 @@ class DatasetConfig:
                 f"dataset.approach_distance_m must be a range 0 < low <= high, got {near, far}"
             )
         _non_negative("dataset", tracking_noise_m=self.tracking_noise_m)
+        if self.forks_per_run < 1:
+            raise ConfigError(f"dataset.forks_per_run must be >= 1, got {self.forks_per_run}")
+        n_commands = len(self.velocities_mps) * len(self.lanes_m)
+        if not 0 <= self.commands_per_fork <= n_commands:
+            raise ConfigError(
+                f"dataset.commands_per_fork must be in [0, {n_commands}] (0: every command of "
+                f"the grid), got {self.commands_per_fork}"
+            )
 
     @property
     def grid(self) -> TrainingGrid:
@@ -372,11 +394,18 @@ class LibraryConfig:
         ``dt``, sensing range and ``delta_th`` of the encounters.
     humans : HumanConfig
         The social-force walkers.
+    robot : RobotConfig
+        The kinematics the counterfactual library's branches drive with (unused by the
+        paper's library, whose robot holds its speed exactly).
+    planner : PlannerConfig
+        The look-ahead of the branches' lane following (counterfactual library only).
     """
 
     dataset: DatasetConfig = DatasetConfig()
     world: WorldConfig = WorldConfig()
     humans: HumanConfig = HumanConfig()
+    robot: RobotConfig = RobotConfig()
+    planner: PlannerConfig = PlannerConfig()
 
 
 ConfigT = TypeVar("ConfigT")

@@ -37,6 +37,15 @@ SampleSource = Literal["generated", "threshold_violation", "out_of_bounds"]
 SAMPLE_SOURCES: Final[tuple[str, ...]] = ("generated", "threshold_violation", "out_of_bounds")
 
 
+#: Which kind of training library a dataset is (its manifest's ``library_kind``):
+#: ``"paper"`` -- a non-reactive robot holding one command per encounter (paper Sec. IV-A),
+#: ``lane`` the robot's lateral offset; ``"counterfactual"`` -- encounters forked under every
+#: command, ``lane`` the lateral displacement the tracked command still asks for
+#: (:mod:`interpnav.experiments.library`, :mod:`interpnav.monitor.queries`).
+LibraryKind = Literal["paper", "counterfactual"]
+LIBRARY_KINDS: Final[tuple[str, ...]] = ("paper", "counterfactual")
+
+
 class InterpnavError(Exception):
     """Base class of every error interpnav raises on purpose (bad input, bad files)."""
 

@@ -20,6 +20,7 @@ order. The result is the same whatever the number of jobs.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import sys
@@ -34,6 +35,7 @@ from interpnav.config import (
     DatasetConfig,
     HumanConfig,
     LibraryConfig,
+    PlannerConfig,
     RobotConfig,
     WorldConfig,
     replace,
@@ -42,16 +44,29 @@ from interpnav.experiments.recorded import load_scene, recorded_humans
 from interpnav.io import DatasetMetadata
 from interpnav.io.ethucy import Recording, crossing_line
 from interpnav.monitor.attributes import attributes_batch
-from interpnav.sim import HumanSpec, World
-from interpnav.types import Command, FloatArray, InterpnavError, LaneFrame, SampleBatch
+from interpnav.monitor.queries import command_columns
+from interpnav.sim import Crowd, HumanSpec, World
+from interpnav.types import (
+    Command,
+    FloatArray,
+    IntArray,
+    InterpnavError,
+    LaneFrame,
+    LibraryKind,
+    SampleBatch,
+)
 
 __all__ = [
     "EncounterPlan",
+    "branch_commands",
     "build_dataset",
     "generate_library",
+    "generator_recipe",
     "label_interfering",
     "plan_encounters",
+    "plan_forks",
     "plan_recorded_encounters",
+    "run_counterfactual_encounter",
     "run_encounter",
 ]
 
@@ -84,6 +99,9 @@ class EncounterPlan:
         The robot's line of travel: it drives along the frame's x axis at lateral offset
         ``lane_m``, and the attributes are measured in this frame. The world frame for
         simulated walkers; a line across the scene for recorded people.
+    fork_seed : int or None
+        Seed of the encounter's fork moments and command subsets (counterfactual library);
+        ``None`` for the paper's library.
     """
 
     run_id: int
@@ -92,6 +110,7 @@ class EncounterPlan:
     humans: tuple[HumanSpec, ...]
     world_seed: int
     frame: LaneFrame = field(default_factory=LaneFrame)
+    fork_seed: int | None = None
 
 
 def _plan_human(
@@ -327,13 +346,316 @@ def run_encounter(
     )
 
 
+# ---------------------------------------------------------------------- counterfactual library
+
+
+def plan_forks(plans: Sequence[EncounterPlan], rng: np.random.Generator) -> list[EncounterPlan]:
+    """The same encounters with a fork seed each, drawn after every plan from ``rng``.
+
+    Drawing them after the plans keeps the encounters of a counterfactual library those of
+    the paper's library with the same seed (the same people, speeds and lanes).
+    """
+    seeds = rng.integers(0, 2**31 - 1, size=len(plans))
+    return [dataclasses.replace(p, fork_seed=int(s)) for p, s in zip(plans, seeds, strict=True)]
+
+
+def branch_commands(config: DatasetConfig) -> FloatArray:
+    """The commands a fork branches into: ``(v, displacement)`` of the grid, velocity-major.
+
+    The displacement is a lane of the lane set read as "this far to the left of where the
+    robot is at the fork" (m): the branch tracks the lane line ``lateral + displacement``, and
+    its samples' ``lane`` is that displacement (:mod:`interpnav.monitor.queries`).
+
+    Returns
+    -------
+    array of shape (k, 2)
+        ``(v, displacement)``, (m/s, m).
+    """
+    return np.array(config.grid.commands(), dtype=np.float64).reshape(-1, 2)
+
+
+@functools.lru_cache(maxsize=64)
+def _relative_branches(
+    speed_mps: float,
+    commands: tuple[tuple[float, float], ...],
+    steps: int,
+    dt_s: float,
+    robot_config: RobotConfig,
+    planner_config: PlannerConfig,
+) -> FloatArray:
+    """Frame positions relative to the fork under each command, shape (k, steps, 2), m.
+
+    The robot starts on its lane line, heading along the frame at ``speed_mps`` and not
+    turning -- the state of every fork of a paper encounter -- and follows each command with
+    the planners' lane following and its own limits (:func:`interpnav.planners.rollout.
+    rollout`). Lane following depends only on the offset from the lane line and the goal is
+    out of reach, so one rollout from the origin serves every fork of every encounter at that
+    speed: a branch is the fork's position plus this.
+    """
+    from interpnav.planners.rollout import rollout
+
+    result = rollout(
+        np.zeros(2),
+        speed_mps,
+        np.array(commands, dtype=np.float64).reshape(-1, 2),
+        steps=steps,
+        dt_s=dt_s,
+        planner=planner_config,
+        robot=robot_config,
+        goal_x_m=1e12,
+    )
+    positions: FloatArray = result.positions
+    positions.setflags(write=False)
+    return positions
+
+
+def _continuation(
+    real_positions: FloatArray,
+    snapshot: Crowd | None,
+    from_step: int,
+    last_step: int,
+) -> FloatArray:
+    """The people's robot-free positions, shape (last_step + 1, h, 2), m, NaN when absent.
+
+    Equal to the recorded ``real_positions`` up to ``from_step`` (nobody was inside
+    ``delta_th`` before, so the robot pushed nobody), then ``snapshot`` (the crowd at
+    ``from_step``) walked on without the robot.
+    """
+    out = real_positions.copy()
+    if snapshot is None:
+        return out
+    crowd = snapshot.copy()
+    appearing = crowd.start_step[~crowd.present & ~crowd.left]
+    for step in range(from_step, last_step):
+        if not crowd.present.any() and not np.any(appearing > step):
+            out[step + 1 :] = np.nan  # everyone has left for good
+            break
+        crowd.step(step, None)
+        out[step + 1] = np.where(crowd.present[:, None], crowd.position, np.nan)
+    return out
+
+
+def run_counterfactual_encounter(
+    plan: EncounterPlan,
+    config: DatasetConfig,
+    world_config: WorldConfig,
+    human_config: HumanConfig,
+    *,
+    generator_seed: int,
+    robot_config: RobotConfig = RobotConfig(),
+    planner_config: PlannerConfig = PlannerConfig(),
+    fork_steps: Sequence[int] | None = None,
+) -> SampleBatch:
+    """Simulate one encounter, fork it and return the labelled samples of every branch.
+
+    The encounter is first simulated as in the paper's library (:func:`run_encounter`: the
+    robot holds its speed in its lane). Then ``forks_per_run`` fork moments are drawn (from
+    ``plan.fork_seed``) among the decision steps with someone in sensing range, and from each
+    the robot follows each command of :func:`branch_commands` (all, or ``commands_per_fork``
+    of them drawn per fork): from its real pose and speed, with its real kinematics
+    (``robot_config``'s speed, turn-rate and acceleration limits) and the planners' pure
+    pursuit of the lane line (``planner_config``'s look-ahead), the lane transition included.
+
+    Samples: at each fork, for each person in sensing range and each command, one sample
+    whose six human-side attributes are those of the real situation (as the robot's tracker
+    sees it; the same for every command), ``v_r`` the command's speed, ``lane`` its
+    displacement (the lane line still asked for minus the robot's lateral offset, rounded to
+    the lane set; see :mod:`interpnav.monitor.queries` for why), and the branch's label:
+    interfering when, under that command, the robot comes within ``delta_th`` of the person
+    within the label horizon (:func:`label_interfering`'s rule).
+
+    People in a branch: a person reacts to the robot only once it is inside ``delta_th``
+    (:class:`~interpnav.sim.forces.RobotRepulsion`), and a label is decided by the first such
+    moment. Until the robot of a branch first comes inside ``delta_th`` of anyone, the people
+    walk exactly as they would without a robot; a branch therefore needs no simulation of its
+    own: the people's robot-free continuation from the fork (shared by all its branches, and
+    equal to the recorded encounter until the real robot first touches someone) gives every
+    label exactly, except when the branch's robot pushes one person whose changed path then
+    decides whether the robot reaches another (``benchmarks/counterfactual_generation.py``
+    measures how often a full re-simulation disagrees). No tracker runs in the branches: the
+    labels use true positions, as the paper library's do.
+
+    Parameters
+    ----------
+    plan : EncounterPlan
+        The encounter; ``fork_seed`` must be set.
+    config : DatasetConfig
+        Decision step, label horizon, duration, grid, ``forks_per_run``, ``commands_per_fork``.
+    world_config, human_config : configs
+        ``delta_th``, sensing range and ``dt``; the social forces.
+    generator_seed : int
+        Recorded as every sample's provenance.
+    robot_config : RobotConfig
+        The branches' kinematics.
+    planner_config : PlannerConfig
+        The branches' look-ahead rule.
+    fork_steps : sequence of int, optional
+        Fork at these steps instead of drawn ones (steps with nobody in range give nothing).
+
+    Returns
+    -------
+    SampleBatch
+        Fork by fork in time order, then command (velocity-major), then person; ``time`` is
+        the fork's time, s.
+    """
+    if plan.fork_seed is None:
+        raise InterpnavError(
+            f"encounter {plan.run_id} has no fork seed (not a counterfactual plan)"
+        )
+    dt = world_config.dt_s
+    delta_th = world_config.delta_th_m
+    world_config = replace(world_config, time_limit_s=config.encounter_duration_s)
+    frame = plan.frame
+    travel_m = plan.robot_speed_mps * config.encounter_duration_s + _GOAL_MARGIN_M
+    world = World(
+        plan.humans,
+        robot_start=frame.to_world(np.array([0.0, plan.lane_m])),
+        robot_goal=frame.to_world(np.array([travel_m, plan.lane_m])),
+        robot_initial_speed_mps=plan.robot_speed_mps,
+        world=world_config,
+        human_config=human_config,
+        robot_config=RobotConfig(max_speed_mps=max(plan.robot_speed_mps, 1e-3)),
+        shadow=False,
+        record=True,
+        tracking_noise_m=config.tracking_noise_m,
+    )
+    world.reset(seed=plan.world_seed)
+    command = Command(speed=plan.robot_speed_mps)
+    every = max(1, round(config.decision_dt_s / dt))
+    # Per decision step with someone in range: who, and the tracker's positions and velocities.
+    observed: dict[int, tuple[IntArray, FloatArray, FloatArray]] = {}
+    # The crowd at every step at which the robot is inside delta_th of someone: where a
+    # robot-free continuation leaves the recorded encounter.
+    snapshots: dict[int, Crowd] = {}
+    step = 0
+    while True:
+        if step % every == 0:
+            visible, tracked_position, tracked_velocity = world.tracked()
+            if visible.any():
+                observed[step] = (visible.nonzero()[0], tracked_position, tracked_velocity)
+        offset = world.human_positions - world.robot.position
+        with np.errstate(invalid="ignore"):
+            if bool(np.any(np.hypot(offset[:, 0], offset[:, 1]) < delta_th)):
+                snapshots[step] = world.crowd_copy()
+        if world.terminated or world.truncated:
+            break
+        world.advance(command)
+        step += 1
+    last = step
+    if fork_steps is None:
+        rng = np.random.default_rng(plan.fork_seed)
+        candidates = np.array(sorted(observed), dtype=np.int64)
+        n_forks = min(config.forks_per_run, candidates.size)
+        chosen = np.sort(rng.choice(candidates, size=n_forks, replace=False)) if n_forks else []
+        forks = [int(k) for k in chosen]
+    else:
+        rng = np.random.default_rng(plan.fork_seed)
+        forks = sorted(int(k) for k in fork_steps if int(k) in observed)
+    if not forks:
+        return SampleBatch.empty()
+    episode = world.episode()
+    real_humans = episode.human_position  # (T + 1, H, 2), NaN when absent
+    commands = branch_commands(config)
+    relative = _relative_branches(
+        float(plan.robot_speed_mps),
+        tuple((float(v), float(d)) for v, d in commands),
+        last,
+        dt,
+        robot_config,
+        planner_config,
+    )
+    horizon = (
+        None if config.label_horizon_s is None else math.ceil(config.label_horizon_s / dt - 1e-9)
+    )
+    contact_steps = np.array(sorted(snapshots), dtype=np.int64)
+    continuations: dict[int, FloatArray] = {}
+    human_ids = np.array([h.human_id for h in plan.humans], dtype=np.int64)
+    batches: list[SampleBatch] = []
+    for fork in forks:
+        later = contact_steps[contact_steps >= fork]
+        from_step = int(later[0]) if later.size else -1
+        if from_step not in continuations:
+            continuations[from_step] = _continuation(
+                real_humans, snapshots.get(from_step), from_step, last
+            )
+        people = continuations[from_step]
+        columns, tracked_position, tracked_velocity = observed[fork]
+        robot_position = episode.robot_position[fork]
+        robot_velocity = episode.robot_velocity[fork]
+        n = columns.size
+        picked = np.arange(commands.shape[0])
+        if config.commands_per_fork:
+            picked = np.sort(rng.choice(commands.shape[0], config.commands_per_fork, replace=False))
+        fork_frame = frame.to_frame(robot_position)
+        # Branch positions at steps fork..last, frame then world: (k, last - fork + 1, 2).
+        path = np.concatenate(
+            [np.zeros((picked.size, 1, 2)), relative[picked, : last - fork]], axis=1
+        )
+        path = frame.to_world(path + fork_frame)
+        end = last + 1 if horizon is None else min(last, fork + horizon) + 1
+        window = people[fork:end][:, columns]  # (t, n, 2)
+        gap = window[None, :, :, :] - path[:, : end - fork, None, :]
+        with np.errstate(invalid="ignore"):
+            inside = np.hypot(gap[..., 0], gap[..., 1]) < delta_th  # (k, t, n)
+        labels = inside.any(axis=1)  # (k, n)
+        # RobotState.motion_heading, as the paper library's observations give it.
+        moving = float(np.hypot(robot_velocity[0], robot_velocity[1])) > 1e-9
+        heading = (
+            math.atan2(robot_velocity[1], robot_velocity[0])
+            if moving
+            else float(episode.robot_heading[fork])
+        )
+        rows = attributes_batch(
+            np.repeat(robot_position[None, :], n, axis=0),
+            np.repeat(robot_velocity[None, :], n, axis=0),
+            np.full(n, heading),
+            tracked_position[columns],
+            tracked_velocity[columns],
+            config.lanes_m,
+            frame,
+        )
+        lateral = float(fork_frame[1])
+        lane_lines = commands[picked] + np.array([0.0, lateral])
+        samples = command_columns(rows, np.full(n, lateral), lane_lines, config.lanes_m)
+        m = samples.shape[0]
+        batches.append(
+            SampleBatch(
+                attributes=samples,
+                interfering=labels.reshape(-1),
+                run_id=np.full(m, plan.run_id, dtype=np.int64),
+                human_id=np.tile(human_ids[columns], picked.size),
+                time=np.full(m, fork * dt),
+                seed=np.full(m, generator_seed, dtype=np.int64),
+                source=np.full(m, "generated"),
+            )
+        )
+    return SampleBatch.concatenate(batches)
+
+
 def _run_chunk(
     plans: Sequence[EncounterPlan],
     config: DatasetConfig,
     world_config: WorldConfig,
     human_config: HumanConfig,
     generator_seed: int,
+    robot_config: RobotConfig = RobotConfig(),
+    planner_config: PlannerConfig = PlannerConfig(),
 ) -> SampleBatch:
+    if config.counterfactual:
+        return SampleBatch.concatenate(
+            [
+                run_counterfactual_encounter(
+                    p,
+                    config,
+                    world_config,
+                    human_config,
+                    generator_seed=generator_seed,
+                    robot_config=robot_config,
+                    planner_config=planner_config,
+                )
+                for p in plans
+            ]
+        )
     return SampleBatch.concatenate(
         [
             run_encounter(p, config, world_config, human_config, generator_seed=generator_seed)
@@ -357,6 +679,8 @@ def generate_library(
     progress: bool | None = None,
     plan_filter: Callable[[EncounterPlan], bool] | None = None,
     recordings: Sequence[Recording] = (),
+    robot_config: RobotConfig = RobotConfig(),
+    planner_config: PlannerConfig = PlannerConfig(),
 ) -> SampleBatch:
     """Generate the labelled trajectory library.
 
@@ -379,11 +703,15 @@ def generate_library(
     recordings : sequence of Recording
         When given, the people are these recorded pedestrians instead of simulated walkers
         (:func:`plan_recorded_encounters`).
+    robot_config, planner_config : configs
+        Kinematics and look-ahead of the counterfactual branches (``config.counterfactual``).
 
     Returns
     -------
     SampleBatch
-        Samples in encounter order, ``source == "generated"``.
+        Samples in encounter order, ``source == "generated"``. With ``config.counterfactual``
+        the encounters are those of the paper's library with the same seed, forked
+        (:func:`run_counterfactual_encounter`); their fork seeds are drawn after the plans.
     """
     rng = np.random.default_rng(seed)
     plans = (
@@ -391,6 +719,8 @@ def generate_library(
         if recordings
         else plan_encounters(config, rng)
     )
+    if config.counterfactual:
+        plans = plan_forks(plans, rng)
     if plan_filter is not None:
         plans = [p for p in plans if plan_filter(p)]
     chunks = list(_chunks(plans, _ENCOUNTERS_PER_TASK))
@@ -404,14 +734,26 @@ def generate_library(
     try:
         if jobs == 1:
             for chunk in chunks:
-                batches.append(_run_chunk(chunk, config, world_config, human_config, seed))
+                batches.append(
+                    _run_chunk(
+                        chunk,
+                        config,
+                        world_config,
+                        human_config,
+                        seed,
+                        robot_config,
+                        planner_config,
+                    )
+                )
                 if bar is not None:
                     bar.update(len(chunk))
         else:
             from joblib import Parallel, delayed
 
             results = Parallel(n_jobs=jobs, return_as="generator")(
-                delayed(_run_chunk)(chunk, config, world_config, human_config, seed)
+                delayed(_run_chunk)(
+                    chunk, config, world_config, human_config, seed, robot_config, planner_config
+                )
                 for chunk in chunks
             )
             for chunk, batch in zip(chunks, results, strict=True):
@@ -422,6 +764,39 @@ def generate_library(
         if bar is not None:
             bar.close()
     return SampleBatch.concatenate(batches)
+
+
+#: Keys of :class:`~interpnav.config.LibraryConfig` / its ``dataset`` table that only the
+#: counterfactual library uses: left out of a paper library's recipe, so that its recorded
+#: configuration (and the built-in library's cache key) is what it was before they existed.
+_COUNTERFACTUAL_ONLY_KEYS: tuple[str, ...] = ("robot", "planner")
+_COUNTERFACTUAL_ONLY_DATASET_KEYS: tuple[str, ...] = (
+    "counterfactual",
+    "forks_per_run",
+    "commands_per_fork",
+)
+
+
+def library_kind_of(config: LibraryConfig) -> LibraryKind:
+    """The kind of library ``config`` generates: "counterfactual" or "paper"."""
+    return "counterfactual" if config.dataset.counterfactual else "paper"
+
+
+def generator_recipe(config: LibraryConfig) -> dict[str, object]:
+    """The generator configuration as recorded in a manifest (and hashed for the cache).
+
+    ``asdict(config)``, without the keys only the counterfactual library reads when it is the
+    paper's library that is generated.
+    """
+    recipe: dict[str, object] = asdict(config)
+    if not config.dataset.counterfactual:
+        for key in _COUNTERFACTUAL_ONLY_KEYS:
+            recipe.pop(key)
+        dataset = recipe["dataset"]
+        assert isinstance(dataset, dict)
+        for key in _COUNTERFACTUAL_ONLY_DATASET_KEYS:
+            dataset.pop(key)
+    return recipe
 
 
 def _created_utc() -> str | None:
@@ -474,8 +849,10 @@ def build_dataset(
         human_config=config.humans,
         progress=progress,
         recordings=recordings,
+        robot_config=config.robot,
+        planner_config=config.planner,
     )
-    generator_config: dict[str, object] = asdict(config)
+    generator_config: dict[str, object] = generator_recipe(config)
     if recordings:
         generator_config["humans_from"] = [Path(p).name for p in humans_from]
     metadata = DatasetMetadata(
@@ -484,6 +861,7 @@ def build_dataset(
         lanes_m=config.dataset.lanes_m,
         generator_config=generator_config,
         generator_seed=seed,
+        library_kind=library_kind_of(config),
     )
     created = _created_utc()
     if created is not None:

@@ -18,14 +18,14 @@ import hashlib
 import json
 import os
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Final, Literal
 
 import numpy as np
 
 from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
-from interpnav.experiments.library import build_dataset
+from interpnav.experiments.library import build_dataset, generator_recipe
 from interpnav.experiments.planners import (
     NO_TRAINING,
     DatasetTraining,
@@ -115,7 +115,7 @@ def library_path(delta_th_m: float) -> Path:
     recipe = {
         "revision": LIBRARY_REVISION,
         "seed": LIBRARY_SEED,
-        "config": asdict(builtin_library_config(delta_th_m)),
+        "config": generator_recipe(builtin_library_config(delta_th_m)),
     }
     digest = hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()[:12]
     return default_cache_dir() / "datasets" / f"library-dth{text}-{digest}-v{SCHEMA_VERSION}"

@@ -65,7 +65,7 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any, Final
+from typing import Any, Final, cast
 
 import numpy as np
 import pyarrow as pa
@@ -77,11 +77,13 @@ from interpnav.types import (
     ATTRIBUTE_INDEX,
     ATTRIBUTE_NAMES,
     ATTRIBUTE_UNITS,
+    LIBRARY_KINDS,
     SAMPLE_SOURCES,
     BoolArray,
     FloatArray,
     IntArray,
     InterpnavError,
+    LibraryKind,
     SampleBatch,
     TrainingGrid,
 )
@@ -134,6 +136,9 @@ _METADATA_KEYS: Final[dict[str, tuple[type, ...]]] = {
     "created_utc": (str,),
 }
 
+#: Keys a manifest may lack (added after schema version 1 was fixed), with their default.
+_OPTIONAL_METADATA_KEYS: Final[dict[str, str]] = {"library_kind": "paper"}
+
 
 class DatasetError(InterpnavError):
     """A dataset file is missing, corrupt or disagrees with what the run expects.
@@ -179,6 +184,10 @@ class DatasetMetadata:
         Version of interpnav that created the dataset.
     created_utc : str
         Creation time, ISO 8601, UTC. Pass a fixed value for byte-identical manifests.
+    library_kind : {"paper", "counterfactual"}
+        Which library the samples are (:data:`interpnav.types.LibraryKind`): the paper's
+        non-reactive encounters, or forked encounters whose ``lane`` is the displacement the
+        command asks for. A manifest written before the key existed reads as "paper".
     """
 
     delta_th_m: float
@@ -190,8 +199,14 @@ class DatasetMetadata:
     attribute_units: tuple[str, ...] = ATTRIBUTE_UNITS
     interpnav_version: str = __version__
     created_utc: str = field(default_factory=_now_utc)
+    library_kind: LibraryKind = "paper"
 
     def __post_init__(self) -> None:
+        if self.library_kind not in LIBRARY_KINDS:
+            raise DatasetError(
+                f"metadata library_kind must be one of {list(LIBRARY_KINDS)}, "
+                f"got {self.library_kind!r}"
+            )
         if not (math.isfinite(self.delta_th_m) and self.delta_th_m > 0):
             raise DatasetError(
                 f"metadata delta_th_m must be a positive number, got {self.delta_th_m}"
@@ -239,6 +254,7 @@ class DatasetMetadata:
             "generator_seed": self.generator_seed,
             "interpnav_version": self.interpnav_version,
             "created_utc": self.created_utc,
+            "library_kind": self.library_kind,
         }
 
     @classmethod
@@ -255,7 +271,7 @@ class DatasetMetadata:
         missing = [key for key in _METADATA_KEYS if key not in data]
         if missing:
             raise DatasetError(f"{where}: metadata key {missing[0]!r} is missing")
-        unknown = sorted(set(data) - set(_METADATA_KEYS))
+        unknown = sorted(set(data) - set(_METADATA_KEYS) - set(_OPTIONAL_METADATA_KEYS))
         if unknown:
             raise DatasetError(f"{where}: unknown metadata key {unknown[0]!r}")
         for key, types in _METADATA_KEYS.items():
@@ -271,8 +287,15 @@ class DatasetMetadata:
         for key in ("attribute_names", "attribute_units"):
             if not all(isinstance(v, str) for v in data[key]):
                 raise DatasetError(f"{where}: metadata key {key!r} must be a list of strings")
+        kind = data.get("library_kind", "paper")  # older manifests: the paper's library
+        if not isinstance(kind, str) or kind not in LIBRARY_KINDS:
+            raise DatasetError(
+                f"{where}: metadata key 'library_kind' must be one of {list(LIBRARY_KINDS)}, "
+                f"got {kind!r}"
+            )
         try:
             return cls(
+                library_kind=cast(LibraryKind, kind),
                 delta_th_m=float(data["delta_th_m"]),
                 velocities_mps=tuple(float(v) for v in data["velocities_mps"]),
                 lanes_m=tuple(float(v) for v in data["lanes_m"]),

@@ -86,6 +86,8 @@ class DatasetSummary:
         Version that created the dataset.
     created_utc : str
         Creation time, ISO 8601.
+    library_kind : str
+        "paper" or "counterfactual" (:data:`interpnav.types.LibraryKind`).
     """
 
     path: str
@@ -99,6 +101,7 @@ class DatasetSummary:
     generator_seed: int
     interpnav_version: str
     created_utc: str
+    library_kind: str = "paper"
 
     @property
     def interfering_fraction(self) -> float:
@@ -116,7 +119,12 @@ class DatasetSummary:
             f"dataset {self.path}",
             f"  schema version {SCHEMA_VERSION}, interpnav {self.interpnav_version}, "
             f"created {self.created_utc}, generator seed {self.generator_seed}",
-            f"  delta_th {self.delta_th_m:g} m",
+            f"  delta_th {self.delta_th_m:g} m, {self.library_kind} library"
+            + (
+                " (lane: the displacement the command asks for)"
+                if self.library_kind == "counterfactual"
+                else ""
+            ),
             f"  samples {self.n_samples}: {self.n_interfering} interfering "
             f"({_percent(self.interfering_fraction)}), "
             f"{self.n_samples - self.n_interfering} not interfering",
@@ -208,4 +216,5 @@ def summarize(dataset: Dataset) -> DatasetSummary:
         generator_seed=metadata.generator_seed,
         interpnav_version=metadata.interpnav_version,
         created_utc=metadata.created_utc,
+        library_kind=metadata.library_kind,
     )

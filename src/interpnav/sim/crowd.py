@@ -24,6 +24,7 @@ snapshot of the start of the step, so the order of people never matters.
 
 from __future__ import annotations
 
+import copy as _copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -245,6 +246,20 @@ class Crowd:
         self.waypoint_index[:] = 0
         self._next_appearance = 0
         self._appear(0)
+
+    def copy(self) -> Crowd:
+        """An independent copy of the crowd's state (specs, configuration and forces shared).
+
+        Stepping the copy leaves this crowd as it is: what a forked encounter needs to let the
+        same people walk on from one instant under another robot (or none).
+        """
+        other = _copy.copy(self)
+        other.position = self.position.copy()
+        other.velocity = self.velocity.copy()
+        other.present = self.present.copy()
+        other.left = self.left.copy()
+        other.waypoint_index = self.waypoint_index.copy()
+        return other
 
     def _targets(self, index: IntArray, time_s: float) -> tuple[FloatArray, FloatArray]:
         """Current target (m) and desired speed (m/s) of the people at ``index``."""

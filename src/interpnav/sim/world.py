@@ -332,6 +332,36 @@ class World:
             return np.full((len(self.humans), 2), np.nan)
         return np.where(self._shadow.present[:, None], self._shadow.position, np.nan)
 
+    def crowd_copy(self) -> Crowd:
+        """A copy of the people's state now (robot world), to step on independently.
+
+        Its :meth:`~interpnav.sim.crowd.Crowd.step` with ``robot_position=None`` walks the
+        people on as if the robot vanished at this instant (a forked encounter's robot-free
+        continuation).
+        """
+        if self._robot is None:
+            raise SimulationError("call reset() first")
+        return self._crowd.copy()
+
+    def tracked(self) -> tuple[BoolArray, FloatArray, FloatArray]:
+        """What :meth:`observe` reports of the people, as arrays, without building objects.
+
+        Returns
+        -------
+        visible : bool array of shape (H,)
+            In the scene and within sensing range.
+        position, velocity : arrays of shape (H, 2)
+            The tracker's latest position (m) and velocity estimate (m/s) of everyone
+            (meaningful where ``visible``), fresh copies.
+        """
+        robot = self.robot
+        crowd = self._crowd
+        offset = crowd.position - robot.position
+        visible = crowd.present & (
+            np.hypot(offset[:, 0], offset[:, 1]) <= self.config.sensing_range_m
+        )
+        return visible, self._tracker.latest().copy(), self._tracker.velocity().copy()
+
     def observe(self) -> Observation:
         """What the robot senses now: the tracked people within sensing range."""
         robot = self.robot
