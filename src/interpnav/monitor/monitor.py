@@ -57,6 +57,13 @@ from interpnav.monitor.neighbourhood import (
     BufferedIndex,
     data_driven_delta,
 )
+from interpnav.monitor.queries import (
+    QueryMode,
+    command_columns,
+    command_rows,
+    displacement_of,
+    lane_line_of,
+)
 from interpnav.monitor.rules import (
     Rule,
     TreeArrays,
@@ -540,6 +547,12 @@ class InterferenceMonitor:
         Humans farther than this from the robot are ignored, m.
     random_state : int, Generator or None
         Seeds the tree seeds, the ``delta`` probes and the exploration draws.
+    query : {"teleport", "command"}
+        How a command is asked about (:mod:`interpnav.monitor.queries`): "teleport", the
+        paper's library (the robot's ``v_r`` and lane offset; the what-if moves it into the
+        lane); "command", a counterfactual library (the robot's real geometry, ``v_r`` and
+        ``lane`` those of the command followed, ``lane`` a displacement; corrections are
+        returned as lane lines).
     """
 
     def __init__(
@@ -555,7 +568,9 @@ class InterferenceMonitor:
         failsafe_speed_mps: float = 0.1,
         sensing_range_m: float = 5.0,
         random_state: int | np.random.Generator | None = None,
+        query: QueryMode = "teleport",
     ) -> None:
+        self.query = query
         self.delta = delta
         self.min_local_size = min_local_size
         self.max_depth = max_depth
@@ -574,9 +589,11 @@ class InterferenceMonitor:
         *,
         sensing_range_m: float = 5.0,
         random_state: int | np.random.Generator | None = None,
+        query: QueryMode = "teleport",
     ) -> InterferenceMonitor:
         """A monitor with the parameters of a :class:`~interpnav.config.MonitorConfig`."""
         return cls(
+            query=query,
             delta=config.delta,
             min_local_size=config.min_local_size,
             max_depth=config.max_depth,
@@ -604,6 +621,8 @@ class InterferenceMonitor:
             raise MonitorError(f"criterion must be 'node-risk' or 'laplace', got {self.criterion}")
         if self.correction not in ("tree", "whatif"):
             raise MonitorError(f"correction must be 'tree' or 'whatif', got {self.correction}")
+        if self.query not in ("teleport", "command"):
+            raise MonitorError(f"query must be 'teleport' or 'command', got {self.query}")
         if not (math.isfinite(self.failsafe_speed_mps) and self.failsafe_speed_mps >= 0):
             raise MonitorError(f"failsafe_speed_mps must be >= 0, got {self.failsafe_speed_mps}")
         if not (math.isfinite(self.sensing_range_m) and self.sensing_range_m > 0):
@@ -1390,14 +1409,25 @@ class InterferenceMonitor:
         lateral = np.column_stack([np.full(n_commands, robot_frame[0]), command_array[:, 1]])
         positions = frame.to_world(lateral)
         velocities = command_array[:, 0:1] * direction[None, :]
-        rows = attributes_batch(
-            np.repeat(positions, n, axis=0),
-            np.repeat(velocities, n, axis=0),
-            np.full(n_commands * n, heading),
-            np.tile(np.array([h.position for h in humans]), (n_commands, 1)),
-            np.tile(np.array([h.velocity for h in humans]), (n_commands, 1)),
-            self.grid_.lanes,
-            frame,
+        rows = (
+            attributes_batch(
+                np.repeat(positions, n, axis=0),
+                np.repeat(velocities, n, axis=0),
+                np.full(n_commands * n, heading),
+                np.tile(np.array([h.position for h in humans]), (n_commands, 1)),
+                np.tile(np.array([h.velocity for h in humans]), (n_commands, 1)),
+                self.grid_.lanes,
+                frame,
+            )
+            if self.query == "teleport"
+            else command_rows(  # issue 18: no teleport, the real robot under each command
+                robot,
+                humans,
+                command_array,
+                lanes_m=self.grid_.lanes,
+                library_kind="counterfactual",
+                frame=frame,
+            )
         )
         points = self.scaler_.embed(rows)
         ids = [int(h.human_id) for h in humans]
@@ -1520,6 +1550,20 @@ class InterferenceMonitor:
             if in_range
             else np.zeros((0, N_ATTRIBUTES))
         )
+        # What the correction compares its leaves with: the command followed, in the terms of
+        # the library (with "command" queries: its speed and the displacement it asks for).
+        asked, lateral = current, float(frame.to_frame(robot.position)[1])
+        if self.query == "command":
+            rows = command_columns(
+                rows, np.full(len(rows), lateral), np.array([current]), self.grid_.lanes
+            )
+            asked = (current[0], float(displacement_of(current[1], lateral, self.grid_.lanes)))
+
+        def as_command(target: tuple[float, float]) -> tuple[float, float]:
+            if self.query == "teleport":
+                return target
+            return (target[0], lane_line_of(target[1], lateral, self.grid_.lanes))
+
         points = self.scaler_.embed(rows)
         for row, point, human in zip(rows, points, in_range, strict=True):
             human_id = int(human.human_id)
@@ -1583,11 +1627,11 @@ class InterferenceMonitor:
                 "no grid command is predicted non-interfering for every human",
                 whatif=options,
             )
-        correction, pooled = self._correction_tree(predictions, correction_sets, current)
+        correction, pooled = self._correction_tree(predictions, correction_sets, asked)
         if correction.chosen is not None and correction.chosen.target is not None:
             return finish(
                 "correct",
-                correction.chosen.target,
+                as_command(correction.chosen.target),
                 f"best non-interfering leaf of the correction tree ({self.criterion} score "
                 f"{correction.chosen.score:.3g})",
                 correction,
@@ -1597,7 +1641,7 @@ class InterferenceMonitor:
             pick = unexplored[int(self._rng_.integers(len(unexplored)))]
             return finish(
                 "explore",
-                pick,
+                as_command(pick),
                 f"no non-interfering leaf; trying one of {len(unexplored)} grid commands absent "
                 "from the correction data",
                 correction,

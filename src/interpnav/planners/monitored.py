@@ -19,6 +19,11 @@ start-goal frame). Every decision step the monitor is asked about the people in 
 
 Near the goal the robot returns to the goal's lane (lane changes are no longer taken, speed
 corrections still are) and stops at the goal.
+
+With a counterfactual library (``library_kind="counterfactual"``, issue 18) nothing is asked
+with a made-up state: the monitor is asked with the robot's real state and the command it
+follows (:mod:`interpnav.monitor.queries`, "command" mode), the nominal command is checked the
+same way, and the ghost only carries the correction's speed and lane for the pursuit.
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ import numpy as np
 
 from interpnav.config import MonitorConfig, PlannerConfig
 from interpnav.monitor import Decision, InterferenceMonitor
+from interpnav.monitor.queries import query_mode_of, require_library_kind
 from interpnav.planners.base import Mode, PlannerOutput
 from interpnav.planners.pursuit import (
     GOAL_CREEP_MPS,
@@ -48,6 +54,7 @@ from interpnav.types import (
     Command,
     InterpnavError,
     LaneFrame,
+    LibraryKind,
     Observation,
     RobotState,
     SampleBatch,
@@ -145,6 +152,9 @@ class MonitoredPlanner(LearningPlanner):
     return_after_clear_s : float
         The nominal command must be predicted clear this long before the robot returns to
         it, s.
+    library_kind : {"paper", "counterfactual"}
+        The kind of the training library (``DatasetMetadata.library_kind``); it fixes how the
+        monitor is asked (:func:`interpnav.monitor.queries.query_mode_of`).
     """
 
     name = "dt"
@@ -162,14 +172,24 @@ class MonitoredPlanner(LearningPlanner):
         learning: bool = False,
         label_horizon_s: float | None = None,
         decision_source: DecisionSource | None = None,
-        ghost_query: bool = True,
+        ghost_query: bool | None = None,
         pursuit: bool = True,
         return_after_clear_s: float = _RETURN_AFTER_CLEAR_S,
+        library_kind: LibraryKind = "paper",
     ) -> None:
         if decision_source is None and len(samples) == 0:
             raise InterpnavError("the monitored planner needs training samples, got none")
         if decision_source is not None and learning:
             raise InterpnavError("a given decision source does not learn: turn learning off")
+        self.library_kind: LibraryKind = library_kind
+        self.query_mode = query_mode_of(library_kind)
+        if ghost_query is None:
+            ghost_query = self.query_mode == "teleport"
+        if ghost_query:
+            # Asking with the ghost's state teleports the robot into the ghost's lane.
+            require_library_kind(
+                library_kind, "teleport", what="the monitored planner's ghost query"
+            )
         self.decision_source = decision_source
         self.ghost_query = ghost_query
         self.pursuit = pursuit
@@ -207,7 +227,10 @@ class MonitoredPlanner(LearningPlanner):
         else:
             data = SampleBatch.concatenate([self.samples, self.learned])
             monitor = InterferenceMonitor.from_config(
-                self.monitor_config, sensing_range_m=self.sensing_range_m, random_state=rng
+                self.monitor_config,
+                sensing_range_m=self.sensing_range_m,
+                random_state=rng,
+                query=self.query_mode,
             ).fit(data, self.grid)
             self.monitor = monitor
             self._validator = (
@@ -248,11 +271,12 @@ class MonitoredPlanner(LearningPlanner):
     ) -> tuple[bool, Decision]:
         """Whether every person in range is predicted non-interfering under the nominal command."""
         assert self.monitor is not None
-        along = float(self._frame.to_frame(robot.position)[0])
-        probe = _Ghost(along_m=along, lane_m=self._nominal[1], speed_mps=self._nominal[0])
-        check = self.monitor.decide(
-            probe.state(self._frame), humans, frame=self._frame, current_command=self._nominal
-        )
+        state = robot
+        if self.query_mode == "teleport":  # the paper: the robot as if it were in lane
+            along = float(self._frame.to_frame(robot.position)[0])
+            probe = _Ghost(along_m=along, lane_m=self._nominal[1], speed_mps=self._nominal[0])
+            state = probe.state(self._frame)
+        check = self.monitor.decide(state, humans, frame=self._frame, current_command=self._nominal)
         return not check.any_interfering, check
 
     def _decide(self, observation: Observation) -> tuple[Decision, Decision | None, bool]:
