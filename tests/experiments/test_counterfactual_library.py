@@ -178,9 +178,7 @@ def test_forks_are_seeded_and_the_encounters_are_the_paper_libraries() -> None:
 
 
 def test_a_seeded_subset_of_commands_per_fork() -> None:
-    small = replace(
-        CONFIG, encounter_duration_s=6.0, lanes_m=(-1.0, 0.0, 1.0), commands_per_fork=2
-    )
+    small = replace(CONFIG, encounter_duration_s=6.0, lanes_m=(-1.0, 0.0, 1.0), commands_per_fork=2)
     samples = generate_library(small, seed=0, progress=False)
     assert len(samples) > 0
     for run in np.unique(samples.run_id):
@@ -194,9 +192,7 @@ def test_the_paper_recipe_is_unchanged_and_the_counterfactual_one_records_its_ke
     paper = generator_recipe(LibraryConfig())
     assert set(paper) == {"dataset", "world", "humans"}
     assert "counterfactual" not in paper["dataset"]  # type: ignore[operator]
-    recipe = generator_recipe(
-        LibraryConfig(dataset=replace(DatasetConfig(), counterfactual=True))
-    )
+    recipe = generator_recipe(LibraryConfig(dataset=replace(DatasetConfig(), counterfactual=True)))
     assert {"robot", "planner"} <= set(recipe)
     assert recipe["dataset"]["forks_per_run"] == 13  # type: ignore[index]
 

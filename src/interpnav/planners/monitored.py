@@ -177,10 +177,6 @@ class MonitoredPlanner(LearningPlanner):
         return_after_clear_s: float = _RETURN_AFTER_CLEAR_S,
         library_kind: LibraryKind = "paper",
     ) -> None:
-        if decision_source is None and len(samples) == 0:
-            raise InterpnavError("the monitored planner needs training samples, got none")
-        if decision_source is not None and learning:
-            raise InterpnavError("a given decision source does not learn: turn learning off")
         self.library_kind: LibraryKind = library_kind
         self.query_mode = query_mode_of(library_kind)
         if ghost_query is None:
@@ -190,6 +186,10 @@ class MonitoredPlanner(LearningPlanner):
             require_library_kind(
                 library_kind, "teleport", what="the monitored planner's ghost query"
             )
+        if decision_source is None and len(samples) == 0:
+            raise InterpnavError("the monitored planner needs training samples, got none")
+        if decision_source is not None and learning:
+            raise InterpnavError("a given decision source does not learn: turn learning off")
         self.decision_source = decision_source
         self.ghost_query = ghost_query
         self.pursuit = pursuit

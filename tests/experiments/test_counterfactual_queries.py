@@ -1,0 +1,166 @@
+"""Queries without teleport: command rows, the monitor's "command" mode, the wrong kind (issue 18)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from interpnav.config import DatasetConfig, MonitorConfig
+from interpnav.experiments.library import generate_library
+from interpnav.monitor import InterferenceMonitor, attributes_batch
+from interpnav.monitor.queries import (
+    command_rows,
+    displacement_of,
+    lane_line_of,
+    query_mode_of,
+    require_library_kind,
+)
+from interpnav.planners.monitored import MonitoredPlanner
+from interpnav.types import (
+    ATTRIBUTE_INDEX,
+    HUMAN_ATTRIBUTES,
+    InterpnavError,
+    LaneFrame,
+    RobotState,
+    SampleBatch,
+    TrackedHuman,
+)
+
+HUMAN_COLUMNS = [ATTRIBUTE_INDEX[a] for a in HUMAN_ATTRIBUTES]
+V_R, LANE = ATTRIBUTE_INDEX["v_r"], ATTRIBUTE_INDEX["lane"]
+LANES = (-2.0, -1.0, 0.0, 1.0, 2.0)
+# A robot 0.4 m left of its start-goal line, turning, and two people.
+ROBOT = RobotState(position=np.array([2.0, 0.4]), heading=0.3, velocity=np.array([0.5, 0.1]))
+PEOPLE = (
+    TrackedHuman(human_id=1, position=np.array([4.0, 1.5]), velocity=np.array([-0.8, 0.0])),
+    TrackedHuman(human_id=2, position=np.array([3.0, -2.0]), velocity=np.array([0.0, 1.0])),
+)
+
+
+@pytest.fixture(scope="module")
+def library() -> SampleBatch:
+    config = DatasetConfig(
+        runs_per_command=1, encounter_duration_s=10.0, counterfactual=True, forks_per_run=6
+    )
+    return generate_library(config, seed=0, progress=False)
+
+
+def test_command_rows_keep_the_real_geometry_and_state_the_command() -> None:
+    commands = np.array([[0.2, 0.0], [1.0, 2.0], [0.6, -0.5]])
+    rows = command_rows(ROBOT, PEOPLE, commands, lanes_m=LANES, library_kind="counterfactual")
+    assert rows.shape == (6, 8)
+    real = attributes_batch(
+        np.repeat(ROBOT.position[None], 2, 0),
+        np.repeat(ROBOT.velocity[None], 2, 0),
+        np.full(2, ROBOT.motion_heading),
+        np.array([p.position for p in PEOPLE]),
+        np.array([p.velocity for p in PEOPLE]),
+        LANES,
+    )
+    for c in range(3):
+        np.testing.assert_array_equal(
+            rows[2 * c : 2 * c + 2][:, HUMAN_COLUMNS], real[:, HUMAN_COLUMNS]
+        )
+    np.testing.assert_array_equal(rows[:, V_R], [0.2, 0.2, 1.0, 1.0, 0.6, 0.6])
+    # lane = lane line - 0.4 m, to the lane set: 0 - 0.4 -> 0; 2 - 0.4 -> 2; -0.5 - 0.4 -> -1.
+    np.testing.assert_array_equal(rows[:, LANE], [0.0, 0.0, 2.0, 2.0, -1.0, -1.0])
+
+
+def test_the_frame_measures_the_offset() -> None:
+    frame = LaneFrame(origin=np.array([0.0, 1.4]), angle=0.0)  # the robot is 1 m right of it
+    rows = command_rows(
+        ROBOT,
+        PEOPLE[:1],
+        np.array([[0.6, 0.0]]),
+        lanes_m=LANES,
+        library_kind="counterfactual",
+        frame=frame,
+    )
+    assert rows[0, LANE] == 1.0  # back to the line: 1 m to the left
+    assert displacement_of(0.0, -1.0, LANES) == 1.0
+    assert lane_line_of(1.0, 0.4, LANES) == 1.0  # 1.4 m rounds to the lane at 1 m
+
+
+def test_a_library_of_the_wrong_kind_is_a_clear_error() -> None:
+    with pytest.raises(InterpnavError, match="needs a 'counterfactual' library.*is 'paper'"):
+        command_rows(ROBOT, PEOPLE, np.array([[0.6, 0.0]]), lanes_m=LANES, library_kind="paper")
+    with pytest.raises(InterpnavError, match="needs a 'paper' library.*is 'counterfactual'"):
+        require_library_kind("counterfactual", "teleport")
+    with pytest.raises(InterpnavError, match="unknown library kind 'forked'"):
+        query_mode_of("forked")
+    with pytest.raises(InterpnavError, match="ghost query.*needs a 'paper' library"):
+        MonitoredPlanner(
+            SampleBatch.empty(),
+            DatasetConfig().grid,
+            library_kind="counterfactual",
+            ghost_query=True,
+        )
+    with pytest.raises(InterpnavError, match="commands must have shape"):
+        command_rows(
+            ROBOT, PEOPLE, np.array([0.6, 0.0]), lanes_m=LANES, library_kind="counterfactual"
+        )
+
+
+def test_the_planner_picks_its_query_mode_from_the_library_kind(library: SampleBatch) -> None:
+    grid = DatasetConfig().grid
+    paper = MonitoredPlanner(library, grid)
+    assert (paper.query_mode, paper.ghost_query) == ("teleport", True)
+    forked = MonitoredPlanner(library, grid, library_kind="counterfactual")
+    assert (forked.query_mode, forked.ghost_query) == ("command", False)
+
+
+def _monitor(library: SampleBatch, query: str, correction: str = "tree") -> InterferenceMonitor:
+    config = replace(MonitorConfig(), correction=correction)  # type: ignore[arg-type]
+    return InterferenceMonitor.from_config(config, random_state=0, query=query).fit(  # type: ignore[arg-type]
+        library, DatasetConfig().grid
+    )
+
+
+def test_command_mode_asks_the_real_geometry_with_the_followed_command(
+    library: SampleBatch,
+) -> None:
+    monitor = _monitor(library, "command")
+    current = (0.8, 1.0)
+    decision = monitor.decide(ROBOT, PEOPLE, current_command=current)
+    asked = np.array([p.attributes for p in decision.predictions])
+    np.testing.assert_array_equal(
+        asked,
+        command_rows(
+            ROBOT, PEOPLE, np.array([current]), lanes_m=LANES, library_kind="counterfactual"
+        ),
+    )
+    teleport = _monitor(library, "teleport").decide(ROBOT, PEOPLE, current_command=current)
+    # The paper's rows carry the robot's own speed and lane offset instead.
+    paper_rows = np.array([p.attributes for p in teleport.predictions])
+    np.testing.assert_allclose(paper_rows[:, V_R], ROBOT.speed)
+    np.testing.assert_array_equal(paper_rows[:, LANE], 0.0)
+    # Someone crossing ahead from the left: the correction tree names a command.
+    crossing = (
+        TrackedHuman(human_id=4, position=np.array([4.0, 3.0]), velocity=np.array([0.0, -0.8])),
+    )
+    corrected = monitor.decide(ROBOT, crossing, current_command=current)
+    assert corrected.action == "correct"
+    assert corrected.correction is not None and corrected.correction.chosen is not None
+    target = corrected.correction.chosen.target
+    assert target is not None
+    # The correction tree speaks in displacements; the command is the lane line it names
+    # from where the robot is (0.4 m).
+    assert corrected.command == (target[0], lane_line_of(target[1], 0.4, LANES))
+
+
+def test_command_mode_whatif_varies_only_the_command(library: SampleBatch) -> None:
+    monitor = _monitor(library, "command", correction="whatif")
+    # A person right ahead, walking at the robot: interference is predicted at the command.
+    ahead = (
+        TrackedHuman(human_id=5, position=np.array([3.2, 0.5]), velocity=np.array([-1.0, 0.0])),
+    )
+    decision = monitor.decide(ROBOT, ahead, current_command=(0.6, 0.0))
+    assert decision.whatif, "the what-if runs when someone is predicted interfering"
+    for option in decision.whatif:
+        expected = command_rows(
+            ROBOT, ahead, np.array([option.command]), lanes_m=LANES, library_kind="counterfactual"
+        )
+        for prediction in option.predictions:
+            np.testing.assert_array_equal(np.array(prediction.attributes), expected[0])
