@@ -1,4 +1,4 @@
-"""Queries without teleport: command rows, the monitor's "command" mode, the wrong kind (issue 18)."""
+"""Queries without teleport: command rows, the command mode, the wrong kind (issue 18)."""
 
 from __future__ import annotations
 
@@ -84,13 +84,13 @@ def test_the_frame_measures_the_offset() -> None:
 
 
 def test_a_library_of_the_wrong_kind_is_a_clear_error() -> None:
-    with pytest.raises(InterpnavError, match="needs a 'counterfactual' library.*is 'paper'"):
+    with pytest.raises(InterpnavError, match=r"needs a 'counterfactual' library.*is 'paper'"):
         command_rows(ROBOT, PEOPLE, np.array([[0.6, 0.0]]), lanes_m=LANES, library_kind="paper")
-    with pytest.raises(InterpnavError, match="needs a 'paper' library.*is 'counterfactual'"):
+    with pytest.raises(InterpnavError, match=r"needs a 'paper' library.*is 'counterfactual'"):
         require_library_kind("counterfactual", "teleport")
     with pytest.raises(InterpnavError, match="unknown library kind 'forked'"):
         query_mode_of("forked")
-    with pytest.raises(InterpnavError, match="ghost query.*needs a 'paper' library"):
+    with pytest.raises(InterpnavError, match=r"ghost query.*needs a 'paper' library"):
         MonitoredPlanner(
             SampleBatch.empty(),
             DatasetConfig().grid,

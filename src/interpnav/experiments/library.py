@@ -542,14 +542,13 @@ def run_counterfactual_encounter(
         world.advance(command)
         step += 1
     last = step
+    # The encounter's one generator: fork moments first, then each fork's command subset.
+    rng = np.random.default_rng(plan.fork_seed)
     if fork_steps is None:
-        rng = np.random.default_rng(plan.fork_seed)
         candidates = np.array(sorted(observed), dtype=np.int64)
         n_forks = min(config.forks_per_run, candidates.size)
-        chosen = np.sort(rng.choice(candidates, size=n_forks, replace=False)) if n_forks else []
-        forks = [int(k) for k in chosen]
+        forks = sorted(int(k) for k in rng.choice(candidates, size=n_forks, replace=False))
     else:
-        rng = np.random.default_rng(plan.fork_seed)
         forks = sorted(int(k) for k in fork_steps if int(k) in observed)
     if not forks:
         return SampleBatch.empty()
