@@ -414,21 +414,23 @@ def _continuation(
     snapshot: Crowd | None,
     from_step: int,
     last_step: int,
+    needed: IntArray,
 ) -> FloatArray:
     """The people's robot-free positions, shape (last_step + 1, h, 2), m, NaN when absent.
 
     Equal to the recorded ``real_positions`` up to ``from_step`` (nobody was inside
     ``delta_th`` before, so the robot pushed nobody), then ``snapshot`` (the crowd at
-    ``from_step``) walked on without the robot.
+    ``from_step``) walked on without the robot -- until the people of columns ``needed``
+    (those labelled from it, all in the scene at ``from_step``) have all left, after which
+    nobody's position matters any more.
     """
     out = real_positions.copy()
     if snapshot is None:
         return out
     crowd = snapshot.copy()
-    appearing = crowd.start_step[~crowd.present & ~crowd.left]
     for step in range(from_step, last_step):
-        if not crowd.present.any() and not np.any(appearing > step):
-            out[step + 1 :] = np.nan  # everyone has left for good
+        if not crowd.present[needed].any():
+            out[step + 1 :] = np.nan  # everyone labelled from here has left for good
             break
         crowd.step(step, None)
         out[step + 1] = np.where(crowd.present[:, None], crowd.position, np.nan)
@@ -567,15 +569,24 @@ def run_counterfactual_encounter(
         None if config.label_horizon_s is None else math.ceil(config.label_horizon_s / dt - 1e-9)
     )
     contact_steps = np.array(sorted(snapshots), dtype=np.int64)
+    from_steps: dict[int, int] = {}
+    needed: dict[int, set[int]] = {}
+    for fork in forks:
+        later = contact_steps[contact_steps >= fork]
+        from_steps[fork] = int(later[0]) if later.size else -1
+        needed.setdefault(from_steps[fork], set()).update(observed[fork][0].tolist())
     continuations: dict[int, FloatArray] = {}
     human_ids = np.array([h.human_id for h in plan.humans], dtype=np.int64)
     batches: list[SampleBatch] = []
     for fork in forks:
-        later = contact_steps[contact_steps >= fork]
-        from_step = int(later[0]) if later.size else -1
+        from_step = from_steps[fork]
         if from_step not in continuations:
             continuations[from_step] = _continuation(
-                real_humans, snapshots.get(from_step), from_step, last
+                real_humans,
+                snapshots.get(from_step),
+                from_step,
+                last,
+                np.array(sorted(needed[from_step]), dtype=np.int64),
             )
         people = continuations[from_step]
         columns, tracked_position, tracked_velocity = observed[fork]
