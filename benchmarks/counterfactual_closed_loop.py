@@ -17,7 +17,10 @@ from __future__ import annotations
 
 import argparse
 import functools
+import importlib
 import json
+import os
+import sys
 from pathlib import Path
 
 from interpnav.experiments.bench import (
@@ -70,6 +73,13 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=50)
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
+    # The workers unpickle the factory by module name: make this file importable as one.
+    here = str(Path(__file__).resolve().parent)
+    os.environ["PYTHONPATH"] = os.pathsep.join(
+        p for p in (here, os.environ.get("PYTHONPATH", "")) if p
+    )
+    sys.path.insert(0, here)
+    factory = importlib.import_module("counterfactual_closed_loop").kind_aware_planner
     paper = args.paper or str(builtin_library(1.5).path)
     libraries = {"paper": paper, "counterfactual": str(Path(args.counterfactual).resolve())}
     summary: dict[str, object] = {}
@@ -80,7 +90,7 @@ def main() -> None:
             spec = BenchSpec(
                 scenario=scenario, trials=args.trials, planners=("dt",), dataset=dataset
             )
-            result = run_benchmark(spec, jobs=args.jobs, factory=kind_aware_planner, progress=False)
+            result = run_benchmark(spec, jobs=args.jobs, factory=factory, progress=False)
             out = RESULTS / "counterfactual-closed-loop" / f"{scenario}-{label}"
             write_benchmark(result, out, figures=False)
             table = json.loads((out / "summary.json").read_text())

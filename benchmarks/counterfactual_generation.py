@@ -43,8 +43,10 @@ from interpnav.types import ATTRIBUTE_INDEX, Command, SampleBatch
 RESULTS = Path(__file__).resolve().parent / "results" / "counterfactual_generation.json"
 
 
-def _generate(config: LibraryConfig, jobs: int) -> tuple[SampleBatch, float]:
+def _generate(config: LibraryConfig, jobs: int) -> tuple[SampleBatch, float, float]:
+    """Samples, wall time (s) and this process's CPU time (s: all of it with one job)."""
     started = time.perf_counter()
+    cpu = time.process_time()
     samples = generate_library(
         config.dataset,
         seed=0,
@@ -55,7 +57,7 @@ def _generate(config: LibraryConfig, jobs: int) -> tuple[SampleBatch, float]:
         planner_config=config.planner,
         progress=False,
     )
-    return samples, time.perf_counter() - started
+    return samples, time.perf_counter() - started, time.process_time() - cpu
 
 
 def _resimulated_labels(
@@ -139,7 +141,7 @@ def main() -> None:
     config = LibraryConfig(dataset=replace(LibraryConfig().dataset, counterfactual=True))
     assert config.world == WorldConfig()
     load_before = os.getloadavg()[0]
-    samples, wall_s = _generate(config, args.jobs)
+    samples, wall_s, _ = _generate(config, args.jobs)
     dataset = config.dataset
     encounters = len(dataset.velocities_mps) * len(dataset.lanes_m) * dataset.runs_per_command
     key = np.stack([samples.run_id, np.round(samples.time * 10).astype(np.int64), samples.human_id])
@@ -170,12 +172,23 @@ def main() -> None:
         f"of the {share.size} (fork, person) situations"
     )
     if args.compare_one_job and args.jobs != 1:
-        one, one_s = _generate(config, 1)
+        one, one_s, one_cpu_s = _generate(config, 1)
         identical = bool(np.array_equal(one.attributes, samples.attributes)) and bool(
             np.array_equal(one.interfering, samples.interfering)
         )
-        result.update({"one_job_wall_s": one_s, "speedup": one_s / wall_s, "identical": identical})
-        print(f"one job: {one_s:.1f} s, speed-up x{one_s / wall_s:.2f}, identical: {identical}")
+        result.update(
+            {
+                "one_job_wall_s": one_s,
+                "one_job_cpu_s": one_cpu_s,
+                "speedup": one_s / wall_s,
+                "identical": identical,
+            }
+        )
+        print(
+            f"one job: {one_s:.1f} s wall, {one_cpu_s:.1f} s CPU, speed-up x{one_s / wall_s:.2f}, "
+            f"identical: {identical}"
+        )
+    result["load_average_at_end"] = os.getloadavg()[0]
     if args.check:
         check = _check(config, args.check)
         result["full_resimulation_check"] = check

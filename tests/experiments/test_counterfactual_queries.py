@@ -164,3 +164,69 @@ def test_command_mode_whatif_varies_only_the_command(library: SampleBatch) -> No
         )
         for prediction in option.predictions:
             np.testing.assert_array_equal(np.array(prediction.attributes), expected[0])
+
+
+def test_dt_with_a_counterfactual_library_asks_only_with_the_real_robot() -> None:
+    from interpnav.config import RobotConfig, WorldConfig
+    from interpnav.monitor import Decision
+    from interpnav.sim import World
+
+    calls: list[tuple[RobotState, tuple[float, float] | None]] = []
+
+    class Source:
+        failsafe_speed_mps = 0.1
+
+        def decide(
+            self,
+            robot: RobotState,
+            humans: object,
+            *,
+            frame: LaneFrame | None = None,
+            current_command: tuple[float, float] | None = None,
+        ) -> Decision:
+            calls.append((robot, current_command))
+            first = len(calls) == 1
+            return Decision(
+                action="correct" if first else "nominal",
+                command=(0.2, 1.0) if first else None,
+                current_command=(0.6, 0.0),
+                predictions=(),
+                correction=None,
+                whatif=(),
+                reactive_avoidance=False,
+                reason="scripted",
+                timings_ms={"total": 0.0},
+            )
+
+    planner = MonitoredPlanner(
+        SampleBatch.empty(),
+        DatasetConfig().grid,
+        decision_source=Source(),
+        library_kind="counterfactual",
+    )
+    world = World(
+        [],
+        robot_start=(0.0, 0.0),
+        robot_goal=(30.0, 0.0),
+        robot_initial_speed_mps=0.6,
+        robot_config=RobotConfig(),
+        world=WorldConfig(time_limit_s=80.0),
+    )
+    observation = world.reset(seed=0)
+    planner.reset(observation, np.random.default_rng(0))
+    robots = []
+    ghosts = []
+    for _ in range(40):
+        robots.append(observation.robot)
+        output = planner.act(observation)
+        assert not output.query_is_ghost
+        ghosts.append(output.ghost_position)
+        observation = world.step(output.command).observation
+    # Every question (decisions and the nominal return checks) is about the robot as it is.
+    asked = {id(robot) for robot, _ in calls}
+    assert asked <= {id(r) for r in robots}
+    assert any(command == (0.6, 0.0) for _, command in calls)  # a nominal return check
+    # The correction is still carried out by a ghost in the lane at 1 m: the robot heads for
+    # it (and returns once the nominal command has been clear for a second).
+    assert ghosts[0] is not None and ghosts[0][1] == 1.0
+    assert max(float(r.position[1]) for r in robots) > 0.03
