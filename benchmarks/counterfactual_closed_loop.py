@@ -5,63 +5,32 @@ Usage::
     python benchmarks/counterfactual_closed_loop.py --counterfactual DIR [--paper DIR]
         [--scenarios crowd crowd-sparse] [--trials 50] [--jobs 2]
 
-Runs the benchmark of ``interpnav bench SCENARIO --planners dt`` once per library. Until the
-planner registry passes the dataset's kind to ``dt`` itself, the ``dt`` of the counterfactual
-library is made here: the registry's planner, rebuilt with ``library_kind="counterfactual"``
-(real geometry and command queries, no ghost query). Writes each run's bench outputs under
-``benchmarks/results/counterfactual-closed-loop/<scenario>-<library>/`` and a summary
+Runs the benchmark of ``interpnav bench SCENARIO --planners dt --dataset DIR`` once per
+library (``dt`` asks a counterfactual library command queries: real geometry and command, no
+ghost query; :func:`interpnav.experiments.run.for_library`). Writes each run's bench outputs
+under ``benchmarks/results/counterfactual-closed-loop/<scenario>-<library>/`` and a summary
 ``benchmarks/results/counterfactual_closed_loop.json``.
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
-import importlib
 import json
-import os
-import sys
 from pathlib import Path
 
 from interpnav.experiments.bench import (
     BenchSpec,
-    TrainingData,
-    make_planner,
     run_benchmark,
     write_benchmark,
 )
 from interpnav.experiments.run import builtin_library
-from interpnav.planners.base import Planner
-from interpnav.planners.monitored import MonitoredPlanner
-from interpnav.scenarios import Scenario
+from interpnav.io import read_metadata
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
-@functools.lru_cache(maxsize=4)
 def _kind(dataset: str) -> str:
-    manifest = json.loads((Path(dataset) / "manifest.json").read_text())
-    return str(manifest["metadata"].get("library_kind", "paper"))
-
-
-def kind_aware_planner(name: str, scenario: Scenario, data: TrainingData, seed: int) -> Planner:
-    """The registry's planner; ``dt`` told the kind of its library."""
-    planner = make_planner(name, scenario, data, seed)
-    if name != "dt" or _kind(data.dataset) == "paper":
-        return planner
-    assert isinstance(planner, MonitoredPlanner)
-    return MonitoredPlanner(
-        planner.samples,
-        planner.grid,
-        planner_config=planner.config,
-        monitor_config=planner.monitor_config,
-        delta_th_m=planner.delta_th_m,
-        sensing_range_m=planner.sensing_range_m,
-        robot_model=planner.robot_model,
-        learning=planner.learning,
-        label_horizon_s=planner.label_horizon_s,
-        library_kind="counterfactual",
-    )
+    return read_metadata(dataset).library_kind
 
 
 def main() -> None:
@@ -73,13 +42,6 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=50)
     parser.add_argument("--jobs", type=int, default=2)
     args = parser.parse_args()
-    # The workers unpickle the factory by module name: make this file importable as one.
-    here = str(Path(__file__).resolve().parent)
-    os.environ["PYTHONPATH"] = os.pathsep.join(
-        p for p in (here, os.environ.get("PYTHONPATH", "")) if p
-    )
-    sys.path.insert(0, here)
-    factory = importlib.import_module("counterfactual_closed_loop").kind_aware_planner
     paper = args.paper or str(builtin_library(1.5).path)
     libraries = {"paper": paper, "counterfactual": str(Path(args.counterfactual).resolve())}
     summary: dict[str, object] = {}
@@ -90,7 +52,7 @@ def main() -> None:
             spec = BenchSpec(
                 scenario=scenario, trials=args.trials, planners=("dt",), dataset=dataset
             )
-            result = run_benchmark(spec, jobs=args.jobs, factory=factory, progress=False)
+            result = run_benchmark(spec, jobs=args.jobs, progress=False)
             out = RESULTS / "counterfactual-closed-loop" / f"{scenario}-{label}"
             write_benchmark(result, out, figures=False)
             table = json.loads((out / "summary.json").read_text())

@@ -230,3 +230,33 @@ def test_dt_with_a_counterfactual_library_asks_only_with_the_real_robot() -> Non
     # it (and returns once the nominal command has been clear for a second).
     assert ghosts[0] is not None and ghosts[0][1] == 1.0
     assert max(float(r.position[1]) for r in robots) > 0.03
+
+
+def test_the_registry_remakes_dt_for_a_counterfactual_library_and_refuses_teleporters(
+    library: SampleBatch, tmp_path: object
+) -> None:
+    from pathlib import Path
+
+    from interpnav.config import LibraryConfig
+    from interpnav.experiments.library import build_dataset
+    from interpnav.experiments.run import make_planner
+    from interpnav.io import create, read_metadata
+    from interpnav.scenarios import load_scenario
+
+    config = LibraryConfig(
+        dataset=DatasetConfig(
+            runs_per_command=1, encounter_duration_s=6.0, counterfactual=True, forks_per_run=2
+        )
+    )
+    samples, metadata = build_dataset(config, seed=0)
+    dataset = create(Path(str(tmp_path)) / "cf", samples, metadata)
+    assert read_metadata(dataset.path).library_kind == "counterfactual"
+    scenario = load_scenario("baseline")
+    dt = make_planner("dt", scenario, dataset, learning=False)
+    assert isinstance(dt, MonitoredPlanner)
+    assert (dt.library_kind, dt.query_mode, dt.ghost_query) == ("counterfactual", "command", False)
+    whatif = make_planner("dt-whatif", scenario, dataset, learning=False)
+    assert isinstance(whatif, MonitoredPlanner) and whatif.query_mode == "command"
+    assert whatif.monitor_config.correction == "whatif"
+    with pytest.raises(InterpnavError, match=r"'dt-rh' asks its trees.*'counterfactual'"):
+        make_planner("dt-rh", scenario, dataset, learning=False)

@@ -203,7 +203,20 @@ def make_planner(name: str, scenario: Scenario, data: TrainingData, seed: int = 
         entry = planner_entry(name)
     except PlannerError as error:
         raise BenchError(str(error)) from None
-    return entry.build(PlannerContext(scenario, data, seed))
+    planner = entry.build(PlannerContext(scenario, data, seed))
+    if not (entry.needs_dataset and data.dataset):
+        return planner
+    from interpnav.experiments.run import for_library
+
+    return for_library(planner, name, _library_kind(data.dataset))
+
+
+@functools.lru_cache(maxsize=4)
+def _library_kind(dataset: str) -> str:
+    """The dataset's ``library_kind`` (its manifest only is read; once per process)."""
+    from interpnav.io import read_metadata
+
+    return read_metadata(dataset).library_kind
 
 
 # ------------------------------------------------------------------------------ trials

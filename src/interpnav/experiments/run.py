@@ -50,6 +50,7 @@ from interpnav.io import (
 from interpnav.io.dataset import SCHEMA_VERSION
 from interpnav.metrics import episode_metrics
 from interpnav.monitor import Decision
+from interpnav.monitor.queries import query_mode_of
 from interpnav.planners.base import Planner, PlannerOutput
 from interpnav.planners.monitored import MonitoredPlanner
 from interpnav.scenarios import Scenario, ScenarioError, Scene
@@ -59,6 +60,7 @@ from interpnav.types import (
     ROBOT_ATTRIBUTES,
     InterpnavError,
     LaneFrame,
+    LibraryKind,
     Observation,
     RobotState,
     SampleBatch,
@@ -72,6 +74,7 @@ __all__ = [
     "builtin_library_config",
     "decision_record",
     "library_path",
+    "for_library",
     "make_planner",
     "planner_correction",
     "run_episode",
@@ -219,7 +222,43 @@ def make_planner(
         An unknown name (listing the known ones), or a planner that needs data given none.
     """
     training = NO_TRAINING if dataset is None else DatasetTraining(dataset, scenario)
-    return build_planner(name, PlannerContext(scenario, training, seed, learning))
+    planner = build_planner(name, PlannerContext(scenario, training, seed, learning))
+    if dataset is None:
+        return planner
+    return for_library(planner, name, dataset.metadata.library_kind)
+
+
+def for_library(planner: Planner, name: str, library_kind: str) -> Planner:
+    """``planner`` made to ask its training library the questions that library answers.
+
+    A paper library answers teleport queries (the robot moved into the candidate lane), a
+    counterfactual one command queries (:mod:`interpnav.monitor.queries`). A planner that
+    declares the kind it was made for (``library_kind``) is kept when it matches; the paper's
+    monitored planner (``dt``, ``dt-whatif`` and their ablations) is remade for the library's
+    kind; any other planner is taken to ask teleport queries.
+
+    Raises
+    ------
+    InterpnavError
+        A planner that can only ask teleport queries, given a counterfactual library.
+    """
+    if getattr(planner, "library_kind", None) == library_kind:
+        return planner
+    if type(planner) is MonitoredPlanner and planner.decision_source is None:
+        return planner.for_library(query_kind(library_kind))
+    if library_kind == "paper":
+        return planner
+    raise InterpnavError(
+        f"planner {name!r} asks its trees about a robot placed in the candidate lane "
+        f"('teleport' queries, which need a 'paper' library), but the dataset is a "
+        f"{library_kind!r} library; use dt or dt-whatif, or a paper library"
+    )
+
+
+def query_kind(library_kind: str) -> LibraryKind:
+    """``library_kind`` checked: "paper" or "counterfactual"."""
+    query_mode_of(library_kind)  # raises for an unknown kind
+    return "counterfactual" if library_kind == "counterfactual" else "paper"
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,6 +12,7 @@ from interpnav.io.dataset import (
     append,
     create,
     load,
+    read_metadata,
 )
 from interpnav.io.summary import AttributeRange, CommandBalance, DatasetSummary, summarize
 
@@ -28,5 +29,6 @@ __all__ = [
     "default_cache_dir",
     "load",
     "load_or_create",
+    "read_metadata",
     "summarize",
 ]

@@ -836,6 +836,18 @@ def load(
     return dataset
 
 
+def read_metadata(path: str | os.PathLike[str]) -> DatasetMetadata:
+    """A dataset's metadata from its manifest alone (no part is read or checked).
+
+    Raises
+    ------
+    DatasetError
+        One line naming the file: missing, unreadable or malformed manifest.
+    """
+    metadata, _ = _read_manifest(Path(path))
+    return metadata
+
+
 # ---------------------------------------------------------------------------------------
 # Writing
 
