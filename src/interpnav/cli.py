@@ -125,6 +125,7 @@ def _run_scenario(
     from interpnav.experiments.run import (
         LearningMode,
         first_interfering,
+        for_library,
         library_path,
         planner_correction,
         render_decision,
@@ -165,6 +166,8 @@ def _run_scenario(
     planner = entry.build(
         PlannerContext(scenario, training, run_seed, learning=learning != "off"), configured=True
     )
+    if entry.needs_dataset:
+        planner = for_library(planner, entry.name, dataset.metadata.library_kind)
     monitored = isinstance(planner, LearningPlanner)
     correction_made = planner_correction(planner)
     learn_path = None
