@@ -13,6 +13,7 @@ from interpnav.io.dataset import (
     append,
     create,
     load,
+    read_metadata,
 )
 from interpnav.io.run_dir import RunRecord, RunRecordError, read_run, write_run
 from interpnav.io.summary import AttributeRange, CommandBalance, DatasetSummary, summarize
@@ -32,6 +33,7 @@ __all__ = [
     "default_cache_dir",
     "load",
     "load_or_create",
+    "read_metadata",
     "read_run",
     "summarize",
     "write_run",

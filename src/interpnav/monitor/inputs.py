@@ -104,6 +104,9 @@ def check_parameters(params: Mapping[str, Any]) -> None:
         raise MonitorError(f"criterion must be 'node-risk' or 'laplace', got {criterion}")
     if correction not in ("tree", "whatif"):
         raise MonitorError(f"correction must be 'tree' or 'whatif', got {correction}")
+    query = params.get("query", "teleport")
+    if query not in ("teleport", "command"):
+        raise MonitorError(f"query must be 'teleport' or 'command', got {query}")
     if not (math.isfinite(failsafe_speed_mps) and failsafe_speed_mps >= 0):
         raise MonitorError(f"failsafe_speed_mps must be >= 0, got {failsafe_speed_mps}")
     if not (math.isfinite(sensing_range_m) and sensing_range_m > 0):

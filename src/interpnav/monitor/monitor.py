@@ -42,6 +42,12 @@ from interpnav.monitor.inputs import (
 from interpnav.monitor.inputs import check_attributes as _check_attributes
 from interpnav.monitor.local_trees import LocalTrees
 from interpnav.monitor.neighbourhood import AttributeScaler, BufferedIndex, data_driven_delta
+from interpnav.monitor.queries import (
+    QueryMode,
+    command_columns,
+    displacement_of,
+    lane_line_of,
+)
 from interpnav.monitor.results import (
     COUNTERFACTUALS_NOT_COMPUTED,
     Action,
@@ -112,6 +118,12 @@ class InterferenceMonitor:
         Humans farther than this from the robot are ignored, m.
     random_state : int, Generator or None
         Seeds the tree seeds, the ``delta`` probes and the exploration draws.
+    query : {"teleport", "command"}
+        How a command is asked about (:mod:`interpnav.monitor.queries`): "teleport", the
+        paper's library (the robot's ``v_r`` and lane offset; the what-if moves it into the
+        lane); "command", a counterfactual library (the robot's real geometry, ``v_r`` and
+        ``lane`` those of the command followed, ``lane`` a displacement; corrections are
+        returned as lane lines).
     """
 
     def __init__(
@@ -127,7 +139,9 @@ class InterferenceMonitor:
         failsafe_speed_mps: float = 0.1,
         sensing_range_m: float = 5.0,
         random_state: int | np.random.Generator | None = None,
+        query: QueryMode = "teleport",
     ) -> None:
+        self.query = query
         self.delta = delta
         self.min_local_size = min_local_size
         self.max_depth = max_depth
@@ -146,9 +160,11 @@ class InterferenceMonitor:
         *,
         sensing_range_m: float = 5.0,
         random_state: int | np.random.Generator | None = None,
+        query: QueryMode = "teleport",
     ) -> InterferenceMonitor:
         """A monitor with the parameters of a :class:`~interpnav.config.MonitorConfig`."""
         return cls(
+            query=query,
             delta=config.delta,
             min_local_size=config.min_local_size,
             max_depth=config.max_depth,
@@ -471,6 +487,14 @@ class InterferenceMonitor:
         predictions: list[Prediction] = []
         correction_sets: list[CorrectionSet] = []
         rows = observation_rows(robot, in_range, self.grid_.lanes, frame)
+        # What the correction compares its leaves with: the command followed, in the terms of
+        # the library (with "command" queries: its speed and the displacement it asks for).
+        asked, lateral = current, float(frame.to_frame(robot.position)[1])
+        if self.query == "command":
+            rows = command_columns(
+                rows, np.full(len(rows), lateral), np.array([current]), self.grid_.lanes
+            )
+            asked = (current[0], float(displacement_of(current[1], lateral, self.grid_.lanes)))
         points = self.scaler_.embed(rows)
         for row, point, human in zip(rows, points, in_range, strict=True):
             human_id = int(human.human_id)
@@ -508,6 +532,7 @@ class InterferenceMonitor:
                     [p.interfering for p in predictions],
                     grid=self.grid_,
                     scaler=self.scaler_,
+                    query=self.query,
                     judge=lambda row, human_id, point: self._predict_row(
                         row, human_id, point=point, counterfactuals=False
                     ),
@@ -516,7 +541,7 @@ class InterferenceMonitor:
             action, command, reason = whatif_choice(options, failsafe)
         else:
             correction, pooled = self.trees_.correction(
-                predictions, correction_sets, current, criterion=self.criterion, grid=self.grid_
+                predictions, correction_sets, asked, criterion=self.criterion, grid=self.grid_
             )
             action, command, reason = tree_choice(
                 correction,
@@ -526,6 +551,9 @@ class InterferenceMonitor:
                 rng=self._rng_,
                 failsafe=failsafe,
             )
+            if self.query == "command" and action != "failsafe":
+                # The leaf's lane is a displacement: the line it leads to is the command.
+                command = (command[0], lane_line_of(command[1], lateral, self.grid_.lanes))
         total = (_time.perf_counter() - start) * 1e3
         timings["correction"] = total - local_stage_ms
         timings["total"] = total

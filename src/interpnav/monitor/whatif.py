@@ -16,6 +16,7 @@ import numpy as np
 
 from interpnav.monitor.attributes import attributes_batch
 from interpnav.monitor.neighbourhood import AttributeScaler
+from interpnav.monitor.queries import QueryMode, command_rows
 from interpnav.monitor.results import Action, Prediction, WhatIfOption
 from interpnav.types import FloatArray, LaneFrame, RobotState, TrackedHuman, TrainingGrid
 
@@ -35,6 +36,7 @@ def whatif_options(
     grid: TrainingGrid,
     scaler: AttributeScaler,
     judge: Judge,
+    query: QueryMode = "teleport",
 ) -> list[WhatIfOption]:
     """Grid commands in order of cost, judged until the first admissible one.
 
@@ -77,6 +79,10 @@ def whatif_options(
         The monitor's normalization (rows are embedded once, all together).
     judge : callable
         ``judge(row, human_id, point)``: the local tree's prediction for one row.
+    query : {"teleport", "command"}
+        "teleport" (the paper's library): the robot moved into each command's lane, as above;
+        "command" (a counterfactual library): the robot's real geometry with the command's
+        ``v_r`` and lane displacement (:func:`~interpnav.monitor.queries.command_rows`).
 
     Returns
     -------
@@ -107,14 +113,25 @@ def whatif_options(
     lateral = np.column_stack([np.full(n_commands, robot_frame[0]), command_array[:, 1]])
     positions = frame.to_world(lateral)
     velocities = command_array[:, 0:1] * direction[None, :]
-    rows = attributes_batch(
-        np.repeat(positions, n, axis=0),
-        np.repeat(velocities, n, axis=0),
-        np.full(n_commands * n, heading),
-        np.tile(np.array([h.position for h in humans]), (n_commands, 1)),
-        np.tile(np.array([h.velocity for h in humans]), (n_commands, 1)),
-        grid.lanes,
-        frame,
+    rows = (
+        attributes_batch(
+            np.repeat(positions, n, axis=0),
+            np.repeat(velocities, n, axis=0),
+            np.full(n_commands * n, heading),
+            np.tile(np.array([h.position for h in humans]), (n_commands, 1)),
+            np.tile(np.array([h.velocity for h in humans]), (n_commands, 1)),
+            grid.lanes,
+            frame,
+        )
+        if query == "teleport"
+        else command_rows(  # issue 18: no teleport, the real robot under each command
+            robot,
+            humans,
+            command_array,
+            lanes_m=grid.lanes,
+            library_kind="counterfactual",
+            frame=frame,
+        )
     )
     points = scaler.embed(rows)
     ids = [int(h.human_id) for h in humans]
