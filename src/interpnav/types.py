@@ -33,8 +33,24 @@ HUMAN_ATTRIBUTES: Final[tuple[str, ...]] = tuple(
 )
 
 #: Why a sample is in the dataset: generated offline, or added at run time (paper Sec. IV-F).
-SampleSource = Literal["generated", "threshold_violation", "out_of_bounds"]
-SAMPLE_SOURCES: Final[tuple[str, ...]] = ("generated", "threshold_violation", "out_of_bounds")
+SampleSource = Literal[
+    "generated",
+    "threshold_violation",
+    "out_of_bounds",
+    "hindsight_violation",
+    "hindsight_unbounded",
+]
+#: ``threshold_violation``: Case 1, ``out_of_bounds``: Case 2 (paper Sec. IV-F);
+#: ``hindsight_*``: an encounter in which Case 1 (``_violation``) or only Case 2
+#: (``_unbounded``) fired, replayed at every training command
+#: (:mod:`interpnav.planners.validation`).
+SAMPLE_SOURCES: Final[tuple[str, ...]] = (
+    "generated",
+    "threshold_violation",
+    "out_of_bounds",
+    "hindsight_violation",
+    "hindsight_unbounded",
+)
 
 
 #: Which kind of training library a dataset is (its manifest's ``library_kind``):

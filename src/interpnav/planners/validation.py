@@ -15,6 +15,22 @@ Case 2, unbounded observations
 
 Observations made with the ghost's state are hypothetical (the ghost's future is not
 realised), so they are not kept for Case 2.
+
+Hindsight replay (``hindsight=True``, the default)
+    The samples of Case 1 and Case 2 describe the one command the robot was driving; they say
+    "that was interfering" but not what would not have been, so the correction tree still has
+    nothing to choose from in the situation the training data missed (the local set is the
+    nearest 50 library samples, the learned ones a handful among them). When an encounter in
+    which Case 1 or Case 2 fired ends (the person leaves sensing range, or the episode ends),
+    the person's observed track is replayed against the robot the library is made of: a
+    robot that does not react, driving at each training velocity in each training lane from
+    where the real robot was at the first observation and every ``replay_anchor_every_s``
+    until the violation. Each replay gives samples as the library does -- the 8 attributes
+    every ``replay_every_s`` while the person is within sensing range of the replayed robot,
+    labelled interfering when it comes within ``delta_th`` of the person within the label
+    horizon (the rest of the observed track). Their source says which case triggered them
+    (``hindsight_violation``: Case 1, ``hindsight_unbounded``: Case 2 only); their ``time``
+    is the encounter's end, when they were learned.
 """
 
 from __future__ import annotations
@@ -22,10 +38,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Final
 
 import numpy as np
 
 from interpnav.monitor import InterferenceMonitor, Prediction, compute_attributes
+from interpnav.monitor.attributes import attributes_batch
 from interpnav.types import (
     FloatArray,
     LaneFrame,
@@ -33,9 +51,27 @@ from interpnav.types import (
     RobotState,
     SampleBatch,
     TrackedHuman,
+    TrainingGrid,
 )
 
-__all__ = ["LearningPlanner", "OnlineValidator"]
+__all__ = [
+    "REPLAY_ANCHOR_EVERY_S",
+    "REPLAY_EVERY_S",
+    "LearningPlanner",
+    "OnlineValidator",
+    "leaf_provenance",
+    "render_provenance",
+    "replay_track",
+]
+
+#: Sampling period of a hindsight replay, s (the library samples every 0.1 s; every other
+#: step keeps a replayed encounter to a few thousand samples).
+REPLAY_EVERY_S: Final[float] = 0.2
+#: A replay starts from where the real robot was at the first observation of the person and
+#: every this many seconds after, until the violation, s.
+REPLAY_ANCHOR_EVERY_S: Final[float] = 1.0
+#: At most this many replay starts per encounter.
+_MAX_ANCHORS: Final[int] = 6
 
 
 @dataclass
@@ -45,6 +81,123 @@ class _Track:
     approach: list[FloatArray] = field(default_factory=list)
     inside: bool = False
     pending: list[tuple[float, FloatArray]] = field(default_factory=list)
+    #: The encounter so far, one entry per step in range: time (s), the person's position and
+    #: tracked velocity (world frame, m and m/s), the robot's along-track position (m).
+    times: list[float] = field(default_factory=list)
+    positions: list[FloatArray] = field(default_factory=list)
+    velocities: list[FloatArray] = field(default_factory=list)
+    robot_along: list[float] = field(default_factory=list)
+    #: Time of the encounter's first threshold violation (Case 1), s; None without one.
+    violated_at: float | None = None
+    #: A Case 2 observation of this encounter was kept.
+    unbounded: bool = False
+
+    def end_encounter(self) -> None:
+        """Forget the encounter's track (the person left range)."""
+        self.times.clear()
+        self.positions.clear()
+        self.velocities.clear()
+        self.robot_along.clear()
+        self.violated_at = None
+        self.unbounded = False
+
+
+def _label_rest(inside: np.ndarray, horizon_steps: int | None) -> np.ndarray:
+    """Interfering at a step when ``inside`` holds then or at a later step (within the horizon)."""
+    steps = inside.shape[0]
+    sentinel = np.iinfo(np.int64).max // 2
+    marks = np.where(inside, np.arange(steps), sentinel)
+    next_inside = np.minimum.accumulate(marks[::-1])[::-1]
+    if horizon_steps is None:
+        return np.asarray(next_inside < sentinel)
+    return np.asarray(next_inside - np.arange(steps) <= horizon_steps)
+
+
+def replay_track(
+    times_s: FloatArray,
+    human_positions: FloatArray,
+    human_velocities: FloatArray,
+    anchors: Sequence[tuple[float, float]],
+    grid: TrainingGrid,
+    frame: LaneFrame,
+    *,
+    delta_th_m: float,
+    sensing_range_m: float,
+    label_horizon_s: float | None = None,
+    every_s: float = REPLAY_EVERY_S,
+) -> tuple[FloatArray, np.ndarray]:
+    """An observed track replayed against a non-reacting robot at every training command.
+
+    Parameters
+    ----------
+    times_s : array of shape (T,)
+        Times of the observations, s, ascending.
+    human_positions, human_velocities : arrays of shape (T, 2)
+        The person's tracked positions (m) and velocities (m/s), world frame.
+    anchors : sequence of (time s, along-track position m)
+        Where each replay starts: the replayed robot is at that along-track position at that
+        time, in the command's lane.
+    grid : TrainingGrid
+        The commands replayed (every velocity in every lane).
+    frame : LaneFrame
+        The start-goal frame.
+    delta_th_m, sensing_range_m : float
+        Interference threshold and sensing range, m.
+    label_horizon_s : float or None
+        Label horizon, s; ``None``: the rest of the track.
+    every_s : float
+        Sampling period of the replayed samples, s.
+
+    Returns
+    -------
+    attributes : array of shape (n, 8)
+        The replayed samples' attributes.
+    interfering : bool array of shape (n,)
+        Their labels.
+    """
+    times = np.asarray(times_s, dtype=np.float64)
+    positions = np.asarray(human_positions, dtype=np.float64).reshape(-1, 2)
+    velocities = np.asarray(human_velocities, dtype=np.float64).reshape(-1, 2)
+    rows: list[FloatArray] = []
+    labels: list[np.ndarray] = []
+    direction = np.array([math.cos(frame.angle), math.sin(frame.angle)])
+    period = float(np.median(np.diff(times))) if times.size > 1 else every_s
+    stride = max(1, round(every_s / max(period, 1e-9)))
+    horizon = None if label_horizon_s is None else math.ceil(label_horizon_s / period - 1e-9)
+    for start_s, along_m in anchors:
+        later = times >= start_s - 1e-9
+        if not np.any(later):
+            continue
+        t = times[later]
+        human = positions[later]
+        human_v = velocities[later]
+        for v in grid.velocities:
+            for lane in grid.lanes:
+                local = np.stack([along_m + v * (t - start_s), np.full(t.size, lane)], axis=1)
+                robot = frame.to_world(local)
+                offset = human - robot
+                distance = np.hypot(offset[:, 0], offset[:, 1])
+                label = _label_rest(distance < delta_th_m, horizon)
+                keep = np.zeros(t.size, dtype=bool)
+                keep[::stride] = True
+                keep &= distance <= sensing_range_m
+                if not np.any(keep):
+                    continue
+                rows.append(
+                    attributes_batch(
+                        robot[keep],
+                        np.tile(v * direction, (int(keep.sum()), 1)),
+                        np.full(int(keep.sum()), frame.angle),
+                        human[keep],
+                        human_v[keep],
+                        grid.lanes,
+                        frame,
+                    )
+                )
+                labels.append(label[keep])
+    if not rows:
+        return np.zeros((0, 8)), np.zeros(0, dtype=bool)
+    return np.concatenate(rows), np.concatenate(labels)
 
 
 class OnlineValidator:
@@ -58,6 +211,13 @@ class OnlineValidator:
         Interference threshold, m.
     label_horizon_s : float or None
         Case 2 outcome horizon, s; ``None``: the rest of the encounter.
+    hindsight : bool
+        Replay every encounter in which Case 1 or Case 2 fired against the library's robot
+        at every training command, once it ends (see the module's docstring).
+    replay_every_s : float
+        Sampling period of the replayed samples, s.
+    replay_anchor_every_s : float
+        Period of the replays' starts, s.
     """
 
     def __init__(
@@ -66,11 +226,60 @@ class OnlineValidator:
         *,
         delta_th_m: float,
         label_horizon_s: float | None = None,
+        hindsight: bool = True,
+        replay_every_s: float = REPLAY_EVERY_S,
+        replay_anchor_every_s: float = REPLAY_ANCHOR_EVERY_S,
     ) -> None:
         self.monitor = monitor
         self.delta_th_m = delta_th_m
         self.label_horizon_s = label_horizon_s
+        self.hindsight = hindsight
+        self.replay_every_s = replay_every_s
+        self.replay_anchor_every_s = replay_anchor_every_s
         self._tracks: dict[int, _Track] = {}
+        self._frame = LaneFrame()
+
+    def _replay(self, human_id: int, track: _Track, time_s: float) -> SampleBatch:
+        """The hindsight replay of one ended encounter (empty when neither case fired)."""
+        triggered = track.violated_at is not None or track.unbounded
+        if not (self.hindsight and triggered and len(track.times) > 1):
+            track.end_encounter()
+            return SampleBatch.empty()
+        times = np.asarray(track.times)
+        positions = np.asarray(track.positions)
+        along = np.asarray(track.robot_along)
+        if track.violated_at is not None:
+            last = track.violated_at
+        else:
+            # Case 2 only: up to the real robot's closest approach.
+            robot = self._frame.to_world(np.stack([along, np.zeros_like(along)], axis=1))
+            last = float(times[int(np.argmin(np.hypot(*(positions - robot).T)))])
+        starts = np.arange(times[0], last + 1e-9, self.replay_anchor_every_s)[:_MAX_ANCHORS]
+        anchors = [
+            (float(times[k]), float(along[k]))
+            for k in sorted({int(np.argmin(np.abs(times - s))) for s in starts})
+        ]
+        attributes, labels = replay_track(
+            times,
+            positions,
+            np.asarray(track.velocities),
+            anchors,
+            self.monitor.grid_,
+            self._frame,
+            delta_th_m=self.delta_th_m,
+            sensing_range_m=self.monitor.sensing_range_m,
+            label_horizon_s=self.label_horizon_s,
+            every_s=self.replay_every_s,
+        )
+        source = "hindsight_violation" if track.violated_at is not None else "hindsight_unbounded"
+        track.end_encounter()
+        if attributes.shape[0] == 0:
+            return SampleBatch.empty()
+        batch = SampleBatch.from_attributes(
+            attributes, labels, source=source, human_id=human_id, time=time_s
+        )
+        self.monitor.add_samples(batch)
+        return batch
 
     def _add(
         self, human_id: int, rows: list[tuple[float, FloatArray]], time_s: float
@@ -116,13 +325,21 @@ class OnlineValidator:
         """
         added: list[SampleBatch] = []
         lanes = self.monitor.grid_.lanes
+        self._frame = frame
+        along = float(frame.to_frame(robot.position)[0])
         seen = set()
         for human in humans:
             seen.add(human.human_id)
             track = self._tracks.setdefault(human.human_id, _Track())
+            track.times.append(time_s)
+            track.positions.append(np.array(human.position, dtype=np.float64))
+            track.velocities.append(np.array(human.velocity, dtype=np.float64))
+            track.robot_along.append(along)
             distance = float(math.dist(robot.position, human.position))
             inside = distance < self.delta_th_m
             if inside and not track.inside:
+                if track.violated_at is None:
+                    track.violated_at = time_s
                 if track.approach:
                     added.append(
                         self.monitor.record_violation(
@@ -143,11 +360,13 @@ class OnlineValidator:
                     added.append(self._add(human.human_id, expired, time_s))
         for human_id, track in self._tracks.items():
             if human_id not in seen:
-                # Out of range: this encounter is over without a violation.
+                # Out of range: this encounter is over (without a violation since the last).
                 track.approach.clear()
                 track.inside = False
                 added.append(self._add(human_id, track.pending, time_s))
                 track.pending = []
+                if track.times:
+                    added.append(self._replay(human_id, track, time_s))
         return SampleBatch.concatenate([b for b in added if len(b)])
 
     def consider(self, time_s: float, predictions: Sequence[Prediction]) -> None:
@@ -167,12 +386,15 @@ class OnlineValidator:
             if self.monitor.out_of_bounds(row, prediction.local_set):
                 track = self._tracks.setdefault(prediction.human_id, _Track())
                 track.pending.append((time_s, row))
+                track.unbounded = True
 
     def finish(self, time_s: float) -> SampleBatch:
-        """The episode is over: label every pending observation not interfering, add them."""
+        """The episode is over: label every pending observation not interfering, add them, and
+        replay the encounters still open in which Case 1 or Case 2 fired."""
         added = [self._add(h, track.pending, time_s) for h, track in self._tracks.items()]
-        for track in self._tracks.values():
+        for human_id, track in self._tracks.items():
             track.pending = []
+            added.append(self._replay(human_id, track, time_s))
         return SampleBatch.concatenate([b for b in added if len(b)])
 
 
@@ -199,3 +421,107 @@ class LearningPlanner:
     def _keep(self, batch: SampleBatch) -> None:
         if len(batch):
             self.learned = SampleBatch.concatenate([self.learned, batch])
+
+
+def _leaf_rows(prediction: Prediction) -> np.ndarray:
+    """Positions in the prediction's local set of the samples in the observation's leaf."""
+    size = int(prediction.local_indices.size)
+    if prediction.tree is None or size == 0:
+        return np.arange(size)
+    leaves = np.asarray(prediction.tree.apply(np.ascontiguousarray(prediction.local_set)))
+    return np.flatnonzero(leaves == prediction.leaf_id)
+
+
+def leaf_provenance(
+    planner: LearningPlanner, predictions: Sequence[Prediction], *, learned_before: int = 0
+) -> dict[str, dict[str, object]]:
+    """How many of each prediction's leaf samples were learned at run time, how, and when.
+
+    The monitor a :class:`LearningPlanner` fits at reset holds ``planner.samples`` (rows
+    ``0 .. n - 1``; those whose source is not ``generated`` were learned by earlier runs and
+    persisted) then ``planner.learned`` in order (what it learned in this process, the rows
+    after ``learned_before`` in this episode), so a local-set index says where a sample came
+    from.
+
+    Parameters
+    ----------
+    planner : LearningPlanner
+        The planner whose monitor made the predictions (after its step: ``learned`` holds
+        every sample its monitor held).
+    predictions : sequence of Prediction
+        The predictions to account for.
+    learned_before : int
+        ``len(planner.learned)`` when the episode started.
+
+    Returns
+    -------
+    dict
+        Human id (as text) -> ``leaf_samples``, ``leaf_learned`` (the leaf's samples learned at
+        run time), ``local_set``, ``local_learned``, ``sources`` (source -> count in the leaf),
+        ``this_episode`` and ``earlier`` (counts in the leaf), ``time_s`` ([first, last] time
+        at which this episode's leaf samples were learned, s; None when none). Only
+        predictions whose local set holds a learned sample are listed.
+    """
+    samples = planner.samples
+    cache = getattr(planner, "_runtime_rows_cache", None)
+    if cache is None or cache[0] is not samples:
+        cache = (samples, np.flatnonzero(samples.source != "generated"))
+        planner._runtime_rows_cache = cache  # type: ignore[attr-defined]
+    runtime_rows: np.ndarray = cache[1]
+    n_base = len(samples)
+    learned = planner.learned
+    out: dict[str, dict[str, object]] = {}
+    for prediction in predictions:
+        local = np.asarray(prediction.local_indices, dtype=np.int64)
+        if local.size == 0:
+            continue
+        own = local - n_base
+        mine = (own >= 0) & (own < len(learned))
+        persisted = np.isin(local, runtime_rows)
+        if not np.any(mine | persisted):
+            continue
+        leaf = _leaf_rows(prediction)
+        leaf_mine = own[leaf][mine[leaf]]
+        leaf_persisted = local[leaf][persisted[leaf]]
+        sources: dict[str, int] = {}
+        names = np.concatenate([samples.source[leaf_persisted], learned.source[leaf_mine]]).tolist()
+        for name in names:
+            sources[name] = sources.get(name, 0) + 1
+        this_episode = leaf_mine[leaf_mine >= learned_before]
+        times = learned.time[this_episode]
+        key = str(prediction.human_id)
+        out[key] = {
+            "leaf_samples": int(leaf.size),
+            "leaf_learned": int(leaf_mine.size + leaf_persisted.size),
+            "local_set": int(local.size),
+            "local_learned": int(np.count_nonzero(mine | persisted)),
+            "sources": dict(sorted(sources.items())),
+            "this_episode": int(this_episode.size),
+            "earlier": int(leaf_mine.size - this_episode.size + leaf_persisted.size),
+            "time_s": [float(times.min()), float(times.max())] if times.size else None,
+        }
+    return out
+
+
+def render_provenance(entry: dict[str, object]) -> str:
+    """One line: ``learned at run time: 140 of the leaf's 160 samples (...)``."""
+    sources = entry["sources"]
+    assert isinstance(sources, dict)
+    parts = ", ".join(f"{name} {count}" for name, count in sources.items())
+    when: list[str] = []
+    if entry["this_episode"]:
+        times = entry["time_s"]
+        assert isinstance(times, list)
+        span = (
+            f"t = {times[0]:.1f} s"
+            if times[0] == times[1]
+            else (f"t = {times[0]:.1f}-{times[1]:.1f} s")
+        )
+        when.append(f"{entry['this_episode']} this episode at {span}")
+    if entry["earlier"]:
+        when.append(f"{entry['earlier']} in earlier episodes or runs")
+    text = (
+        f"learned at run time: {entry['leaf_learned']} of the leaf's {entry['leaf_samples']} "
+        f"samples ({parts}"
+    )
+    return text + ("; " + ", ".join(when) if when else "") + ")"
