@@ -268,7 +268,12 @@ def test_summary_counts_classes_per_cell_ranges_and_additions(tmp_path: Path) ->
     }
     assert cells == {(0.5, 0.0): (3, 1), (0.5, 1.0): (0, 0), (1.0, 0.0): (0, 0), (1.0, 1.0): (1, 1)}
     assert summary.n_off_grid == 1
-    assert dict(summary.runtime_additions) == {"threshold_violation": 0, "out_of_bounds": 1}
+    assert dict(summary.runtime_additions) == {
+        "threshold_violation": 0,
+        "out_of_bounds": 1,
+        "hindsight_violation": 0,
+        "hindsight_unbounded": 0,
+    }
     assert summary.n_runtime_additions == 1
     ranges = {r.name: (r.minimum, r.maximum) for r in summary.attribute_ranges}
     assert ranges["dx"] == (-4.0, 1.0)

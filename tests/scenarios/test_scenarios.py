@@ -11,6 +11,8 @@ import pytest
 
 from interpnav.config import ConfigError
 from interpnav.scenarios import ScenarioError, known_scenarios, load_scenario
+from interpnav.scenarios.repeat import repeat_mapping
+from interpnav.scenarios.scenario import _from_mapping
 from interpnav.types import SampleBatch
 
 BUILT_IN = {
@@ -192,3 +194,31 @@ def test_training_exclusion_bands() -> None:
         wanted = band.label == "interfering"
         assert not np.any(removed & (kept.interfering == wanted))
     assert len(kept) < len(samples)
+
+
+def test_repeat_k_files_follow_the_family_definition() -> None:
+    for full in (False, True):
+        name = "repeat-5-full" if full else "repeat-5"
+        assert name in known_scenarios()
+        built_in = load_scenario(name)
+        generated = _from_mapping(repeat_mapping(5, full=full), "<test>", name)
+        assert generated.config == built_in.config
+
+
+def test_repeat_k_people_walk_one_path_one_after_the_other() -> None:
+    scenario = load_scenario("repeat-7")  # not a file: made by the family's definition
+    people = scenario.config.people
+    assert len(people) == 7
+    assert scenario.config.scenario.robot_goal == (49.0, 0.0)
+    for i, person in enumerate(people):
+        assert person.start == (4.0 + 7.0 * i, 4.0) and person.goal == (4.0 + 7.0 * i, -5.0)
+        assert person.start_time_s == pytest.approx(11.7 * i)
+    (band,) = scenario.config.training.exclude
+    assert (band.attribute, band.low, band.high) == ("theta", -135.0, -45.0)
+    assert load_scenario("repeat-7-full").config.training.exclude == ()
+    # repeat-2 is online-learning's geometry.
+    two, paper = load_scenario("repeat-2").config, load_scenario("online-learning").config
+    assert two.people == paper.people and two.training == paper.training
+    assert two.scenario.robot_goal == paper.scenario.robot_goal
+    with pytest.raises(ScenarioError, match="repeat-K"):
+        load_scenario("repeat-0")

@@ -27,6 +27,8 @@ ENVIRONMENTS: Final[tuple[tuple[str, str], ...]] = (
     ("interpnav/Lab1-v0", "lab-1"),
     ("interpnav/Lab2-v0", "lab-2"),
     ("interpnav/OnlineLearning-v0", "online-learning"),
+    ("interpnav/Repeat5-v0", "repeat-5"),
+    ("interpnav/Repeat5Full-v0", "repeat-5-full"),
     ("interpnav/EthUcy-v0", "eth-ucy"),
 )
 

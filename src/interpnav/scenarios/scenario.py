@@ -628,7 +628,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     Parameters
     ----------
     name_or_path : str or Path
-        A name of :func:`known_scenarios`, or the path of a ``.toml`` file.
+        A name of :func:`known_scenarios`, ``repeat-K`` or ``repeat-K-full`` (1 <= K <= 99,
+        see :mod:`interpnav.scenarios.repeat`), or the path of a ``.toml`` file.
 
     Returns
     -------
@@ -648,8 +649,15 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         return _from_mapping(data, str(path), path.stem)
     known = known_scenarios()
     if text not in known:
+        from interpnav.scenarios.repeat import REPEAT_NAME, repeat_mapping
+
+        match = REPEAT_NAME.fullmatch(text)
+        if match is not None:  # the repeat-K family beyond its built-in files
+            data = repeat_mapping(int(match.group(1)), full=match.group(2) is not None)
+            return _from_mapping(data, f"<builtin>/{text}", text)
         raise ScenarioError(
-            f"unknown scenario {text!r} (known: {', '.join(known)}; or give a .toml file)"
+            f"unknown scenario {text!r} (known: {', '.join(known)}, repeat-K[-full]; "
+            "or give a .toml file)"
         )
     resource = resources.files(_PACKAGE) / f"{text}.toml"
     source = f"<builtin>/{text}.toml"
