@@ -124,6 +124,7 @@ def _run_scenario(
     from interpnav.experiments.run import (
         LearningMode,
         first_interfering,
+        first_learned,
         for_library,
         library_path,
         planner_correction,
@@ -184,6 +185,10 @@ def _run_scenario(
         print(render_decision(first))
     elif monitored:
         print("\nno interfering prediction in this run")
+    learned_first = first_learned(record.decisions)
+    if learned_first is not None:
+        print("\nfirst decision resting on samples learned at run time")
+        print(render_decision(learned_first))
     print("\nmetrics")
     print(render_metrics(record.metrics))
     out_dir = Path(out) if out else Path("runs") / f"{scenario.name}-{run_seed}"

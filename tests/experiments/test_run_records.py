@@ -27,6 +27,7 @@ from interpnav.io.run_dir import (
     write_run,
 )
 from interpnav.metrics import episode_metrics
+from interpnav.planners.validation import LearningPlanner
 from interpnav.scenarios import load_scenario
 from interpnav.types import ATTRIBUTE_NAMES
 
@@ -242,8 +243,23 @@ def test_learning_on_disk_grows_the_dataset(tmp_path: Path) -> None:
     assert record.metrics.samples_added > 0
     assert len(after) == before + record.metrics.samples_added
     added = after.samples.subset(np.arange(before, len(after)))
-    assert set(np.unique(added.source)) <= {"threshold_violation", "out_of_bounds"}
+    runtime = {"threshold_violation", "out_of_bounds", "hindsight_violation", "hindsight_unbounded"}
+    assert set(np.unique(added.source)) <= runtime
     assert math.isfinite(record.metrics.min_distance_m)
+    # A second run on the grown dataset starts from what the first learned, and says so.
+    again = make_planner("dt", scenario, scenario_dataset(scenario, copy), learning=False)
+    assert isinstance(again, LearningPlanner)
+    assert np.count_nonzero(again.samples.source != "generated") >= len(added)
+    second = run_episode(scenario, again, seed=0)
+    earlier = [
+        entry
+        for decision in second.decisions
+        for entry in (decision["learned"] or {}).get("predictions", {}).values()
+    ]
+    assert earlier and all(
+        e["this_episode"] == 0 and e["earlier"] == e["leaf_learned"] for e in earlier
+    )
+    assert any(e["leaf_learned"] > 0 for e in earlier)
 
 
 def test_the_collector_is_frozen_during_an_episode_only() -> None:

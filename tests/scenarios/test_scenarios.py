@@ -196,6 +196,28 @@ def test_training_exclusion_bands() -> None:
     assert len(kept) < len(samples)
 
 
+def test_exclusion_bands_cut_the_library_not_what_runs_learned() -> None:
+    from interpnav.scenarios import ExcludeBand, TrainingConfig
+
+    attributes = np.zeros((4, 8))
+    attributes[:, 2] = [-90.0, -90.0, 0.0, 10.0]  # theta
+    attributes[:, 0] = [0.0, 0.0, 0.0, 5.0]  # dx
+    generated = SampleBatch.from_attributes(attributes[[0, 2, 3]], np.zeros(3, dtype=bool))
+    learned = SampleBatch.from_attributes(
+        attributes[[1]], np.ones(1, dtype=bool), source="hindsight_violation"
+    )
+    training = TrainingConfig(
+        exclude=(
+            ExcludeBand(attribute="theta", low=-135.0, high=-45.0),
+            ExcludeBand(attribute="dx", low=4.0, high=6.0),
+        )
+    )
+    kept = training.select(SampleBatch.concatenate([generated, learned]))
+    # Both bands cut the generated samples; the learned one in the first band stays.
+    assert kept.source.tolist() == ["generated", "hindsight_violation"]
+    assert kept.attributes[:, 2].tolist() == [0.0, -90.0]
+
+
 def test_repeat_k_files_follow_the_family_definition() -> None:
     for full in (False, True):
         name = "repeat-5-full" if full else "repeat-5"

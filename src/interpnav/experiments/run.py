@@ -53,6 +53,7 @@ from interpnav.monitor import Decision
 from interpnav.monitor.queries import query_mode_of
 from interpnav.planners.base import Planner, PlannerOutput
 from interpnav.planners.monitored import MonitoredPlanner
+from interpnav.planners.validation import LearningPlanner, leaf_provenance, render_provenance
 from interpnav.scenarios import Scenario, ScenarioError, Scene
 from interpnav.sim import World
 from interpnav.types import (
@@ -347,8 +348,37 @@ def _correction_tree(decision: Decision) -> dict[str, Any] | None:
     return None
 
 
+def _learned_record(
+    planner: Planner, decision: Decision, learned_before: int
+) -> dict[str, Any] | None:
+    """Where the leaf samples of a decision's predictions came from, when any was learned."""
+    if not isinstance(planner, LearningPlanner):
+        return None
+    record: dict[str, Any] = {}
+    predictions = leaf_provenance(planner, decision.predictions, learned_before=learned_before)
+    if predictions:
+        record["predictions"] = predictions
+    chosen = [
+        o
+        for o in decision.whatif
+        if decision.command is not None
+        and tuple(o.command) == tuple(decision.command)
+        and (o.admissible or o.fallback)
+    ]
+    if chosen:
+        option = leaf_provenance(planner, chosen[-1].predictions, learned_before=learned_before)
+        if option:
+            record["chosen_option"] = option
+    return record or None
+
+
 def decision_record(
-    step: int, time_s: float, output: PlannerOutput, robot: RobotState, frame: LaneFrame
+    step: int,
+    time_s: float,
+    output: PlannerOutput,
+    robot: RobotState,
+    frame: LaneFrame,
+    learned: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The JSON record of one decision (one line of ``decisions.jsonl``).
 
@@ -364,6 +394,10 @@ def decision_record(
         The robot's state at that step.
     frame : LaneFrame
         The start-goal frame.
+    learned : dict or None
+        Where the leaf samples came from when some were learned at run time (see
+        :func:`interpnav.planners.validation.leaf_provenance`): ``predictions`` (human id ->
+        counts) and ``chosen_option`` (the same for the chosen what-if option's predictions).
 
     Returns
     -------
@@ -372,7 +406,8 @@ def decision_record(
         heading rad, speed m/s, lane m), ``mode``, ``decision_ms``, ``decision``
         (:meth:`Decision.to_dict`), ``local_trees`` (human id -> TREE),
         ``correction_tree`` (TREE or null), ``return_check`` (the nominal-command decision
-        when the planner asked whether to return to nominal, else null).
+        when the planner asked whether to return to nominal, else null), ``learned``
+        (``learned`` above, or null when no leaf sample was learned at run time).
     """
     decision = output.decision
     if decision is None:
@@ -395,6 +430,7 @@ def decision_record(
         "local_trees": local_trees,
         "correction_tree": _correction_tree(decision),
         "return_check": output.return_check.to_dict() if output.return_check else None,
+        "learned": learned,
     }
 
 
@@ -463,6 +499,7 @@ def run_episode(
     start = start_episode(scenario, seed)
     scenario, world, observation = start.scenario, start.world, start.observation
     planner.reset(observation, start.planner_rng)
+    learned_before = len(planner.learned) if isinstance(planner, LearningPlanner) else 0
     frame = observation.lane_frame
     outputs: list[PlannerOutput] = []
     decisions: list[dict[str, Any]] = []
@@ -495,7 +532,10 @@ def run_episode(
                 if violation or sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
                     flush()
             if output.decision is not None and (record_decisions or on_decision is not None):
-                record = decision_record(step, observation.time, output, observation.robot, frame)
+                learned_record = _learned_record(planner, output.decision, learned_before)
+                record = decision_record(
+                    step, observation.time, output, observation.robot, frame, learned_record
+                )
                 if record_decisions:
                     decisions.append(record)
                 if on_decision is not None:
@@ -603,6 +643,18 @@ def first_interfering(
     return None
 
 
+def first_learned(
+    decisions: list[dict[str, Any]] | tuple[dict[str, Any], ...],
+) -> dict[str, Any] | None:
+    """The first decision record in which a leaf held samples learned at run time, or None."""
+    for record in decisions:
+        learned = record.get("learned") or {}
+        for group in learned.values():
+            if any(entry["leaf_learned"] for entry in group.values()):
+                return record
+    return None
+
+
 def render_decision(record: dict[str, Any]) -> str:
     """A decision record as the paper prints it: explanation, correction, action.
 
@@ -615,13 +667,22 @@ def render_decision(record: dict[str, Any]) -> str:
     lines = [
         f"t = {record['time_s']:.1f} s, monitor asked with the {record['query']}'s state:",
     ]
+    learned = (record.get("learned") or {}).get("predictions", {})
     for prediction in decision["predictions"]:
-        if not prediction["interfering"]:
+        provenance = learned.get(str(prediction["human_id"]))
+        if not prediction["interfering"] and provenance is None:
             continue
         lines.append(f"  human {prediction['human_id']}:")
-        lines.extend("    " + line for line in prediction["text"].splitlines())
+        if prediction["interfering"]:
+            lines.extend("    " + line for line in prediction["text"].splitlines())
+        else:
+            lines.append("    " + prediction["text"].splitlines()[0])
+        if provenance is not None:
+            lines.append("    " + render_provenance(provenance))
     for option in decision.get("whatif", ()):
         lines.append("  " + option["text"])
+    for human_id, provenance in (record.get("learned") or {}).get("chosen_option", {}).items():
+        lines.append(f"  chosen command, human {human_id}: {render_provenance(provenance)}")
     correction = decision.get("correction")
     if correction is not None and correction.get("chosen") is not None:
         chosen = correction["chosen"]

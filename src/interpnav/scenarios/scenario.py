@@ -284,17 +284,22 @@ class TrainingConfig:
         return TrainingGrid(velocities=self.velocities_mps, lanes=self.lanes_m)
 
     def select(self, samples: SampleBatch) -> SampleBatch:
-        """The samples outside every exclusion band (all of them without bands)."""
+        """The samples outside every exclusion band (all of them without bands).
+
+        The bands remove part of the generated library only: what a run learned and appended
+        to the dataset (any other source) is kept, so a run on a grown dataset starts from
+        what the earlier ones learned in the band.
+        """
         if not self.exclude:
             return samples
-        keep = np.ones(len(samples), dtype=bool)
+        excluded = np.zeros(len(samples), dtype=bool)
         for band in self.exclude:
             column = samples.attributes[:, ATTRIBUTE_NAMES.index(band.attribute)]
             inside = (column >= band.low) & (column <= band.high)
             if band.label != "any":
                 inside &= samples.interfering == (band.label == "interfering")
-            keep &= ~inside
-        return samples.subset(keep)
+            excluded |= inside
+        return samples.subset(~(excluded & (samples.source == "generated")))
 
 
 @dataclass(frozen=True)
