@@ -253,3 +253,19 @@ def test_leaf_provenance_counts_the_learned_samples_of_the_leaf_and_says_when() 
     # A prediction from the library alone is not listed.
     (plain,) = base.predict(np.array([-0.5, 0.0, 0.0, 2.5, 0.0, 0.5, 0.2, -1.0]))
     assert leaf_provenance(_Planner(samples, SampleBatch.empty()), [plain]) == {}
+
+
+def test_learned_samples_record_the_robot_speed_to_a_tenth_of_a_metre_per_second() -> None:
+    monitor = _monitor()
+    validator = OnlineValidator(monitor, delta_th_m=1.5, hindsight=False)
+    n_cells = len(np.unique(monitor.attributes_[:, 6:8], axis=0))
+    for k, speed in enumerate([0.63, 0.587, 0.612]):
+        robot = RobotState(
+            position=np.array([0.2 * k, 0.0]), heading=0.0, velocity=np.array([speed, 0.0])
+        )
+        validator.observe(0.1 * k, robot, [_human(4.0 - k)], FRAME)
+    added = validator.observe(0.3, _robot(2.5), [_human(0.5)], FRAME)
+    assert len(added) == 3
+    # Observed 0.63, 0.587 and 0.612 m/s: one cell (0.6, 0), already the monitor's.
+    assert added.attributes[:, 6].tolist() == [0.6, 0.6, 0.6]
+    assert len(np.unique(monitor.attributes_[:, 6:8], axis=0)) == n_cells

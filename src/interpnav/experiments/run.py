@@ -519,6 +519,11 @@ def run_episode(
     # it until the episode ends. (A caller who froze them already keeps them frozen.)
     freeze = gc.get_freeze_count() == 0
     if freeze:
+        # What the previous episode left (a planner's former monitor is a cycle of objects)
+        # is collected first: frozen, it would stay in memory for this episode, and after
+        # it in the oldest generation, which a long run of episodes seldom collects
+        # (benchmarks/learning_soak.py grew by ~3 KiB per learned sample that way).
+        gc.collect()
         gc.freeze()
     try:
         while not (world.terminated or world.truncated):

@@ -14,23 +14,25 @@ Case 2, unbounded observations
     leaves sensing range or the episode ends) without that happening.
 
 Observations made with the ghost's state are hypothetical (the ghost's future is not
-realised), so they are not kept for Case 2.
+realised), so they are not kept for Case 2. Both cases record the robot's speed ``v_r`` to
+0.1 m/s (:data:`SPEED_RESOLUTION_MPS`); the other attributes as observed.
 
 Hindsight replay (``hindsight=True``, the default)
     The samples of Case 1 and Case 2 describe the one command the robot was driving; they say
     "that was interfering" but not what would not have been, so the correction tree still has
     nothing to choose from in the situation the training data missed (the local set is the
     nearest 50 library samples, the learned ones a handful among them). When an encounter in
-    which Case 1 or Case 2 fired ends (the person leaves sensing range, or the episode ends),
-    the person's observed track is replayed against the robot the library is made of: a
-    robot that does not react, driving at each training velocity in each training lane from
-    where the real robot was at the first observation and every ``replay_anchor_every_s``
-    until the violation. Each replay gives samples as the library does -- the 8 attributes
-    every ``replay_every_s`` while the person is within sensing range of the replayed robot,
-    labelled interfering when it comes within ``delta_th`` of the person within the label
-    horizon (the rest of the observed track). Their source says which case triggered them
-    (``hindsight_violation``: Case 1, ``hindsight_unbounded``: Case 2 only); their ``time``
-    is the encounter's end, when they were learned.
+    which Case 1 fired (or Case 2 alone, with ``replay_unbounded``) ends -- the person leaves
+    sensing range, or the episode ends -- the person's observed track is replayed against
+    the robot the library is made of: a robot that does not react, driving at each training
+    velocity in each training lane from where the real robot was at the first observation
+    and every ``replay_anchor_every_s`` until the violation. Each replay gives samples as the
+    library does: the 8 attributes every ``replay_every_s`` while the person is within
+    sensing range of the replayed robot, labelled interfering when it comes within
+    ``delta_th`` of the person within the label horizon (the rest of the observed track).
+    Their source says which case triggered them (``hindsight_violation``: Case 1,
+    ``hindsight_unbounded``: Case 2 only); their ``time`` is the encounter's end, when they
+    were learned.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ from interpnav.types import (
 __all__ = [
     "REPLAY_ANCHOR_EVERY_S",
     "REPLAY_EVERY_S",
+    "SPEED_RESOLUTION_MPS",
     "LearningPlanner",
     "OnlineValidator",
     "leaf_provenance",
@@ -64,14 +67,27 @@ __all__ = [
     "replay_track",
 ]
 
-#: Sampling period of a hindsight replay, s (the library samples every 0.1 s; every other
-#: step keeps a replayed encounter to a few thousand samples).
-REPLAY_EVERY_S: Final[float] = 0.2
+#: Sampling period of a hindsight replay, s (the library samples every 0.1 s; every fourth
+#: step keeps a replayed encounter to about a thousand samples).
+REPLAY_EVERY_S: Final[float] = 0.4
 #: A replay starts from where the real robot was at the first observation of the person and
 #: every this many seconds after, until the violation, s.
 REPLAY_ANCHOR_EVERY_S: Final[float] = 1.0
 #: At most this many replay starts per encounter.
-_MAX_ANCHORS: Final[int] = 6
+_MAX_ANCHORS: Final[int] = 3
+#: The robot speed of a sample learned from the robot's own state (Case 1 and 2) is recorded
+#: to this resolution, m/s. Every distinct (v_r, lane) pair is a cell of the monitor's
+#: correction counts (a histogram per index node): at full precision every learned sample
+#: was a new cell (412 cells from 596 Case 1 samples in four minutes of crowd), and the
+#: histograms grew by ~2 KiB per learned sample and slowed every decision.
+SPEED_RESOLUTION_MPS: Final[float] = 0.1
+
+
+def _recorded(rows: FloatArray) -> FloatArray:
+    """Observed attribute rows as they are learned: ``v_r`` to :data:`SPEED_RESOLUTION_MPS`."""
+    out = np.array(rows, dtype=np.float64).reshape(-1, 8)
+    out[:, 6] = np.round(np.round(out[:, 6] / SPEED_RESOLUTION_MPS) * SPEED_RESOLUTION_MPS, 10)
+    return out
 
 
 @dataclass
@@ -212,8 +228,13 @@ class OnlineValidator:
     label_horizon_s : float or None
         Case 2 outcome horizon, s; ``None``: the rest of the encounter.
     hindsight : bool
-        Replay every encounter in which Case 1 or Case 2 fired against the library's robot
-        at every training command, once it ends (see the module's docstring).
+        Replay every encounter in which Case 1 fired against the library's robot at every
+        training command, once it ends (see the module's docstring).
+    replay_unbounded : bool
+        Replay the encounters in which only Case 2 fired too. Off by default: in a crowd
+        Case 2 fires for most people (an observation outside its local set's box in any of
+        8 attributes), and replaying them all grew the dataset by ~13,000 samples per
+        30-second crowd episode, for encounters that went well.
     replay_every_s : float
         Sampling period of the replayed samples, s.
     replay_anchor_every_s : float
@@ -227,6 +248,7 @@ class OnlineValidator:
         delta_th_m: float,
         label_horizon_s: float | None = None,
         hindsight: bool = True,
+        replay_unbounded: bool = False,
         replay_every_s: float = REPLAY_EVERY_S,
         replay_anchor_every_s: float = REPLAY_ANCHOR_EVERY_S,
     ) -> None:
@@ -234,6 +256,7 @@ class OnlineValidator:
         self.delta_th_m = delta_th_m
         self.label_horizon_s = label_horizon_s
         self.hindsight = hindsight
+        self.replay_unbounded = replay_unbounded
         self.replay_every_s = replay_every_s
         self.replay_anchor_every_s = replay_anchor_every_s
         self._tracks: dict[int, _Track] = {}
@@ -241,7 +264,7 @@ class OnlineValidator:
 
     def _replay(self, human_id: int, track: _Track, time_s: float) -> SampleBatch:
         """The hindsight replay of one ended encounter (empty when neither case fired)."""
-        triggered = track.violated_at is not None or track.unbounded
+        triggered = track.violated_at is not None or (self.replay_unbounded and track.unbounded)
         if not (self.hindsight and triggered and len(track.times) > 1):
             track.end_encounter()
             return SampleBatch.empty()
@@ -287,7 +310,7 @@ class OnlineValidator:
         """Add observations labelled not interfering (their outcome is known)."""
         if not rows:
             return SampleBatch.empty()
-        attributes = np.array([row for _, row in rows])
+        attributes = _recorded(np.array([row for _, row in rows]))
         batch = SampleBatch.from_attributes(
             attributes,
             np.zeros(attributes.shape[0], dtype=bool),
@@ -343,7 +366,9 @@ class OnlineValidator:
                 if track.approach:
                     added.append(
                         self.monitor.record_violation(
-                            np.array(track.approach), human_id=human.human_id, time=time_s
+                            _recorded(np.array(track.approach)),
+                            human_id=human.human_id,
+                            time=time_s,
                         )
                     )
                 # Case 1 has added every recorded observation, the pending ones among them.
