@@ -141,6 +141,7 @@ def test_replay_labels_every_command_by_the_geometry_of_the_observed_track() -> 
         delta_th_m=1.5,
         sensing_range_m=5.0,
         every_s=0.1,
+        approach_only=False,
     )
     cells = {(v, lane) for v, lane in attributes[:, 6:8].tolist()}
     assert cells == {(0.2, -1.0), (0.2, 0.0), (0.6, -1.0), (0.6, 0.0)}
@@ -157,6 +158,22 @@ def test_replay_labels_every_command_by_the_geometry_of_the_observed_track() -> 
     assert np.all(attributes[:, 3] <= 5.0 + 1e-12)
     # Once the person is past (y < -1.5 with the robot beyond), the rest is clear.
     assert not labels[fast][-1]
+    # By default only the approach is kept: the same samples where d_dot <= 0.
+    approach, approach_labels = replay_track(
+        times,
+        positions,
+        velocities,
+        [(0.0, 0.0)],
+        grid,
+        FRAME,
+        delta_th_m=1.5,
+        sensing_range_m=5.0,
+        every_s=0.1,
+    )
+    closing = attributes[:, 4] <= 0.0
+    assert 0 < approach.shape[0] < attributes.shape[0]
+    assert np.array_equal(approach, attributes[closing])
+    assert np.array_equal(approach_labels, labels[closing])
 
 
 def test_replay_is_deterministic_and_sampled_every_period() -> None:
@@ -165,8 +182,10 @@ def test_replay_is_deterministic_and_sampled_every_period() -> None:
     velocities = np.tile([0.0, -1.0], (times.size, 1))
     grid = TrainingGrid(velocities=(0.4,), lanes=(0.0,))
     args = (times, positions, velocities, [(0.0, 0.0), (1.0, 0.5)], grid, FRAME)
-    a = replay_track(*args, delta_th_m=1.5, sensing_range_m=5.0, every_s=0.2)
-    b = replay_track(*args, delta_th_m=1.5, sensing_range_m=5.0, every_s=0.2)
+    a, b = (
+        replay_track(*args, delta_th_m=1.5, sensing_range_m=5.0, every_s=0.2, approach_only=False)
+        for _ in range(2)
+    )
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     # 21 samples from t = 0 and 16 from t = 1 s, every other step.
     assert a[0].shape[0] == 21 + 16

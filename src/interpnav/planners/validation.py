@@ -27,9 +27,10 @@ Hindsight replay (``hindsight=True``, the default)
     the robot the library is made of: a robot that does not react, driving at each training
     velocity in each training lane from where the real robot was at the first observation
     and every ``replay_anchor_every_s`` until the violation. Each replay gives samples as the
-    library does: the 8 attributes every ``replay_every_s`` while the person is within
-    sensing range of the replayed robot, labelled interfering when it comes within
-    ``delta_th`` of the person within the label horizon (the rest of the observed track).
+    library does, for the approach: the 8 attributes every ``replay_every_s`` while the
+    person is within sensing range of the replayed robot and closing in on it, labelled
+    interfering when it comes within ``delta_th`` of the person within the label horizon
+    (the rest of the observed track).
     Their source says which case triggered them (``hindsight_violation``: Case 1,
     ``hindsight_unbounded``: Case 2 only); their ``time`` is the encounter's end, when they
     were learned.
@@ -141,6 +142,7 @@ def replay_track(
     sensing_range_m: float,
     label_horizon_s: float | None = None,
     every_s: float = REPLAY_EVERY_S,
+    approach_only: bool = True,
 ) -> tuple[FloatArray, np.ndarray]:
     """An observed track replayed against a non-reacting robot at every training command.
 
@@ -163,6 +165,10 @@ def replay_track(
         Label horizon, s; ``None``: the rest of the track.
     every_s : float
         Sampling period of the replayed samples, s.
+    approach_only : bool
+        Keep the samples of the approach only (``d_dot <= 0``: the person and the replayed
+        robot closing in), where a prediction decides something; the samples of their
+        parting are half of a replay and were ~40% of a day's memory growth.
 
     Returns
     -------
@@ -199,18 +205,21 @@ def replay_track(
                 keep &= distance <= sensing_range_m
                 if not np.any(keep):
                     continue
-                rows.append(
-                    attributes_batch(
-                        robot[keep],
-                        np.tile(v * direction, (int(keep.sum()), 1)),
-                        np.full(int(keep.sum()), frame.angle),
-                        human[keep],
-                        human_v[keep],
-                        grid.lanes,
-                        frame,
-                    )
+                replayed = attributes_batch(
+                    robot[keep],
+                    np.tile(v * direction, (int(keep.sum()), 1)),
+                    np.full(int(keep.sum()), frame.angle),
+                    human[keep],
+                    human_v[keep],
+                    grid.lanes,
+                    frame,
                 )
-                labels.append(label[keep])
+                kept_labels = label[keep]
+                if approach_only:
+                    closing = replayed[:, 4] <= 0.0
+                    replayed, kept_labels = replayed[closing], kept_labels[closing]
+                rows.append(replayed)
+                labels.append(kept_labels)
     if not rows:
         return np.zeros((0, 8)), np.zeros(0, dtype=bool)
     return np.concatenate(rows), np.concatenate(labels)
