@@ -13,6 +13,9 @@ is refitted at each reset on the training data plus everything learned so far), 
 sample learned is appended to a copy of the library on disk (``--learn`` semantics: each
 append is crash-safe), so the dataset at the end holds the library and the day's learning.
 
+Decision times are wall-clock: on a shared machine they rise with its load, so every window
+also reports the mean 1-minute load average at its episodes' ends.
+
 Reported over simulated time (five-minute windows): decision time p50/p95 (ms, the planner's
 own ``decision_ms``), the process's resident memory (``VmRSS``, MiB, after each episode, once
 its garbage is collected and the Arrow pool's unused pages returned; the peak ``VmHWM`` too),
@@ -150,6 +153,7 @@ def soak(
                 "learned_total": len(planner.learned),
                 "rss_mib": rss_mib(),
                 "peak_rss_mib": rss_mib("VmHWM"),
+                "load_average_1min": os.getloadavg()[0],
                 "wall_s": time.perf_counter() - started,
             }
         )
@@ -176,6 +180,9 @@ def soak(
                 "rss_mib": at_end[-1]["rss_mib"] if at_end else None,
                 "learned_total": at_end[-1]["learned_total"] if at_end else None,
                 "interference_events": sum(e["interference_events"] for e in at_end),
+                "load_average_1min": (
+                    float(np.mean([e["load_average_1min"] for e in at_end])) if at_end else None
+                ),
             }
         )
     first = ms[times < WINDOW_S]

@@ -519,10 +519,11 @@ def run_episode(
     # it until the episode ends. (A caller who froze them already keeps them frozen.)
     freeze = gc.get_freeze_count() == 0
     if freeze:
-        # What the previous episode left (a planner's former monitor is a cycle of objects)
-        # is collected first: frozen, it would stay in memory for this episode, and after
-        # it in the oldest generation, which a long run of episodes seldom collects
-        # (benchmarks/learning_soak.py grew by ~3 KiB per learned sample that way).
+        # What the previous episode left (a planner's former monitor, whose objects refer
+        # to one another) is collected first: frozen, it would stay in memory through this
+        # episode and then sit in the oldest generation, which a long run of episodes seldom
+        # collects (the first crowd soak of benchmarks/learning_soak.py grew ~2.9 KiB per
+        # learned sample without this, ~2.0 KiB with it, before the cells were bounded).
         gc.collect()
         gc.freeze()
     try:

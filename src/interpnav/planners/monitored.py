@@ -135,8 +135,10 @@ class MonitoredPlanner(LearningPlanner):
     robot_model : {"unicycle", "omni"}
         The kinematic model the commands are made for.
     learning : bool
-        Online validation (Case 1 and 2) on: the monitor grows during the episode, and what
-        it learned is kept for later episodes of this planner.
+        Online validation on (Case 1 and 2, and the hindsight replay of the encounters in
+        which Case 1 fired: :class:`~interpnav.planners.validation.OnlineValidator`): the
+        monitor grows during the episode, and what it learned is kept for later episodes of
+        this planner.
     label_horizon_s : float or None
         Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
     decision_source : DecisionSource or None
