@@ -68,14 +68,15 @@ __all__ = [
     "replay_track",
 ]
 
-#: Sampling period of a hindsight replay, s (the library samples every 0.1 s; every fourth
-#: step keeps a replayed encounter to about a thousand samples).
-REPLAY_EVERY_S: Final[float] = 0.4
+#: Sampling period of a hindsight replay, s (the library samples every 0.1 s; every fifth
+#: step, from two starts, keeps a replayed approach to ~335 samples: a 30-minute crowd soak
+#: with 3 starts every 0.4 s outgrew its memory budget, see the README).
+REPLAY_EVERY_S: Final[float] = 0.5
 #: A replay starts from where the real robot was at the first observation of the person and
 #: every this many seconds after, until the violation, s.
 REPLAY_ANCHOR_EVERY_S: Final[float] = 1.0
 #: At most this many replay starts per encounter.
-_MAX_ANCHORS: Final[int] = 3
+_MAX_ANCHORS: Final[int] = 2
 #: The robot speed of a sample learned from the robot's own state (Case 1 and 2) is recorded
 #: to this resolution, m/s. Every distinct (v_r, lane) pair is a cell of the monitor's
 #: correction counts (a histogram per index node): at full precision every learned sample
