@@ -14,33 +14,26 @@ goals reached, mean samples added. Writes ``benchmarks/results/learning_crowd-<p
 
 from __future__ import annotations
 
-import os
+import _common  # noqa: F401 -- before numpy: one thread per library
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+# isort: split
+import argparse
+import json
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import sys  # noqa: E402
-from concurrent.futures import ProcessPoolExecutor  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from interpnav.experiments.planners import (  # noqa: E402
+from interpnav.experiments.planners import (
     DatasetTraining,
     PlannerContext,
     build_planner,
 )
-from interpnav.experiments.run import run_episode, scenario_dataset  # noqa: E402
-from interpnav.experiments.stats import wilson_interval  # noqa: E402
-from interpnav.scenarios import load_scenario  # noqa: E402
+from interpnav.experiments.run import run_episode, scenario_dataset
+from interpnav.experiments.stats import wilson_interval
+from interpnav.scenarios import load_scenario
 
 RESULTS = Path(__file__).parent / "results"
 

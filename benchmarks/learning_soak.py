@@ -35,42 +35,36 @@ Writes ``benchmarks/results/learning_soak.json`` (or ``--out``) and prints a tab
 
 from __future__ import annotations
 
+import _common  # noqa: F401 -- before numpy: one thread per library
+
+# isort: split
+import argparse
+import ctypes
+import gc
+import json
 import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+import numpy as np
+import pyarrow as pa
 
-import argparse  # noqa: E402
-import ctypes  # noqa: E402
-import gc  # noqa: E402
-import json  # noqa: E402
-import shutil  # noqa: E402
-import signal  # noqa: E402
-import subprocess  # noqa: E402
-import sys  # noqa: E402
-import tempfile  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
-
-import numpy as np  # noqa: E402
-import pyarrow as pa  # noqa: E402
-
-from interpnav.experiments.planners import (  # noqa: E402
+from interpnav.experiments.planners import (
     DatasetTraining,
     PlannerContext,
     build_planner,
 )
-from interpnav.experiments.run import library_path, run_episode, scenario_dataset  # noqa: E402
-from interpnav.io import load  # noqa: E402
-from interpnav.planners.validation import LearningPlanner  # noqa: E402
-from interpnav.scenarios import load_scenario  # noqa: E402
-from interpnav.types import SampleBatch  # noqa: E402
+from interpnav.experiments.run import library_path, run_episode, scenario_dataset
+from interpnav.io import load
+from interpnav.planners.validation import LearningPlanner
+from interpnav.scenarios import load_scenario
+from interpnav.types import SampleBatch
 
 RESULTS = Path(__file__).parent / "results"
 #: Window of the first/last comparison, simulated s.

@@ -36,38 +36,31 @@ run and a summary.
 
 from __future__ import annotations
 
-import os
+import _common  # noqa: F401 -- before numpy: one thread per library
 
-for _variable in (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "NUMBA_NUM_THREADS",
-):
-    os.environ[_variable] = "1"
+# isort: split
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+from typing import Any
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import sys  # noqa: E402
-import time  # noqa: E402
-from collections import Counter  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import Any  # noqa: E402
+import numpy as np
 
-import numpy as np  # noqa: E402
-
-from interpnav.experiments.planners import (  # noqa: E402
+from interpnav.experiments.planners import (
     DatasetTraining,
     PlannerContext,
     build_planner,
 )
-from interpnav.experiments.run import run_episode, scenario_dataset  # noqa: E402
-from interpnav.metrics import episode_metrics  # noqa: E402
-from interpnav.monitor import InterferenceMonitor  # noqa: E402
-from interpnav.planners.base import PlannerOutput  # noqa: E402
-from interpnav.planners.validation import LearningPlanner, OnlineValidator  # noqa: E402
-from interpnav.scenarios import load_scenario  # noqa: E402
-from interpnav.types import Observation  # noqa: E402
+from interpnav.experiments.run import run_episode, scenario_dataset
+from interpnav.metrics import episode_metrics
+from interpnav.monitor import InterferenceMonitor
+from interpnav.planners.base import PlannerOutput
+from interpnav.planners.validation import LearningPlanner, OnlineValidator
+from interpnav.scenarios import load_scenario
+from interpnav.types import Observation
 
 RESULTS = Path(__file__).parent / "results"
 
