@@ -86,6 +86,19 @@ def test_crowds_are_drawn_by_the_seed_and_cross_the_robots_way(name: str, count:
     assert any(not np.array_equal(a.start, b.start) for a, b in zip(crowd, other, strict=True))
 
 
+def test_crowd_walkers_wait_outside_delta_th_of_the_robot_unless_told_otherwise() -> None:
+    scenario = load_scenario("crowd")
+    delta_th = scenario.delta_th_m
+    assert all(p.entry_clearance_m == delta_th for p in scenario.build(3).humans)
+    mapping = tomllib.loads(scenario.to_toml())
+    mapping["crowd"]["entry_clearance_m"] = 0.0
+    free = _from_mapping(mapping, "<test>", "crowd")
+    assert all(p.entry_clearance_m == 0.0 for p in free.build(3).humans)
+    mapping["crowd"]["entry_clearance_m"] = -1.0
+    with pytest.raises(ConfigError, match="crowd.entry_clearance_m"):
+        _from_mapping(mapping, "<test>", "crowd")
+
+
 def test_seed_streams_are_independent_and_repeatable() -> None:
     scene_a, scene_b = load_scenario("crowd").build(7), load_scenario("crowd").build(7)
     assert (scene_a.world_seed, scene_a.planner_seed) == (scene_b.world_seed, scene_b.planner_seed)

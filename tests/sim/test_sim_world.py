@@ -160,6 +160,48 @@ def test_people_appear_at_their_start_time_and_leave_at_their_goal() -> None:
     assert 15 <= last - 10 <= 19
 
 
+def test_a_person_due_next_to_the_robot_waits_until_it_is_clear() -> None:
+    # Due at 3 s at (3, 0.5), about when a robot driving at 1 m/s from (0, 0) passes there.
+    def walker(entry_m: float) -> HumanSpec:
+        return HumanSpec(
+            1,
+            start=(3.0, 0.5),
+            goal=(3.0, 5.0),
+            preferred_speed_mps=1.0,
+            start_time_s=3.0,
+            entry_clearance_m=entry_m,
+        )
+
+    def first_row(record: EpisodeRecord, name: str) -> int:
+        return int(np.flatnonzero(~np.isnan(getattr(record, name)[:, 0, 0]))[0])
+
+    config = WorldConfig(time_limit_s=8.0)
+    free, _ = run(
+        World([walker(0.0)], robot_start=(0, 0), robot_goal=(10, 0), world=config),
+        seed=0,
+        speed_mps=1.0,
+    )
+    held, _ = run(
+        World([walker(1.5)], robot_start=(0, 0), robot_goal=(10, 0), world=config),
+        seed=0,
+        speed_mps=1.0,
+    )
+    assert first_row(free, "human_position") == 30
+    row = first_row(held, "human_position")
+    distance = np.hypot(*(held.robot_position - [3.0, 0.5]).T)
+    assert distance[30] < 1.5  # so the walker is held at their start time
+    assert row > 30 and distance[row] >= 1.5 and np.all(distance[30:row] < 1.5)
+    np.testing.assert_array_equal(held.human_position[row, 0], [3.0, 0.5])
+    # The robot-free shadow world lets the same person in at the same row.
+    assert first_row(held, "intended_position") == row
+
+
+@pytest.mark.parametrize("entry_m", [-0.5, math.nan])
+def test_a_negative_entry_clearance_is_an_error_naming_the_person(entry_m: float) -> None:
+    with pytest.raises(SimulationError, match="human 4: entry_clearance_m"):
+        HumanSpec(4, start=(0, 0), goal=(1, 0), preferred_speed_mps=1.0, entry_clearance_m=entry_m)
+
+
 def test_observation_holds_only_people_in_range_with_a_track() -> None:
     near = HumanSpec(1, start=(3.0, 0.5), goal=(3.0, 10.0), preferred_speed_mps=1.0)
     far = HumanSpec(2, start=(0.0, 8.0), goal=(10.0, 8.0), preferred_speed_mps=1.0)

@@ -183,6 +183,13 @@ class CrowdConfig:
         Range of the angle between a person's direction and the robot's line, deg, within
         [0, 180]; either side is equally likely. (0, 180) allows any direction, including
         walking along the line; the default keeps people crossing it.
+    entry_clearance_m : float or None
+        A person does not appear while the robot's centre is closer than this to where they
+        appear, m; they wait, unseen, and appear at the first step it is not. ``None``:
+        ``world.delta_th_m`` -- an entrance inside the interference threshold is an
+        interference no robot can avoid, and one inside the robot's disc is impossible. 0: the
+        walkers appear at their start time wherever the robot is (the behaviour before this
+        key existed).
     """
 
     count: int = 0
@@ -192,6 +199,7 @@ class CrowdConfig:
     approach_distance_m: tuple[float, float] = (4.0, 8.0)
     timing_jitter_s: float = 3.0
     crossing_angle_deg: tuple[float, float] = (30.0, 150.0)
+    entry_clearance_m: float | None = None
 
     def __post_init__(self) -> None:
         low, high = self.crossing_angle_deg
@@ -214,8 +222,10 @@ class CrowdConfig:
             raise ConfigError(
                 f"crowd.approach_distance_m must be a range 0 < low <= high, got {low, high}"
             )
-        for key in ("lateral_spread_m", "timing_jitter_s"):
+        for key in ("lateral_spread_m", "timing_jitter_s", "entry_clearance_m"):
             value = getattr(self, key)
+            if value is None:
+                continue
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f"crowd.{key} must be a non-negative number, got {value}")
 
@@ -349,6 +359,7 @@ def _crowd(
     goal: np.ndarray,
     nominal_speed_mps: float,
     first_id: int,
+    entry_clearance_m: float,
     rng: np.random.Generator,
 ) -> list[HumanSpec]:
     """Draw the crowd: each person crosses the start-goal line about when the robot passes."""
@@ -382,6 +393,7 @@ def _crowd(
                 after_m,
                 meet_time_s,
                 min_before_m=_MIN_APPROACH_M,
+                entry_clearance_m=entry_clearance_m,
             )
         )
     return people
@@ -537,6 +549,11 @@ class Scenario:
                 goal,
                 self.config.planner.nominal_speed_mps,
                 len(humans),
+                (
+                    self.config.world.delta_th_m
+                    if self.config.crowd.entry_clearance_m is None
+                    else self.config.crowd.entry_clearance_m
+                ),
                 np.random.default_rng(crowd_seq),
             )
         )

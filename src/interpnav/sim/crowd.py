@@ -1,7 +1,9 @@
 """People of a scene: who they are (:class:`HumanSpec`) and how they walk (:class:`Crowd`).
 
-A person appears at ``start`` at their start time, walking at their desired speed toward their
-first target, steers with the social forces of :mod:`interpnav.sim.forces` and leaves the
+A person appears at ``start`` at their start time (or, with an ``entry_clearance_m``, at the
+first step after it at which the robot's centre is at least that far from ``start``: a walker
+held at a doorway, not one who materialises next to or inside the robot), walking at their
+desired speed toward their first target, steers with the social forces of :mod:`interpnav.sim.forces` and leaves the
 scene once within ``HumanConfig.goal_tolerance_m`` of their final goal.
 
 Targets. Without waypoints the target is the goal. With waypoints (k, 2) the person visits
@@ -73,6 +75,10 @@ class HumanSpec:
     waypoint_times_s : array of shape (k,) or None
         Times at which the person should be at each waypoint, s, strictly increasing and
         after ``start_time_s``; requires ``waypoints``.
+    entry_clearance_m : float
+        The person does not appear while the robot's centre is closer than this to ``start``,
+        m, non-negative; they wait (unseen, as behind a door) and appear at the first step it
+        is not. 0: they appear at their start time wherever the robot is.
     """
 
     human_id: int
@@ -82,9 +88,14 @@ class HumanSpec:
     start_time_s: float = 0.0
     waypoints: FloatArray | None = None
     waypoint_times_s: FloatArray | None = None
+    entry_clearance_m: float = 0.0
 
     def __post_init__(self) -> None:
         who = f"human {self.human_id}"
+        entry = float(self.entry_clearance_m)
+        if not (math.isfinite(entry) and entry >= 0.0):
+            raise SimulationError(f"{who}: entry_clearance_m must be >= 0, got {entry}")
+        object.__setattr__(self, "entry_clearance_m", entry)
         start = finite_point(self.start, f"{who}: start")
         goal = finite_point(self.goal, f"{who}: goal")
         if float(np.hypot(*(goal - start))) == 0.0:
@@ -138,6 +149,7 @@ class HumanSpec:
         meet_time_s: float,
         *,
         min_before_m: float = 0.0,
+        entry_clearance_m: float = 0.0,
     ) -> HumanSpec:
         """A person walking straight through ``meet`` along ``direction``, there at
         ``meet_time_s``: from ``before_m`` before it to ``after_m`` after it.
@@ -159,6 +171,8 @@ class HumanSpec:
         min_before_m : float
             When the start would lie before time 0, the person is already on the way at time
             0, as far before ``meet`` as they walk by ``meet_time_s``, but at least this, m.
+        entry_clearance_m : float
+            See the class: the person waits to appear while the robot is this close, m.
 
         Returns
         -------
@@ -174,6 +188,7 @@ class HumanSpec:
             goal=meet + after_m * direction,
             preferred_speed_mps=preferred_speed_mps,
             start_time_s=start_time_s,
+            entry_clearance_m=entry_clearance_m,
         )
 
 
@@ -235,17 +250,28 @@ class Crowd:
         self.present: BoolArray = np.zeros(n, dtype=np.bool_)
         self.left: BoolArray = np.zeros(n, dtype=np.bool_)
         self.waypoint_index: IntArray = np.zeros(n, dtype=np.int64)
+        self.entry_clearance_m: FloatArray = np.array(
+            [h.entry_clearance_m for h in humans], dtype=np.float64
+        )
+        self._holds_entry = bool(np.any(self.entry_clearance_m > 0.0))
         self._next_appearance = 0  # earliest step at which someone still has to appear
 
-    def reset(self) -> None:
-        """Everyone back at their start, absent; those starting at time 0 appear."""
+    def reset(self, robot_position: FloatArray | None = None) -> None:
+        """Everyone back at their start, absent; those starting at time 0 appear.
+
+        Parameters
+        ----------
+        robot_position : array of shape (2,) or None
+            Where the robot starts, m, for the people's ``entry_clearance_m``; ``None``: no
+            one is held.
+        """
         self.position = self.start.copy()
         self.velocity = np.zeros_like(self.start)
         self.present[:] = False
         self.left[:] = False
         self.waypoint_index[:] = 0
         self._next_appearance = 0
-        self._appear(0)
+        self._appear(0, robot_position)
 
     def copy(self) -> Crowd:
         """An independent copy of the crowd's state (specs, configuration and forces shared).
@@ -280,12 +306,17 @@ class Crowd:
         self.waypoint_index[index] = current
         return target, speed
 
-    def _appear(self, step: int) -> None:
+    def _appear(self, step: int, robot_position: FloatArray | None) -> None:
         if step < self._next_appearance:
             return
-        arriving = (~self.present) & (~self.left) & (self.start_step <= step)
+        absent = (~self.present) & (~self.left)
+        arriving = absent & (self.start_step <= step)
+        if robot_position is not None and self._holds_entry:
+            offset = self.start - robot_position
+            # Held people keep a start step in the past, so they are looked at every step.
+            arriving &= np.hypot(offset[:, 0], offset[:, 1]) >= self.entry_clearance_m
         index = arriving.nonzero()[0]
-        waiting = self.start_step[(~self.present) & (~self.left) & ~arriving]
+        waiting = self.start_step[absent & ~arriving]
         self._next_appearance = int(waiting.min()) if waiting.size else _NEVER
         if index.size == 0:
             return
@@ -297,7 +328,12 @@ class Crowd:
         direction = offset / np.where(distance > 0.0, distance, 1.0)[:, None]
         self.velocity[index] = speed[:, None] * direction
 
-    def step(self, step: int, robot_position: FloatArray | None) -> None:
+    def step(
+        self,
+        step: int,
+        robot_position: FloatArray | None,
+        robot_next: FloatArray | None = None,
+    ) -> None:
         """Advance from step ``step`` to ``step + 1``.
 
         Parameters
@@ -306,6 +342,10 @@ class Crowd:
             Index of the current step (time ``step * dt``).
         robot_position : array of shape (2,) or None
             Where the robot is at the start of the step, m; ``None`` for no robot.
+        robot_next : array of shape (2,) or None
+            Where the robot is at step ``step + 1``, m, for the people's
+            ``entry_clearance_m`` (a robot-free shadow crowd is given it too, so that both
+            crowds' people appear together); ``None``: no one is held.
         """
         index = self.present.nonzero()[0]
         if index.size:
@@ -332,7 +372,7 @@ class Crowd:
             self.position[index] = position
             self.velocity[index] = velocity
             self._pass_waypoints_and_leave(index)
-        self._appear(step + 1)
+        self._appear(step + 1, robot_next)
 
     def _pass_waypoints_and_leave(self, index: IntArray) -> None:
         tolerance = self.config.goal_tolerance_m

@@ -215,9 +215,9 @@ class World:
             velocity=self.robot_speed0 * np.array([math.cos(heading), math.sin(heading)]),
             omega=0.0,
         )
-        self._crowd.reset()
+        self._crowd.reset(self._robot.position)
         if self.shadow_enabled:
-            self._shadow.reset()
+            self._shadow.reset(self._robot.position)
         self._tracker.reset()
         self._step = 0
         self._done = False
@@ -271,9 +271,9 @@ class World:
         self._robot = self.robot_model.step(self._robot, command, self.config.dt_s)
         # The crowd reacts to where the robot was at the start of the step (explicit Euler of
         # the joint system), and only for the people inside delta_th at that moment.
-        self._crowd.step(self._step, robot_before)
+        self._crowd.step(self._step, robot_before, self._robot.position)
         if self.shadow_enabled:
-            self._shadow.step(self._step, None)
+            self._shadow.step(self._step, None, self._robot.position)
         self._step += 1
         self._tracker.update(self.time_s, self._crowd.position, self._crowd.present, self._rng)
         events = self._detect_interference()
