@@ -95,7 +95,7 @@ def test_crowd_walkers_wait_outside_delta_th_of_the_robot_unless_told_otherwise(
     free = _from_mapping(mapping, "<test>", "crowd")
     assert all(p.entry_clearance_m == 0.0 for p in free.build(3).humans)
     mapping["crowd"]["entry_clearance_m"] = -1.0
-    with pytest.raises(ConfigError, match="crowd.entry_clearance_m"):
+    with pytest.raises(ConfigError, match=r"crowd\.entry_clearance_m"):
         _from_mapping(mapping, "<test>", "crowd")
 
 

@@ -30,7 +30,7 @@ class Variant:
         ``cv-mpc``, ``oracle-visible``, ``dt-rh`` or a planner of the benchmark.
     what : str
         What the row changes, in a sentence.
-    grid : {"fine", "forward", "wide", "capped", "training"}
+    grid : {"fine", "forward", "wide", "retreats", "capped", "training"}
         The candidate set (see :func:`~interpnav.experiments.planners.rollout_planner`): the
         fine set (7 speeds with a stop and a retreat, 13 half-metre lanes) by default.
     options : dict
@@ -161,6 +161,10 @@ VARIANTS: dict[str, Variant] = {
     ),
     "dt-rh/3s": Variant("dt-rh", "a 3 s horizon", options={"horizon_s": 3.0}),
     "dt-rh/wide": Variant("dt-rh", "lanes -5..5 m (not -3..3 m)", grid="wide"),
+    "dt-rh/retreats": Variant(
+        "dt-rh", "a second retreat, at the top speed (1.2 m/s)", grid="retreats"
+    ),
+    "oracle-visible/wide": Variant("oracle-visible", "lanes -5..5 m (not -3..3 m)", grid="wide"),
     "dt-rh/hysteresis": Variant(
         "dt-rh",
         "clearances ranked to 0.1 m, the least change deciding among equals",

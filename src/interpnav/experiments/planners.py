@@ -391,10 +391,11 @@ def rollout_planner(
         Which one.
     context : PlannerContext
         Scenario, training data (``dt-rh``), seed (``oracle-visible``) and learning switch.
-    grid : {"fine", "forward", "wide", "capped", "training"}
+    grid : {"fine", "forward", "wide", "retreats", "capped", "training"}
         Candidates: ``fine``, speeds 0, 0.2, ..., the robot's top speed (m/s) and a retreat at
         the nominal speed, lanes -3..3 m every 0.5 m; ``forward``, the same without the
-        retreat; ``wide``, lanes -5..5 m; ``capped``, speeds up to the nominal one, no
+        retreat; ``wide``, lanes -5..5 m; ``retreats``, a second retreat at the top speed;
+        ``capped``, speeds up to the nominal one, no
         retreat; ``training``, the training grid plus a stop.
     options : mapping, optional
         Further keyword arguments of the planner (the ablation's changes).
@@ -417,6 +418,8 @@ def rollout_planner(
         candidates = CandidateSet.fine(max_speed_mps=top)
     elif grid == "wide":
         candidates = CandidateSet.fine(max_speed_mps=top, max_lane_m=5.0, retreat_mps=retreat)
+    elif grid == "retreats":
+        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=(retreat, top))
     elif grid == "capped":
         candidates = CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps)
     else:

@@ -71,16 +71,24 @@ class CandidateSet:
 
     @classmethod
     def fine(
-        cls, max_speed_mps: float = 1.2, max_lane_m: float = 3.0, retreat_mps: float | None = None
+        cls,
+        max_speed_mps: float = 1.2,
+        max_lane_m: float = 3.0,
+        retreat_mps: float | tuple[float, ...] | None = None,
     ) -> CandidateSet:
         """Speeds ``0, 0.2, ..., max_speed`` m/s and lanes ``-max_lane..max_lane`` every 0.5 m.
 
         The set of the planner issue's row 16 (7 speeds with a stop, 13 half-metre lanes);
-        ``retreat_mps`` adds the speed ``-retreat_mps`` (every lane driven away from the goal).
+        ``retreat_mps`` (one speed or several, m/s) adds each speed ``-retreat_mps`` (every
+        lane driven away from the goal).
         """
         n_speeds = round(max_speed_mps / 0.2)
         n_lanes = round(max_lane_m / 0.5)
-        retreat = () if retreat_mps is None else (-abs(retreat_mps),)
+        if retreat_mps is None:
+            retreat: tuple[float, ...] = ()
+        else:
+            backwards = retreat_mps if isinstance(retreat_mps, tuple) else (retreat_mps,)
+            retreat = tuple(sorted(-abs(v) for v in backwards))
         return cls(
             speeds_mps=(*retreat, *(round(0.2 * k, 10) for k in range(n_speeds + 1))),
             lanes_m=tuple(round(0.5 * k, 10) for k in range(-n_lanes, n_lanes + 1)),

@@ -3,8 +3,9 @@
 A person appears at ``start`` at their start time (or, with an ``entry_clearance_m``, at the
 first step after it at which the robot's centre is at least that far from ``start``: a walker
 held at a doorway, not one who materialises next to or inside the robot), walking at their
-desired speed toward their first target, steers with the social forces of :mod:`interpnav.sim.forces` and leaves the
-scene once within ``HumanConfig.goal_tolerance_m`` of their final goal.
+desired speed toward their first target, steers with the social forces of
+:mod:`interpnav.sim.forces` and leaves the scene once within ``HumanConfig.goal_tolerance_m``
+of their final goal.
 
 Targets. Without waypoints the target is the goal. With waypoints (k, 2) the person visits
 them in order and then heads for the goal:
