@@ -30,9 +30,9 @@ class Variant:
         ``cv-mpc``, ``oracle-visible``, ``dt-rh`` or a planner of the benchmark.
     what : str
         What the row changes, in a sentence.
-    grid : {"fine", "forward", "wide", "retreats", "capped", "training"}
+    grid : {"fine", "one-retreat", "forward", "wide", "ladder", "capped", "training"}
         The candidate set (see :func:`~interpnav.experiments.planners.rollout_planner`): the
-        fine set (7 speeds with a stop and a retreat, 13 half-metre lanes) by default.
+        fine set (7 speeds with a stop and two retreats, 13 half-metre lanes) by default.
     options : dict
         Keyword arguments of the planner.
     decision_every_steps : int or None
@@ -63,7 +63,7 @@ VARIANTS: dict[str, Variant] = {
         "as direct, and returns to nominal on the first clear prediction",
         options={"ghost_query": False, "pursuit": False, "return_after_clear_s": 0.0},
     ),
-    "cv-mpc": Variant("cv-mpc", "constant velocity, fine candidates with a retreat, 4 s, 10 Hz"),
+    "cv-mpc": Variant("cv-mpc", "constant velocity, fine candidates with two retreats, 4 s, 10 Hz"),
     "cv-mpc/grid": Variant("cv-mpc", "cv-mpc on the training grid plus a stop", grid="training"),
     "cv-mpc/5hz": Variant("cv-mpc", "cv-mpc re-planned at 5 Hz", decision_every_steps=2),
     "cv-mpc/8s": Variant("cv-mpc", "cv-mpc with an 8 s horizon", options={"horizon_s": 8.0}),
@@ -106,7 +106,7 @@ VARIANTS: dict[str, Variant] = {
     ),
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
     "dt-rh": Variant(
-        "dt-rh", "trees and the clearance check judge, fine candidates with a retreat"
+        "dt-rh", "trees and the clearance check judge, fine candidates with two retreats"
     ),
     "dt-rh/trees": Variant("dt-rh", "the trees judge alone", options={"judge": "trees"}),
     "dt-rh/trees-grid": Variant(
@@ -161,8 +161,23 @@ VARIANTS: dict[str, Variant] = {
     ),
     "dt-rh/3s": Variant("dt-rh", "a 3 s horizon", options={"horizon_s": 3.0}),
     "dt-rh/wide": Variant("dt-rh", "lanes -5..5 m (not -3..3 m)", grid="wide"),
-    "dt-rh/retreats": Variant(
-        "dt-rh", "a second retreat, at the top speed (1.2 m/s)", grid="retreats"
+    "dt-rh/one-retreat": Variant(
+        "dt-rh", "one retreat, at the nominal speed (not also at the top speed)", grid="one-retreat"
+    ),
+    "dt-rh/ladder": Variant(
+        "dt-rh",
+        "a retreat at every forward speed 0.2..1.2 m/s (not only 0.6 and 1.2)",
+        grid="ladder",
+    ),
+    "cv-mpc/one-retreat": Variant(
+        "cv-mpc",
+        "one retreat, at the nominal speed (not also at the top speed)",
+        grid="one-retreat",
+    ),
+    "oracle-visible/one-retreat": Variant(
+        "oracle-visible",
+        "one retreat, at the nominal speed (not also at the top speed)",
+        grid="one-retreat",
     ),
     "oracle-visible/wide": Variant("oracle-visible", "lanes -5..5 m (not -3..3 m)", grid="wide"),
     "dt-rh/hysteresis": Variant(

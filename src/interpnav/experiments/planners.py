@@ -391,12 +391,13 @@ def rollout_planner(
         Which one.
     context : PlannerContext
         Scenario, training data (``dt-rh``), seed (``oracle-visible``) and learning switch.
-    grid : {"fine", "forward", "wide", "retreats", "capped", "training"}
-        Candidates: ``fine``, speeds 0, 0.2, ..., the robot's top speed (m/s) and a retreat at
-        the nominal speed, lanes -3..3 m every 0.5 m; ``forward``, the same without the
-        retreat; ``wide``, lanes -5..5 m; ``retreats``, a second retreat at the top speed;
-        ``capped``, speeds up to the nominal one, no
-        retreat; ``training``, the training grid plus a stop.
+    grid : {"fine", "one-retreat", "forward", "wide", "ladder", "capped", "training"}
+        Candidates: ``fine``, speeds 0, 0.2, ..., the robot's top speed (m/s) and two
+        retreats, at the nominal and at the top speed, on lanes -3..3 m every 0.5 m;
+        ``one-retreat``, the retreat at the nominal speed only; ``forward``, no retreat;
+        ``wide``, lanes -5..5 m; ``ladder``, a retreat at every forward speed but the stop;
+        ``capped``, speeds up to the nominal one, no retreat; ``training``, the training grid
+        plus a stop.
     options : mapping, optional
         Further keyword arguments of the planner (the ablation's changes).
     decision_every_steps : int or None
@@ -413,13 +414,18 @@ def rollout_planner(
     top = config.robot.max_speed_mps
     retreat = planner_config.nominal_speed_mps
     if grid == "fine":
+        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=(retreat, top))
+    elif grid == "one-retreat":
         candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=retreat)
     elif grid == "forward":
         candidates = CandidateSet.fine(max_speed_mps=top)
     elif grid == "wide":
-        candidates = CandidateSet.fine(max_speed_mps=top, max_lane_m=5.0, retreat_mps=retreat)
-    elif grid == "retreats":
-        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=(retreat, top))
+        candidates = CandidateSet.fine(
+            max_speed_mps=top, max_lane_m=5.0, retreat_mps=(retreat, top)
+        )
+    elif grid == "ladder":
+        every = tuple(round(0.2 * k, 10) for k in range(1, round(top / 0.2) + 1))
+        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=every)
     elif grid == "capped":
         candidates = CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps)
     else:
