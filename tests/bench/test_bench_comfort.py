@@ -155,13 +155,14 @@ def test_table_has_the_collision_and_comfort_columns() -> None:
         "time in personal zone",
         "min TTC (s)",
         "jerk (m/s^3)",
+        "correction validity (95% CI) / corrections",
         "decision ms p50 / p95 / max",
     ]
     assert rule.count("---") == len(names)
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert len(cells) == len(names)
     assert cells[:5] == ["dt", "4 (1 failed)", "1.00 [0.44, 1.00]", "0.33", "4"]
-    assert cells[10:13] == ["0.20", "1.00", "3.00"]
+    assert cells[10:14] == ["0.20", "1.00", "3.00", "n/a"]  # no correction counted
 
 
 def test_summary_files_carry_the_new_figures(tmp_path: Path) -> None:
@@ -197,3 +198,26 @@ def test_a_benchmark_trial_has_the_runs_contact_and_comfort_metrics(tiny_scenari
         assert outcome.path_irregularity_rad == record.metrics.path_irregularity_rad
         assert outcome.mean_jerk_mps3 == record.metrics.mean_jerk_mps3
         assert outcome.mean_jerk_mps3 is not None and outcome.mean_jerk_mps3 >= 0.0
+
+
+def test_table_shows_the_pooled_correction_validity_with_its_interval() -> None:
+    outcomes = (
+        trial(0, applied_corrections=10, valid_corrections=9, correction_validity=0.9),
+        trial(1, applied_corrections=2, valid_corrections=0, correction_validity=0.0),
+    )
+    result = BenchResult(
+        spec=BenchSpec("s", trials=2, planners=("dt",)),
+        scenario_name="s",
+        delta_th_m=1.5,
+        time_limit_s=20.0,
+        dataset="",
+        outcomes=outcomes,
+        summaries=(summarize_planner("dt", outcomes),),
+    )
+    header, _, row = markdown_table(result).splitlines()
+    names = [c.strip() for c in header.strip("|").split("|")]
+    cells = dict(zip(names, (c.strip() for c in row.strip("|").split("|")), strict=True))
+    low, high = wilson_interval(9, 12)
+    assert cells["correction validity (95% CI) / corrections"] == (
+        f"0.75 [{low:.2f}, {high:.2f}] / 12"
+    )

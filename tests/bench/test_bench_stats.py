@@ -148,3 +148,29 @@ def test_trial_row_reduces_decision_times_and_keeps_infinite_distance() -> None:
     row = outcome("dt", 0, min_distance_m=math.inf, decision_ms=(2.0, 4.0)).row()
     assert row["decisions"] == 2 and row["decision_ms_p50"] == pytest.approx(3.0)
     assert row["min_distance_m"] == math.inf
+
+
+def test_correction_validity_is_pooled_over_the_corrections_of_every_trial() -> None:
+    outcomes = [
+        outcome("dt", 0, applied_corrections=10, valid_corrections=9, correction_validity=0.9),
+        outcome("dt", 1, applied_corrections=2, valid_corrections=0, correction_validity=0.0),
+        outcome("dt", 2, applied_corrections=0, valid_corrections=0, correction_validity=None),
+        TrialOutcome(scenario="s", planner="dt", trial=3, seed=3, status="failed", error="x"),
+    ]
+    summary = summarize_planner("dt", outcomes)
+    # 9 of 12 corrections, not the mean of the trials' shares (0.45).
+    assert (summary.applied_corrections, summary.valid_corrections) == (12, 9)
+    assert summary.correction_validity == pytest.approx(0.75)
+    low, high = wilson_interval(9, 12)
+    assert summary.correction_validity_ci95_low == pytest.approx(low)
+    assert summary.correction_validity_ci95_high == pytest.approx(high)
+    assert summary.to_dict()["correction_validity"] == pytest.approx(0.75)
+    row = outcomes[0].row()
+    assert (row["applied_corrections"], row["valid_corrections"]) == (10, 9)
+    assert row["correction_validity"] == 0.9
+    # Trials without corrections: counted (0) but no validity.
+    none = summarize_planner("dt", outcomes[2:])
+    assert none.applied_corrections == 0 and none.correction_validity is None
+    assert none.correction_validity_ci95_low is None
+    # Trials that did not count them (older outcomes): None, not 0.
+    assert summarize_planner("straight", [outcome("straight", 0)]).applied_corrections is None

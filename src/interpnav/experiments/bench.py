@@ -316,6 +316,9 @@ def run_trial(task: TrialTask) -> TrialOutcome:
         min_time_to_collision_s=metrics.min_time_to_collision_s,
         path_irregularity_rad=metrics.path_irregularity_rad,
         mean_jerk_mps3=metrics.mean_jerk_mps3,
+        applied_corrections=metrics.applied_corrections,
+        valid_corrections=metrics.valid_corrections,
+        correction_validity=metrics.correction_validity,
         decision_ms=tuple(float(v) for v in decision_ms[np.isfinite(decision_ms)]),
         wall_s=time.perf_counter() - started,
     )
@@ -580,14 +583,17 @@ def markdown_table(result: BenchResult) -> str:
     event), ``collisions`` (contact events over all trials), and three comfort columns: the
     mean share of time somebody is in the personal zone (1.2 m from the robot's edge), the
     mean minimum time to collision (s, over the trials with one) and the mean jerk (m/s^3).
+    ``correction validity`` is the share of applied corrections, pooled over the trials, after
+    which the people who triggered them stayed beyond ``delta_th`` for the horizon, with its
+    95% Wilson interval and the number of corrections (n/a: none applied).
     """
     header = (
         "| planner | trials | interference-free (95% CI) | collision-free | collisions | "
         "mean min distance (m) | success | mean time to goal (s) | mean max path deviation (m) "
         "| mean interference events | time in personal zone | min TTC (s) | jerk (m/s^3) | "
-        "decision ms p50 / p95 / max |"
+        "correction validity (95% CI) / corrections | decision ms p50 / p95 / max |"
     )
-    lines = [header, "|" + "---|" * 14]
+    lines = [header, "|" + "---|" * 15]
     for s in result.summaries:
         failed = f" ({s.failed_trials} failed)" if s.failed_trials else ""
         free = (
@@ -603,13 +609,19 @@ def markdown_table(result: BenchResult) -> str:
             f"{_fmt(s.decision_ms_max, 1)}"
         )
         collisions = "n/a" if s.collisions is None else str(s.collisions)
+        validity = (
+            "n/a"
+            if s.correction_validity is None
+            else f"{s.correction_validity:.2f} [{_fmt(s.correction_validity_ci95_low)}, "
+            f"{_fmt(s.correction_validity_ci95_high)}] / {s.applied_corrections}"
+        )
         lines.append(
             f"| {s.planner} | {s.trials}{failed} | {free} | {_fmt(s.collision_free_rate)} | "
             f"{collisions} | {_fmt(s.mean_min_distance_m)} | "
             f"{_fmt(s.success_rate)} | {_fmt(s.mean_time_to_goal_s, 1)} | "
             f"{_fmt(s.mean_max_path_deviation_m)} | {_fmt(s.mean_interference_events)} | "
             f"{_fmt(s.mean_personal_time_share)} | {_fmt(s.mean_min_time_to_collision_s)} | "
-            f"{_fmt(s.mean_jerk_mps3)} | {timing} |"
+            f"{_fmt(s.mean_jerk_mps3)} | {validity} | {timing} |"
         )
     return "\n".join(lines) + "\n"
 

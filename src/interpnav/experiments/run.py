@@ -25,6 +25,12 @@ from typing import Any, Final, Literal
 import numpy as np
 
 from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
+from interpnav.experiments.corrections import (
+    applied_corrections,
+    correction_horizon_s,
+    correction_rule,
+    decision_outline,
+)
 from interpnav.experiments.library import build_dataset, generator_recipe
 from interpnav.experiments.planners import (
     NO_TRAINING,
@@ -48,7 +54,7 @@ from interpnav.io.run_dir import (
     leaf_tree_dict,
     tree_to_dict,
 )
-from interpnav.metrics import episode_metrics
+from interpnav.metrics import correction_validity, episode_metrics
 from interpnav.monitor import Decision
 from interpnav.monitor.queries import query_mode_of
 from interpnav.planners.base import Planner, PlannerOutput
@@ -503,6 +509,8 @@ def run_episode(
     frame = observation.lane_frame
     outputs: list[PlannerOutput] = []
     decisions: list[dict[str, Any]] = []
+    # What the correction rules read of every decision (kept even when the records are not).
+    outlines: list[dict[str, Any]] = []
     pending: list[SampleBatch] = []
     samples_added = 0
 
@@ -537,6 +545,14 @@ def run_episode(
                 violation = bool(np.any(output.learned.source == "threshold_violation"))
                 if violation or sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
                     flush()
+            if output.decision is not None:
+                outlines.append(
+                    {
+                        "step": step,
+                        "time_s": observation.time,
+                        "decision": decision_outline(output.decision),
+                    }
+                )
             if output.decision is not None and (record_decisions or on_decision is not None):
                 learned_record = _learned_record(planner, output.decision, learned_before)
                 record = decision_record(
@@ -562,6 +578,13 @@ def run_episode(
         episode,
         robot_radius_m=scenario.config.robot.radius_m,
         human_radius_m=scenario.config.humans.radius_m,
+    )
+    rule = correction_rule(planner)
+    validity = correction_validity(
+        episode,
+        applied_corrections(outlines, rule) if rule is not None else [],
+        horizon_s=correction_horizon_s(planner),
+        delta_th_m=scenario.delta_th_m,
     )
     rows = episode.times.shape[0]
     ghost = np.full((rows, 2), np.nan)
@@ -612,6 +635,10 @@ def run_episode(
         social_time_share=metrics.social_time_share,
         path_irregularity_rad=_defined(metrics.path_irregularity_rad),
         mean_jerk_mps3=_defined(metrics.mean_jerk_mps3),
+        applied_corrections=validity.corrections,
+        valid_corrections=validity.valid,
+        correction_validity=validity.share,
+        correction_horizon_s=validity.horizon_s,
     )
     trace = PlannerTrace(
         ghost_position=ghost,
@@ -702,6 +729,18 @@ def render_decision(record: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _validity_text(metrics: RunMetrics) -> str:
+    applied, valid = metrics.applied_corrections, metrics.valid_corrections
+    if not applied or valid is None:
+        return "- (no correction applied)" if applied == 0 else "-"
+    horizon = metrics.correction_horizon_s
+    within = f" for {horizon:g} s" if horizon is not None else ""
+    return (
+        f"{valid / applied:.2f} ({valid} of {applied} corrections kept their triggers "
+        f"beyond delta_th{within})"
+    )
+
+
 def render_metrics(metrics: RunMetrics) -> str:
     """The run's metrics, one per line, with units."""
     ms = metrics.decision_ms
@@ -718,6 +757,7 @@ def render_metrics(metrics: RunMetrics) -> str:
             f"{metrics.decisions} ({metrics.corrections} corrections, "
             f"{metrics.explorations} explorations, {metrics.failsafe_steps} fail-safe steps)",
         ),
+        ("correction validity", _validity_text(metrics)),
         ("samples added", str(metrics.samples_added)),
         (
             "decision time",

@@ -122,6 +122,12 @@ class TrialOutcome:
         Mean absolute angle between the robot's heading and the direction to its goal, rad.
     mean_jerk_mps3 : float or None
         The robot's mean absolute jerk, m/s^3.
+    applied_corrections : int or None
+        Corrections applied, each counted once when it started (0 for planners without).
+    valid_corrections : int or None
+        Of them, those whose triggers stayed beyond ``delta_th`` over the horizon.
+    correction_validity : float or None
+        ``valid_corrections / applied_corrections``; None without corrections.
     decision_ms : tuple of float
         Wall time of every decision of the trial, ms (timing: not reproducible bit for bit).
     wall_s : float
@@ -153,6 +159,9 @@ class TrialOutcome:
     min_time_to_collision_s: float | None = None
     path_irregularity_rad: float | None = None
     mean_jerk_mps3: float | None = None
+    applied_corrections: int | None = None
+    valid_corrections: int | None = None
+    correction_validity: float | None = None
     decision_ms: tuple[float, ...] = field(default=(), repr=False)
     wall_s: float = 0.0
 
@@ -185,6 +194,9 @@ class TrialOutcome:
             "corrections": self.corrections,
             "explorations": self.explorations,
             "failsafe_steps": self.failsafe_steps,
+            "applied_corrections": self.applied_corrections,
+            "valid_corrections": self.valid_corrections,
+            "correction_validity": self.correction_validity,
             "decisions": int(times.size),
             "decision_ms_p50": float(np.percentile(times, 50)) if times.size else None,
             "decision_ms_p95": float(np.percentile(times, 95)) if times.size else None,
@@ -243,6 +255,15 @@ class PlannerSummary:
         Mean over ok trials of the path irregularity, rad.
     mean_jerk_mps3 : float or None
         Mean over ok trials of the robot's mean absolute jerk, m/s^3.
+    applied_corrections : int or None
+        Corrections applied over the ok trials (None when no trial counted them).
+    valid_corrections : int or None
+        Of them, those whose triggers stayed beyond ``delta_th`` over the horizon.
+    correction_validity : float or None
+        ``valid_corrections / applied_corrections``, pooled over the trials (a trial weighs by
+        its number of corrections); None without corrections.
+    correction_validity_ci95_low, correction_validity_ci95_high : float or None
+        Its 95% Wilson interval (corrections taken as independent trials).
     decision_ms_p50, decision_ms_p95, decision_ms_max : float or None
         Percentiles of the decision time over all decisions, ms (None without decisions).
     """
@@ -271,6 +292,11 @@ class PlannerSummary:
     mean_min_time_to_collision_s: float | None = None
     mean_path_irregularity_rad: float | None = None
     mean_jerk_mps3: float | None = None
+    applied_corrections: int | None = None
+    valid_corrections: int | None = None
+    correction_validity: float | None = None
+    correction_validity_ci95_low: float | None = None
+    correction_validity_ci95_high: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (one key per field)."""
@@ -296,6 +322,11 @@ class PlannerSummary:
             "mean_min_time_to_collision_s": self.mean_min_time_to_collision_s,
             "mean_path_irregularity_rad": self.mean_path_irregularity_rad,
             "mean_jerk_mps3": self.mean_jerk_mps3,
+            "applied_corrections": self.applied_corrections,
+            "valid_corrections": self.valid_corrections,
+            "correction_validity": self.correction_validity,
+            "correction_validity_ci95_low": self.correction_validity_ci95_low,
+            "correction_validity_ci95_high": self.correction_validity_ci95_high,
             "decision_ms_p50": self.decision_ms_p50,
             "decision_ms_p95": self.decision_ms_p95,
             "decision_ms_max": self.decision_ms_max,
@@ -343,6 +374,15 @@ def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> Planner
         collision_rate = untouched / len(contact)
         collision_low, collision_high = wilson_interval(untouched, len(contact))
     counted = [o.collisions for o in ok if o.collisions is not None]
+    judged = [o for o in ok if o.applied_corrections is not None]
+    applied = sum(int(o.applied_corrections or 0) for o in judged)
+    valid = sum(int(o.valid_corrections or 0) for o in judged)
+    validity: float | None = None
+    validity_low: float | None = None
+    validity_high: float | None = None
+    if applied:
+        validity = valid / applied
+        validity_low, validity_high = wilson_interval(valid, applied)
     times = np.asarray([t for o in ok for t in o.decision_ms], dtype=np.float64)
     return PlannerSummary(
         planner=planner,
@@ -369,4 +409,9 @@ def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> Planner
         mean_min_time_to_collision_s=_mean([o.min_time_to_collision_s for o in ok]),
         mean_path_irregularity_rad=_mean([o.path_irregularity_rad for o in ok]),
         mean_jerk_mps3=_mean([o.mean_jerk_mps3 for o in ok]),
+        applied_corrections=applied if judged else None,
+        valid_corrections=valid if judged else None,
+        correction_validity=validity,
+        correction_validity_ci95_low=validity_low,
+        correction_validity_ci95_high=validity_high,
     )

@@ -247,8 +247,21 @@ class RunMetrics:
         Mean absolute angle between the robot's heading and the direction to its goal, rad.
     mean_jerk_mps3 : float or None
         The robot's mean absolute jerk, m/s^3 (None for fewer than 3 rows).
+    applied_corrections : int or None
+        Corrections the planner applied, each counted once when it started (a change of
+        command or of the people who triggered it; :mod:`interpnav.experiments.corrections`
+        says which decisions of which planner are corrections); 0 for planners without.
+    valid_corrections : int or None
+        Of them, those after which every person who triggered it stayed at or beyond
+        ``delta_th`` (centre distance) at every recorded row within ``correction_horizon_s``
+        (:func:`interpnav.metrics.correction_validity`).
+    correction_validity : float or None
+        ``valid_corrections / applied_corrections`` in [0, 1]; None without corrections.
+    correction_horizon_s : float or None
+        The horizon the corrections were judged over, s.
 
-    The last eight are None when read from a ``metrics.json`` written before they existed.
+    The fields from ``collisions`` on are None when read from a ``metrics.json`` written before
+    they existed.
     """
 
     scenario: str
@@ -282,6 +295,10 @@ class RunMetrics:
     social_time_share: float | None = None
     path_irregularity_rad: float | None = None
     mean_jerk_mps3: float | None = None
+    applied_corrections: int | None = None
+    valid_corrections: int | None = None
+    correction_validity: float | None = None
+    correction_horizon_s: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (an infinite distance or time to collision becomes null)."""

@@ -16,6 +16,13 @@ from interpnav.metrics.contact import (
     min_time_to_collision_per_human,
     time_to_collision,
 )
+from interpnav.metrics.corrections import (
+    AppliedCorrection,
+    CorrectionOutcome,
+    CorrectionValidity,
+    correction_outcomes,
+    correction_validity,
+)
 from interpnav.metrics.episode import (
     EpisodeMetrics,
     episode_metrics,
@@ -35,11 +42,16 @@ from interpnav.metrics.episode import (
 
 __all__ = [
     "PROXEMIC_ZONES_M",
+    "AppliedCorrection",
+    "CorrectionOutcome",
+    "CorrectionValidity",
     "EpisodeMetrics",
     "collision_count",
     "collision_counts",
     "collision_free",
     "contact_radii",
+    "correction_outcomes",
+    "correction_validity",
     "episode_metrics",
     "first_interference_times",
     "interference_count",
