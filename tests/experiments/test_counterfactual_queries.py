@@ -232,7 +232,7 @@ def test_dt_with_a_counterfactual_library_asks_only_with_the_real_robot() -> Non
     assert max(float(r.position[1]) for r in robots) > 0.03
 
 
-def test_the_registry_remakes_dt_for_a_counterfactual_library_and_refuses_teleporters(
+def test_the_registry_remakes_dt_and_dt_rh_for_a_counterfactual_library_and_refuses_teleporters(
     library: SampleBatch, tmp_path: object
 ) -> None:
     from pathlib import Path
@@ -258,5 +258,29 @@ def test_the_registry_remakes_dt_for_a_counterfactual_library_and_refuses_telepo
     whatif = make_planner("dt-whatif", scenario, dataset, learning=False)
     assert isinstance(whatif, MonitoredPlanner) and whatif.query_mode == "command"
     assert whatif.monitor_config.correction == "whatif"
-    with pytest.raises(InterpnavError, match=r"'dt-rh' asks its trees.*'counterfactual'"):
-        make_planner("dt-rh", scenario, dataset, learning=False)
+    from interpnav.experiments.run import run_episode
+    from interpnav.planners.receding import TreeRecedingPlanner
+
+    rh = make_planner("dt-rh", scenario, dataset, learning=False)
+    assert isinstance(rh, TreeRecedingPlanner)
+    assert (rh.library_kind, rh.query_mode) == ("counterfactual", "command")
+    # In closed loop every question is about the real robot, the command in v_r: the retreats
+    # are never asked, every chosen command is explained.
+    record = run_episode(scenario, rh, seed=0)
+    asked = 0
+    for stored in record.decisions:
+        decision = stored["decision"]
+        for option in decision["whatif"]:
+            v = option["command"][0]
+            if v < 0:
+                assert option["predictions"] == []
+            for prediction in option["predictions"]:
+                assert prediction["attributes"]["v_r"] == v
+                asked += 1
+        chosen = decision["whatif"][-1] if decision["whatif"] else None
+        if chosen is not None and chosen["admissible"] and chosen["nearest_human_id"] is not None:
+            # Someone in range: their trees' rules, or the note of a retreat.
+            assert chosen["predictions"] or chosen["note"]
+    assert asked > 0
+    with pytest.raises(InterpnavError, match=r"'global-tree' asks its trees.*'counterfactual'"):
+        make_planner("global-tree", scenario, dataset, learning=False)

@@ -59,6 +59,7 @@ from interpnav.monitor import Decision
 from interpnav.monitor.queries import query_mode_of
 from interpnav.planners.base import Planner, PlannerOutput
 from interpnav.planners.monitored import MonitoredPlanner
+from interpnav.planners.receding import TreeRecedingPlanner
 from interpnav.planners.validation import LearningPlanner, leaf_provenance, render_provenance
 from interpnav.scenarios import Scenario, ScenarioError, Scene
 from interpnav.sim import World
@@ -241,8 +242,9 @@ def for_library(planner: Planner, name: str, library_kind: str) -> Planner:
     A paper library answers teleport queries (the robot moved into the candidate lane), a
     counterfactual one command queries (:mod:`interpnav.monitor.queries`). A planner that
     declares the kind it was made for (``library_kind``) is kept when it matches; the paper's
-    monitored planner (``dt``, ``dt-whatif`` and their ablations) is remade for the library's
-    kind; any other planner is taken to ask teleport queries.
+    monitored planner (``dt``, ``dt-whatif`` and their ablations) and ``dt-rh`` (and its
+    ablation rows) are remade for the library's kind; any other planner is taken to ask
+    teleport queries.
 
     Raises
     ------
@@ -253,12 +255,14 @@ def for_library(planner: Planner, name: str, library_kind: str) -> Planner:
         return planner
     if type(planner) is MonitoredPlanner and planner.decision_source is None:
         return planner.for_library(query_kind(library_kind))
+    if isinstance(planner, TreeRecedingPlanner):
+        return planner.for_library(query_kind(library_kind))
     if library_kind == "paper":
         return planner
     raise InterpnavError(
         f"planner {name!r} asks its trees about a robot placed in the candidate lane "
         f"('teleport' queries, which need a 'paper' library), but the dataset is a "
-        f"{library_kind!r} library; use dt or dt-whatif, or a paper library"
+        f"{library_kind!r} library; use dt, dt-whatif or dt-rh, or a paper library"
     )
 
 

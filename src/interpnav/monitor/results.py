@@ -204,6 +204,9 @@ class WhatIfOption:
         Who comes closest in that check.
     fallback : bool
         Taken although not admissible: the planner's safest command when nothing was clear.
+    note : str
+        How the option was judged when not as usual, in words ("" when as usual): e.g. a
+        retreat a counterfactual library cannot judge, left to the clearance check alone.
     """
 
     command: tuple[float, float]
@@ -214,6 +217,7 @@ class WhatIfOption:
     required_clearance_m: float | None = None
     nearest_human_id: int | None = None
     fallback: bool = False
+    note: str = ""
 
     @property
     def clearance_ok(self) -> bool:
@@ -238,6 +242,7 @@ class WhatIfOption:
         check = self._clearance_text()
         if self.fallback:
             return head + "taken as the safest, nothing being clear (" + check + ")"
+        noted = [self.note] if self.note else []
         if self.admissible:
             reasons = [
                 f"human {p.human_id} not interfering because {p.explanation.render()}"
@@ -245,7 +250,7 @@ class WhatIfOption:
             ]
             if check:
                 reasons.append(check)
-            return head + "admissible (" + "; ".join(reasons) + ")"
+            return head + "admissible (" + "; ".join(noted + reasons) + ")"
         reasons = [
             f"human {p.human_id} interfering because {p.explanation.render()}"
             for p in self.predictions
@@ -253,7 +258,7 @@ class WhatIfOption:
         ]
         if check and (not self.clearance_ok or not reasons):
             reasons.append(check)
-        return head + "rejected (" + "; ".join(reasons) + ")"
+        return head + "rejected (" + "; ".join(noted + reasons) + ")"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form."""
@@ -266,6 +271,7 @@ class WhatIfOption:
             "required_clearance_m": self.required_clearance_m,
             "nearest_human_id": self.nearest_human_id,
             "fallback": self.fallback,
+            "note": self.note,
             "text": self.render(),
         }
 

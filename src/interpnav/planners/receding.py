@@ -26,10 +26,23 @@ tree that predicted interference, or the clearance check) and the chosen one wit
 person's rule that clears it. When no candidate is clear within the question budget the
 planner takes the safest candidate by clearance (a stop, when nothing moves away) and says so:
 the safety fallback, recorded and explained like any other command.
+
+With a counterfactual library (``library_kind="counterfactual"``, issue 18) ``dt-rh`` asks its
+trees the library's own question: the robot's real geometry at the decision (pose, speed and
+heading, as the tracker sees the people now) with the candidate as the command it will track,
+``v_r`` its speed and ``lane`` the displacement its lane line asks for
+(:func:`~interpnav.monitor.queries.command_rows`) -- no robot moved into the lane, no rollout
+point. A retreat (negative speed) lies outside every command of that library (its robots never
+drive away from their goal, and the real geometry cannot say that the robot turns round), so
+the trees are not asked about it: it is judged by the constant-velocity clearance check alone,
+and its option says so. The stop and the top speed (0 and 1.2 m/s) lie outside the library's
+``v_r`` range too but are asked as they are (the trees' splits on ``v_r`` put them with the
+slowest or fastest commands), as they are with the paper's library.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass, replace
@@ -40,6 +53,7 @@ import numpy as np
 from interpnav.config import MonitorConfig, PlannerConfig, RobotConfig
 from interpnav.monitor import Decision, InterferenceMonitor, Prediction, WhatIfOption
 from interpnav.monitor.attributes import attributes_batch
+from interpnav.monitor.queries import command_rows, query_mode_of
 from interpnav.planners.base import Mode, PlannerOutput
 from interpnav.planners.pursuit import (
     GOAL_CREEP_MPS,
@@ -67,6 +81,7 @@ from interpnav.types import (
     IntArray,
     InterpnavError,
     LaneFrame,
+    LibraryKind,
     Observation,
     SampleBatch,
     TrainingGrid,
@@ -391,6 +406,12 @@ class CvMpcPlanner(RolloutPlanner):
 #: Which judgements a tree planner's candidates must pass.
 JudgeName = Literal["trees+cv", "trees"]
 
+#: What a retreat's option says when a counterfactual library cannot judge it.
+RETREAT_NOT_ASKED = (
+    "a retreat: not asked of the local trees (the counterfactual library has no robot driving "
+    "away from its goal), judged by the constant-velocity clearance check alone"
+)
+
 
 class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
     """``dt-rh``: the local trees judge every candidate the receding-horizon choice considers.
@@ -419,6 +440,11 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         Online validation (Case 1 and 2) on, as the monitored planner's.
     label_horizon_s : float or None
         Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
+    library_kind : {"paper", "counterfactual"}
+        The kind of the training library (``DatasetMetadata.library_kind``): "paper", the trees
+        are asked about the situation the command leads to (the robot where the rollout puts
+        it, in the lane); "counterfactual", about the robot's real geometry now with the
+        command (see the module's docstring; retreats by the clearance check alone).
     planner_config, robot, delta_th_m, margin_m, horizon_s, dt_s, safety, pull_nominal, \
 evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_first
         As for :class:`RolloutPlanner`.
@@ -452,6 +478,7 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
         clearance_growth_mps: float = 0.0,
         safety_resolution_m: float = 0.0,
         progress_first: bool = True,
+        library_kind: LibraryKind = "paper",
     ) -> None:
         super().__init__(
             progress_first=progress_first,
@@ -475,6 +502,9 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
             raise InterpnavError(f"dt-rh judge must be 'trees+cv' or 'trees', got {judge!r}")
         if max_questions < 1:
             raise InterpnavError(f"dt-rh max_questions must be >= 1, got {max_questions}")
+        self.library_kind: LibraryKind = library_kind
+        #: "teleport" (the paper's library) or "command" (a counterfactual one).
+        self.query_mode = query_mode_of(library_kind)
         self.samples = samples
         self.grid = grid
         self.monitor_config = monitor_config
@@ -491,12 +521,31 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
         #: (a candidate in the current lane, judged now)? Only those feed Case 2.
         self._judged_now: list[bool] = []
 
+    def for_library(self, library_kind: LibraryKind) -> TreeRecedingPlanner:
+        """This planner, with the same settings, for a training library of ``library_kind``.
+
+        Raises
+        ------
+        InterpnavError
+            For a kind that is neither "paper" nor "counterfactual".
+        """
+        if library_kind == self.library_kind:
+            return self
+        query_mode = query_mode_of(library_kind)  # raises for an unknown kind
+        remade = copy.copy(self)  # not yet reset: nothing fitted is shared
+        remade.library_kind = library_kind
+        remade.query_mode = query_mode
+        return remade
+
     def reset(self, observation: Observation, rng: np.random.Generator) -> None:
         """Fit a fresh monitor (seeded from ``rng``) and start with the nominal command."""
         super().reset(observation, rng)
         data = SampleBatch.concatenate([self.samples, self.learned])
         self.monitor = InterferenceMonitor.from_config(
-            self.monitor_config, sensing_range_m=self.sensing_range_m, random_state=rng
+            self.monitor_config,
+            sensing_range_m=self.sensing_range_m,
+            random_state=rng,
+            query=self.query_mode,
         ).fit(data, self.grid)
         self._validator = (
             OnlineValidator(
@@ -530,6 +579,17 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
     ) -> tuple[FloatArray, float]:
         """Attribute rows of every person for ``candidate`` and the time they are judged at."""
         v, lane = (float(c) for c in self.commands[candidate])
+        if self.query_mode == "command":
+            # The counterfactual library's question: the real robot now, tracking (v, lane).
+            rows = command_rows(
+                observation.robot,
+                observation.humans,
+                np.array([[v, lane]]),
+                lanes_m=self.grid.lanes,
+                library_kind=self.library_kind,
+                frame=self._frame,
+            )
+            return rows, 0.0
         lateral = paths.positions[candidate, :, 1]
         settled = np.flatnonzero(np.abs(lateral - lane) < 0.05)
         start_lateral = float(self._frame.to_frame(observation.robot.position)[1])
@@ -594,6 +654,25 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
             if self.judge == "trees+cv" and not cv_ok:
                 # The order is safest first: no later candidate passes the check either.
                 break
+            if self.query_mode == "command" and command[0] < 0.0 and humans:
+                # A retreat lies outside the counterfactual library's commands: the clearance
+                # check (passed above) judges it alone; with the trees alone nothing does.
+                retreat = WhatIfOption(
+                    command=command,
+                    admissible=self.judge == "trees+cv",
+                    cost=float(rank),
+                    predictions=(),
+                    note=RETREAT_NOT_ASKED
+                    if self.judge == "trees+cv"
+                    else "a retreat: not asked of the local trees (the counterfactual library "
+                    "has no robot driving away from its goal) and no clearance check to judge it",
+                    **check,  # type: ignore[arg-type]
+                )
+                options.append(retreat)
+                if retreat.admissible:
+                    chosen = retreat
+                    break
+                continue
             if questions + len(humans) > self.max_questions and options:
                 break
             rows, when = self._judge_rows(observation, paths, candidate) if humans else (None, 0.0)
@@ -646,6 +725,11 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
                     else ""
                 )
             )
+            if chosen.note:
+                reason = (
+                    "the best candidate (safety, progress, least change) whose "
+                    f"constant-velocity clearance suffices: {chosen.note}"
+                )
             action: Literal["nominal", "correct"] = (
                 "nominal" if chosen.command == self._nominal and not options[:-1] else "correct"
             )

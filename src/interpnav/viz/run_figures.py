@@ -981,6 +981,8 @@ def _candidate_texts(
     if chosen is not None:
         cell = cells[_command_key(chosen["command"])]
         lines.append(f"chosen: {_format_command(cell.command)} (candidate #{cell.order})")
+        if chosen.get("note"):
+            lines.append(f"    {chosen['note']}")
         for p in chosen.get("predictions") or []:
             lines.append(
                 f"    human {p['human_id']} not interfering because {p['explanation']['text']}"
