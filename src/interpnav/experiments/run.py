@@ -25,6 +25,12 @@ from typing import Any, Final, Literal
 import numpy as np
 
 from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
+from interpnav.experiments.corrections import (
+    applied_corrections,
+    correction_horizon_s,
+    correction_rule,
+    decision_outline,
+)
 from interpnav.experiments.library import build_dataset, generator_recipe
 from interpnav.experiments.planners import (
     NO_TRAINING,
@@ -48,11 +54,12 @@ from interpnav.io.run_dir import (
     leaf_tree_dict,
     tree_to_dict,
 )
-from interpnav.metrics import episode_metrics
+from interpnav.metrics import correction_validity, episode_metrics
 from interpnav.monitor import Decision
 from interpnav.monitor.queries import query_mode_of
 from interpnav.planners.base import Planner, PlannerOutput
 from interpnav.planners.monitored import MonitoredPlanner
+from interpnav.planners.receding import TreeRecedingPlanner
 from interpnav.planners.validation import LearningPlanner, leaf_provenance, render_provenance
 from interpnav.scenarios import Scenario, ScenarioError, Scene
 from interpnav.sim import World
@@ -235,8 +242,9 @@ def for_library(planner: Planner, name: str, library_kind: str) -> Planner:
     A paper library answers teleport queries (the robot moved into the candidate lane), a
     counterfactual one command queries (:mod:`interpnav.monitor.queries`). A planner that
     declares the kind it was made for (``library_kind``) is kept when it matches; the paper's
-    monitored planner (``dt``, ``dt-whatif`` and their ablations) is remade for the library's
-    kind; any other planner is taken to ask teleport queries.
+    monitored planner (``dt``, ``dt-whatif`` and their ablations) and ``dt-rh`` (and its
+    ablation rows) are remade for the library's kind; any other planner is taken to ask
+    teleport queries.
 
     Raises
     ------
@@ -247,12 +255,14 @@ def for_library(planner: Planner, name: str, library_kind: str) -> Planner:
         return planner
     if type(planner) is MonitoredPlanner and planner.decision_source is None:
         return planner.for_library(query_kind(library_kind))
+    if isinstance(planner, TreeRecedingPlanner):
+        return planner.for_library(query_kind(library_kind))
     if library_kind == "paper":
         return planner
     raise InterpnavError(
         f"planner {name!r} asks its trees about a robot placed in the candidate lane "
         f"('teleport' queries, which need a 'paper' library), but the dataset is a "
-        f"{library_kind!r} library; use dt or dt-whatif, or a paper library"
+        f"{library_kind!r} library; use dt, dt-whatif or dt-rh, or a paper library"
     )
 
 
@@ -503,6 +513,8 @@ def run_episode(
     frame = observation.lane_frame
     outputs: list[PlannerOutput] = []
     decisions: list[dict[str, Any]] = []
+    # What the correction rules read of every decision (kept even when the records are not).
+    outlines: list[dict[str, Any]] = []
     pending: list[SampleBatch] = []
     samples_added = 0
 
@@ -537,6 +549,14 @@ def run_episode(
                 violation = bool(np.any(output.learned.source == "threshold_violation"))
                 if violation or sum(len(b) for b in pending) >= APPEND_BATCH_SAMPLES:
                     flush()
+            if output.decision is not None:
+                outlines.append(
+                    {
+                        "step": step,
+                        "time_s": observation.time,
+                        "decision": decision_outline(output.decision),
+                    }
+                )
             if output.decision is not None and (record_decisions or on_decision is not None):
                 learned_record = _learned_record(planner, output.decision, learned_before)
                 record = decision_record(
@@ -562,6 +582,13 @@ def run_episode(
         episode,
         robot_radius_m=scenario.config.robot.radius_m,
         human_radius_m=scenario.config.humans.radius_m,
+    )
+    rule = correction_rule(planner)
+    validity = correction_validity(
+        episode,
+        applied_corrections(outlines, rule) if rule is not None else [],
+        horizon_s=correction_horizon_s(planner),
+        delta_th_m=scenario.delta_th_m,
     )
     rows = episode.times.shape[0]
     ghost = np.full((rows, 2), np.nan)
@@ -612,6 +639,10 @@ def run_episode(
         social_time_share=metrics.social_time_share,
         path_irregularity_rad=_defined(metrics.path_irregularity_rad),
         mean_jerk_mps3=_defined(metrics.mean_jerk_mps3),
+        applied_corrections=validity.corrections,
+        valid_corrections=validity.valid,
+        correction_validity=validity.share,
+        correction_horizon_s=validity.horizon_s,
     )
     trace = PlannerTrace(
         ghost_position=ghost,
@@ -702,6 +733,18 @@ def render_decision(record: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _validity_text(metrics: RunMetrics) -> str:
+    applied, valid = metrics.applied_corrections, metrics.valid_corrections
+    if not applied or valid is None:
+        return "- (no correction applied)" if applied == 0 else "-"
+    horizon = metrics.correction_horizon_s
+    within = f" for {horizon:g} s" if horizon is not None else ""
+    return (
+        f"{valid / applied:.2f} ({valid} of {applied} corrections kept their triggers "
+        f"beyond delta_th{within})"
+    )
+
+
 def render_metrics(metrics: RunMetrics) -> str:
     """The run's metrics, one per line, with units."""
     ms = metrics.decision_ms
@@ -718,6 +761,7 @@ def render_metrics(metrics: RunMetrics) -> str:
             f"{metrics.decisions} ({metrics.corrections} corrections, "
             f"{metrics.explorations} explorations, {metrics.failsafe_steps} fail-safe steps)",
         ),
+        ("correction validity", _validity_text(metrics)),
         ("samples added", str(metrics.samples_added)),
         (
             "decision time",
