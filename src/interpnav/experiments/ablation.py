@@ -30,9 +30,9 @@ class Variant:
         ``cv-mpc``, ``oracle-visible``, ``dt-rh`` or a planner of the benchmark.
     what : str
         What the row changes, in a sentence.
-    grid : {"fine", "one-retreat", "forward", "wide", "ladder", "capped", "training"}
+    grid : {"fine", "narrow", "one-retreat", "forward", "ladder", "capped", "training"}
         The candidate set (see :func:`~interpnav.experiments.planners.rollout_planner`): the
-        fine set (7 speeds with a stop and two retreats, 13 half-metre lanes) by default.
+        fine set (7 speeds with a stop and two retreats, 21 half-metre lanes) by default.
     options : dict
         Keyword arguments of the planner.
     decision_every_steps : int or None
@@ -63,7 +63,9 @@ VARIANTS: dict[str, Variant] = {
         "as direct, and returns to nominal on the first clear prediction",
         options={"ghost_query": False, "pursuit": False, "return_after_clear_s": 0.0},
     ),
-    "cv-mpc": Variant("cv-mpc", "constant velocity, fine candidates with two retreats, 4 s, 10 Hz"),
+    "cv-mpc": Variant(
+        "cv-mpc", "constant velocity, fine candidates (two retreats, lanes -5..5 m), 4 s, 10 Hz"
+    ),
     "cv-mpc/grid": Variant("cv-mpc", "cv-mpc on the training grid plus a stop", grid="training"),
     "cv-mpc/5hz": Variant("cv-mpc", "cv-mpc re-planned at 5 Hz", decision_every_steps=2),
     "cv-mpc/8s": Variant("cv-mpc", "cv-mpc with an 8 s horizon", options={"horizon_s": 8.0}),
@@ -106,7 +108,8 @@ VARIANTS: dict[str, Variant] = {
     ),
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
     "dt-rh": Variant(
-        "dt-rh", "trees and the clearance check judge, fine candidates with two retreats"
+        "dt-rh",
+        "trees and the clearance check judge, fine candidates (two retreats, lanes -5..5 m)",
     ),
     "dt-rh/trees": Variant("dt-rh", "the trees judge alone", options={"judge": "trees"}),
     "dt-rh/trees-grid": Variant(
@@ -124,10 +127,10 @@ VARIANTS: dict[str, Variant] = {
     ),
     "dt-rh/grid": Variant("dt-rh", "dt-rh on the training grid plus a stop", grid="training"),
     "dt-rh/capped": Variant(
-        "dt-rh", "candidate speeds no faster than nominal (0..0.6 m/s)", grid="capped"
+        "dt-rh", "lanes -3..3 m, speeds no faster than nominal (0..0.6 m/s)", grid="capped"
     ),
     "cv-mpc/capped": Variant(
-        "cv-mpc", "candidate speeds no faster than nominal (0..0.6 m/s)", grid="capped"
+        "cv-mpc", "lanes -3..3 m, speeds no faster than nominal (0..0.6 m/s)", grid="capped"
     ),
     "dt-rh/uncertain": Variant(
         "dt-rh",
@@ -136,12 +139,12 @@ VARIANTS: dict[str, Variant] = {
     ),
     "dt-rh/forward": Variant(
         "dt-rh",
-        "no retreat: forward candidates only (the design before the retreat)",
+        "lanes -3..3 m, no retreat: forward candidates only (the design before the retreat)",
         grid="forward",
     ),
     "cv-mpc/forward": Variant(
         "cv-mpc",
-        "no retreat: forward candidates only (the design before the retreat)",
+        "lanes -3..3 m, no retreat: forward candidates only (the design before the retreat)",
         grid="forward",
     ),
     "dt-rh/yield": Variant(
@@ -160,26 +163,31 @@ VARIANTS: dict[str, Variant] = {
         options={"horizon_s": 2.0, "judge_after_s": 1.0},
     ),
     "dt-rh/3s": Variant("dt-rh", "a 3 s horizon", options={"horizon_s": 3.0}),
-    "dt-rh/wide": Variant("dt-rh", "lanes -5..5 m (not -3..3 m)", grid="wide"),
+    "dt-rh/narrow": Variant("dt-rh", "lanes -3..3 m (not -5..5 m)", grid="narrow"),
+    "cv-mpc/narrow": Variant("cv-mpc", "lanes -3..3 m (not -5..5 m)", grid="narrow"),
     "dt-rh/one-retreat": Variant(
-        "dt-rh", "one retreat, at the nominal speed (not also at the top speed)", grid="one-retreat"
+        "dt-rh",
+        "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)",
+        grid="one-retreat",
     ),
     "dt-rh/ladder": Variant(
         "dt-rh",
-        "a retreat at every forward speed 0.2..1.2 m/s (not only 0.6 and 1.2)",
+        "lanes -3..3 m and a retreat at every forward speed 0.2..1.2 m/s",
         grid="ladder",
     ),
     "cv-mpc/one-retreat": Variant(
         "cv-mpc",
-        "one retreat, at the nominal speed (not also at the top speed)",
+        "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)",
         grid="one-retreat",
     ),
     "oracle-visible/one-retreat": Variant(
         "oracle-visible",
-        "one retreat, at the nominal speed (not also at the top speed)",
+        "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)",
         grid="one-retreat",
     ),
-    "oracle-visible/wide": Variant("oracle-visible", "lanes -5..5 m (not -3..3 m)", grid="wide"),
+    "oracle-visible/narrow": Variant(
+        "oracle-visible", "lanes -3..3 m (not -5..5 m)", grid="narrow"
+    ),
     "dt-rh/hysteresis": Variant(
         "dt-rh",
         "clearances ranked to 0.1 m, the least change deciding among equals",

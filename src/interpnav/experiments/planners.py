@@ -391,11 +391,12 @@ def rollout_planner(
         Which one.
     context : PlannerContext
         Scenario, training data (``dt-rh``), seed (``oracle-visible``) and learning switch.
-    grid : {"fine", "one-retreat", "forward", "wide", "ladder", "capped", "training"}
+    grid : {"fine", "narrow", "one-retreat", "forward", "ladder", "capped", "training"}
         Candidates: ``fine``, speeds 0, 0.2, ..., the robot's top speed (m/s) and two
-        retreats, at the nominal and at the top speed, on lanes -3..3 m every 0.5 m;
-        ``one-retreat``, the retreat at the nominal speed only; ``forward``, no retreat;
-        ``wide``, lanes -5..5 m; ``ladder``, a retreat at every forward speed but the stop;
+        retreats, at the nominal and at the top speed, on lanes -5..5 m every 0.5 m (189);
+        ``narrow``, lanes -3..3 m (117); ``one-retreat``, lanes -3..3 m and the retreat at the
+        nominal speed only (104); ``forward``, lanes -3..3 m, no retreat (91); ``ladder``,
+        lanes -3..3 m and a retreat at every forward speed but the stop;
         ``capped``, speeds up to the nominal one, no retreat; ``training``, the training grid
         plus a stop.
     options : mapping, optional
@@ -414,22 +415,27 @@ def rollout_planner(
     top = config.robot.max_speed_mps
     retreat = planner_config.nominal_speed_mps
     if grid == "fine":
+        candidates = CandidateSet.fine(
+            max_speed_mps=top, max_lane_m=5.0, retreat_mps=(retreat, top)
+        )
+    elif grid == "narrow":
         candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=(retreat, top))
     elif grid == "one-retreat":
         candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=retreat)
     elif grid == "forward":
         candidates = CandidateSet.fine(max_speed_mps=top)
-    elif grid == "wide":
-        candidates = CandidateSet.fine(
-            max_speed_mps=top, max_lane_m=5.0, retreat_mps=(retreat, top)
-        )
-    elif grid == "ladder":
+    elif grid == "ladder":  # lanes -3..3 m
         every = tuple(round(0.2 * k, 10) for k in range(1, round(top / 0.2) + 1))
         candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=every)
     elif grid == "capped":
         candidates = CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps)
-    else:
+    elif grid == "training":
         candidates = CandidateSet.of_grid(scenario.grid)
+    else:
+        raise PlannerError(
+            f"unknown candidate grid {grid!r} (known: fine, narrow, one-retreat, forward, "
+            "ladder, capped, training)"
+        )
     common: dict[str, object] = {
         "candidates": candidates,
         "planner_config": planner_config,
