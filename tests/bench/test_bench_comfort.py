@@ -125,10 +125,10 @@ def test_trial_row_has_the_new_columns() -> None:
     assert hand_made_trials()[0].row()["min_time_to_collision_s"] == math.inf
 
 
-def hand_made_result() -> BenchResult:
-    outcomes = tuple(hand_made_trials())
+def hand_made_result(outcomes: tuple[TrialOutcome, ...] | None = None) -> BenchResult:
+    outcomes = tuple(hand_made_trials()) if outcomes is None else outcomes
     return BenchResult(
-        spec=BenchSpec("s", trials=4, planners=("dt",)),
+        spec=BenchSpec("s", trials=len(outcomes), planners=("dt",)),
         scenario_name="s",
         delta_th_m=1.5,
         time_limit_s=20.0,
@@ -205,16 +205,7 @@ def test_table_shows_the_pooled_correction_validity_with_its_interval() -> None:
         trial(0, applied_corrections=10, valid_corrections=9, correction_validity=0.9),
         trial(1, applied_corrections=2, valid_corrections=0, correction_validity=0.0),
     )
-    result = BenchResult(
-        spec=BenchSpec("s", trials=2, planners=("dt",)),
-        scenario_name="s",
-        delta_th_m=1.5,
-        time_limit_s=20.0,
-        dataset="",
-        outcomes=outcomes,
-        summaries=(summarize_planner("dt", outcomes),),
-    )
-    header, _, row = markdown_table(result).splitlines()
+    header, _, row = markdown_table(hand_made_result(outcomes)).splitlines()
     names = [c.strip() for c in header.strip("|").split("|")]
     cells = dict(zip(names, (c.strip() for c in row.strip("|").split("|")), strict=True))
     low, high = wilson_interval(9, 12)
