@@ -22,8 +22,9 @@ from _closed_loop import small_library_path
 
 from interpnav.io import load
 
-# A person walking straight at the robot: it comes within delta_th whatever the planner does
-# with this little data, so the run appends (a violation is appended at once).
+# A person walking straight at the robot: the paper's planner `dt` lets them come within
+# delta_th with this little data, so the run appends (a violation is appended at once). (The
+# default `dt-rh` backs away from them at 1.2 m/s and needs to learn nothing.)
 HEAD_ON = """
 [scenario]
 robot_start = [0.0, 0.0]
@@ -55,6 +56,8 @@ def _command(scene: Path, dataset: Path, out: Path) -> list[str]:
         "--dataset",
         str(dataset),
         "--learn",
+        "--planner",
+        "dt",
         "--out",
         str(out),
         "--no-figures",

@@ -206,29 +206,35 @@ def rollout(
         velocity = speed_mps * np.array([math.cos(heading_rad), math.sin(heading_rad)])
     vx = np.full(n, float(velocity[0]))
     vy = np.full(n, float(velocity[1]))
-    positions = np.empty((n, steps, 2))
-    velocities = np.empty((n, steps, 2))
+    xs: list[FloatArray] = []
+    ys: list[FloatArray] = []
+    vxs: list[FloatArray] = []
+    vys: list[FloatArray] = []
     dv = robot.max_accel_mps2 * dt_s
+    dw = robot.max_angular_accel_radps2 * dt_s
+    top, max_omega = robot.max_speed_mps, robot.max_omega_radps
     omni = robot.model == "omni"
-    arrived = np.hypot(goal_x_m - x, y) <= goal_tolerance_m
+    # np.minimum(np.maximum(a, low), high) is np.clip(a, low, high), value for value, at a
+    # fraction of its call overhead: this loop is most of a dt-rh decision's time.
+    to_goal = np.hypot(goal_x_m - x, y)
+    arrived = to_goal <= goal_tolerance_m
     arrived_x, arrived_y = x, y
-    for k in range(steps):
-        lookahead = np.clip(
-            planner.lookahead_gain_s * np.abs(speed),
-            planner.lookahead_min_m,
+    cos_heading, sin_heading = np.cos(heading), np.sin(heading)
+    for _ in range(steps):
+        lookahead = np.minimum(
+            np.maximum(planner.lookahead_gain_s * np.abs(speed), planner.lookahead_min_m),
             planner.lookahead_max_m,
         )
         ahead = np.maximum(np.minimum(lookahead, np.maximum(goal_x_m - x, 0.0)), 1e-3)
         ox = np.where(forward, ahead, -lookahead)
         oy = lane - y
-        to_goal = np.hypot(goal_x_m - x, y)
         # The planner's stop at the goal (pursuit.stopping_speed), within the model's limit.
         stopping = np.where(
             forward,
             np.maximum(np.sqrt(2.0 * GOAL_DECEL_MPS2 * to_goal), GOAL_CREEP_MPS),
             np.inf,
         )
-        wanted = np.clip(np.minimum(target_speed, stopping), 0.0, robot.max_speed_mps)
+        wanted = np.minimum(np.maximum(np.minimum(target_speed, stopping), 0.0), top)
         if omni:
             norm = np.hypot(ox, oy)
             wx = wanted * ox / norm
@@ -238,14 +244,12 @@ def rollout(
             scale = np.where(change > dv, dv / np.maximum(change, 1e-12), 1.0)
             vx, vy = vx + cx * scale, vy + cy * scale
             total = np.hypot(vx, vy)
-            cap = np.where(
-                total > robot.max_speed_mps, robot.max_speed_mps / np.maximum(total, 1e-12), 1.0
-            )
+            cap = np.where(total > top, top / np.maximum(total, 1e-12), 1.0)
             vx, vy = vx * cap, vy * cap
             speed = np.hypot(vx, vy)
             x, y = x + vx * dt_s, y + vy * dt_s
         else:
-            c, s_ = np.cos(heading), np.sin(heading)
+            c, s_ = cos_heading, sin_heading
             lateral = -s_ * ox + c * oy
             distance_sq = ox**2 + oy**2
             curvature = 2.0 * lateral / distance_sq
@@ -255,30 +259,34 @@ def rollout(
                 np.copysign(np.maximum(np.abs(curvature), 2.0 / np.sqrt(distance_sq)), lateral),
                 curvature,
             )
-            turn = np.clip(curvature * wanted, -robot.max_omega_radps, robot.max_omega_radps)
-            dw = robot.max_angular_accel_radps2 * dt_s
-            omega = np.clip(
-                omega + np.clip(turn - omega, -dw, dw),
-                -robot.max_omega_radps,
-                robot.max_omega_radps,
+            turn = np.minimum(np.maximum(curvature * wanted, -max_omega), max_omega)
+            omega = np.minimum(
+                np.maximum(omega + np.minimum(np.maximum(turn - omega, -dw), dw), -max_omega),
+                max_omega,
             )
-            speed = np.clip(speed + np.clip(wanted - speed, -dv, dv), 0.0, robot.max_speed_mps)
+            speed = np.minimum(
+                np.maximum(speed + np.minimum(np.maximum(wanted - speed, -dv), dv), 0.0), top
+            )
             middle = heading + 0.5 * omega * dt_s
             heading = heading + omega * dt_s
             x = x + speed * dt_s * np.cos(middle)
             y = y + speed * dt_s * np.sin(middle)
-            vx, vy = speed * np.cos(heading), speed * np.sin(heading)
-        # Who had arrived before this step stays where they arrived.
-        x = np.where(arrived, arrived_x, x)
-        y = np.where(arrived, arrived_y, y)
-        vx = np.where(arrived, 0.0, vx)
-        vy = np.where(arrived, 0.0, vy)
-        arrived = arrived | (np.hypot(goal_x_m - x, y) <= goal_tolerance_m)
+            cos_heading, sin_heading = np.cos(heading), np.sin(heading)
+            vx, vy = speed * cos_heading, speed * sin_heading
+        if arrived.any():  # who had arrived before this step stays where they arrived
+            x = np.where(arrived, arrived_x, x)
+            y = np.where(arrived, arrived_y, y)
+            vx = np.where(arrived, 0.0, vx)
+            vy = np.where(arrived, 0.0, vy)
+        to_goal = np.hypot(goal_x_m - x, y)
+        arrived = arrived | (to_goal <= goal_tolerance_m)
         arrived_x, arrived_y = x, y
-        positions[:, k, 0] = x
-        positions[:, k, 1] = y
-        velocities[:, k, 0] = vx
-        velocities[:, k, 1] = vy
+        xs.append(x)
+        ys.append(y)
+        vxs.append(vx)
+        vys.append(vy)
+    positions = np.stack((np.stack(xs, axis=1), np.stack(ys, axis=1)), axis=2)
+    velocities = np.stack((np.stack(vxs, axis=1), np.stack(vys, axis=1)), axis=2)
     return Rollouts(positions=positions, velocities=velocities, dt_s=dt_s, final_speed=speed)
 
 
