@@ -25,7 +25,7 @@ than about five people are ever within the 5 m sensing range at once, and the de
    shared machine the wall time also counts the time the process waited for a core.
 3. *Stages.* One more ``dt-rh`` replay with the functions of a decision wrapped in CPU-time
    timers (``time.thread_time``):
-   the robot rollouts of the 104 candidates, the people's constant-velocity prediction, the
+   the robot rollouts of the 189 candidates, the people's constant-velocity prediction, the
    clearances, the ranking, the attribute rows of the judged candidates and the local trees'
    judgements (``InterferenceMonitor.judge``). It is a separate pass, so the timers do not
    touch the figures of 1 and 2.
