@@ -8,6 +8,7 @@ from interpnav.metrics.comfort import (
     zone_time_shares,
 )
 from interpnav.metrics.contact import (
+    centre_distances,
     collision_count,
     collision_counts,
     collision_free,
@@ -46,6 +47,7 @@ __all__ = [
     "CorrectionOutcome",
     "CorrectionValidity",
     "EpisodeMetrics",
+    "centre_distances",
     "collision_count",
     "collision_counts",
     "collision_free",

@@ -15,6 +15,7 @@ from typing import Final
 
 import numpy as np
 
+from interpnav.metrics.contact import centre_distances
 from interpnav.types import EpisodeRecord, InterpnavError
 
 __all__ = [
@@ -67,8 +68,7 @@ def zone_time_share(record: EpisodeRecord, zone_radius_m: float, *, robot_radius
     rows = int(record.times.shape[0])
     if rows == 0:
         return math.nan
-    offset = record.human_position - record.robot_position[:, None, :]
-    distance = np.hypot(offset[..., 0], offset[..., 1]) - robot_radius_m
+    distance = centre_distances(record) - robot_radius_m
     with np.errstate(invalid="ignore"):
         inside = np.any(distance < zone_radius_m, axis=1)  # NaN (absent) compares False
     return int(np.count_nonzero(inside)) / rows

@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike
 from interpnav.types import EpisodeRecord, FloatArray, InterpnavError
 
 __all__ = [
+    "centre_distances",
     "collision_count",
     "collision_counts",
     "collision_free",
@@ -69,7 +70,7 @@ def contact_radii(
     return np.asarray(robot + np.broadcast_to(humans, (n_humans,)), dtype=np.float64)
 
 
-def _centre_distances(record: EpisodeRecord) -> FloatArray:
+def centre_distances(record: EpisodeRecord) -> FloatArray:
     """Robot-human centre distances, shape (T, H), m; NaN where a person is absent."""
     offset = record.human_position - record.robot_position[:, None, :]
     return np.asarray(np.hypot(offset[..., 0], offset[..., 1]), dtype=np.float64)
@@ -103,7 +104,7 @@ def collision_counts(
         Person id to their number of contact events.
     """
     radii = contact_radii(record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m)
-    distance = _centre_distances(record)
+    distance = centre_distances(record)
     with np.errstate(invalid="ignore"):
         inside = ~np.isnan(distance) & (distance < radii[None, :])
     before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])

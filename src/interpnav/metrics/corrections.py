@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from interpnav.metrics.contact import centre_distances
 from interpnav.types import EpisodeRecord, InterpnavError
 
 __all__ = [
@@ -165,8 +166,7 @@ def correction_outcomes(
     rows = record.times.shape[0]
     n = max(1, round(horizon_s / record.dt_s))
     columns = {int(h): c for c, h in enumerate(record.human_ids)}
-    offset = record.human_position - record.robot_position[:, None, :]
-    distance = np.hypot(offset[..., 0], offset[..., 1])  # (T, H), NaN where absent
+    distance = centre_distances(record)  # (T, H), NaN where absent
     outcomes: list[CorrectionOutcome] = []
     for correction in corrections:
         if correction.step >= rows:

@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from interpnav.metrics.comfort import mean_jerk, path_irregularity, zone_time_shares
-from interpnav.metrics.contact import collision_counts, min_time_to_collision
-from interpnav.types import EpisodeRecord, FloatArray, InterferenceEvent
+from interpnav.metrics.contact import centre_distances, collision_counts, min_time_to_collision
+from interpnav.types import EpisodeRecord, InterferenceEvent
 
 __all__ = [
     "EpisodeMetrics",
@@ -69,15 +69,9 @@ def interference_free(record: EpisodeRecord) -> bool:
     return not record.events
 
 
-def _distances(record: EpisodeRecord) -> FloatArray:
-    """Robot-human distances, shape (T, H), m; NaN where a person is absent."""
-    offset = record.human_position - record.robot_position[:, None, :]
-    return np.asarray(np.hypot(offset[..., 0], offset[..., 1]), dtype=np.float64)
-
-
 def min_distance_per_human(record: EpisodeRecord) -> dict[int, float]:
     """Each person's minimum distance to the robot while in the scene, m (inf: never there)."""
-    distance = _distances(record)
+    distance = centre_distances(record)
     result: dict[int, float] = {}
     for column, human in enumerate(record.human_ids):
         present = distance[:, column][~np.isnan(distance[:, column])]
