@@ -46,6 +46,15 @@ class Variant:
     decision_every_steps: int | None = None
 
 
+#: What the rows on the candidate sets before the wide one change (shared by the planners).
+_NARROW = "lanes -3..3 m (not -5..5 m)"
+_ONE_RETREAT = (
+    "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)"
+)
+_FORWARD = "lanes -3..3 m, no retreat: forward candidates only (the design before the retreat)"
+_CAPPED = "lanes -3..3 m, speeds no faster than nominal (0..0.6 m/s)"
+
+
 #: Every ablation row by name.
 VARIANTS: dict[str, Variant] = {
     "dt-whatif/robot-query": Variant(
@@ -126,12 +135,8 @@ VARIANTS: dict[str, Variant] = {
         options={"judge_after_s": 4.0},
     ),
     "dt-rh/grid": Variant("dt-rh", "dt-rh on the training grid plus a stop", grid="training"),
-    "dt-rh/capped": Variant(
-        "dt-rh", "lanes -3..3 m, speeds no faster than nominal (0..0.6 m/s)", grid="capped"
-    ),
-    "cv-mpc/capped": Variant(
-        "cv-mpc", "lanes -3..3 m, speeds no faster than nominal (0..0.6 m/s)", grid="capped"
-    ),
+    "dt-rh/capped": Variant("dt-rh", _CAPPED, grid="capped"),
+    "cv-mpc/capped": Variant("cv-mpc", _CAPPED, grid="capped"),
     "dt-rh/uncertain": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m more clearance",
@@ -139,12 +144,12 @@ VARIANTS: dict[str, Variant] = {
     ),
     "dt-rh/forward": Variant(
         "dt-rh",
-        "lanes -3..3 m, no retreat: forward candidates only (the design before the retreat)",
+        _FORWARD,
         grid="forward",
     ),
     "cv-mpc/forward": Variant(
         "cv-mpc",
-        "lanes -3..3 m, no retreat: forward candidates only (the design before the retreat)",
+        _FORWARD,
         grid="forward",
     ),
     "dt-rh/yield": Variant(
@@ -163,11 +168,11 @@ VARIANTS: dict[str, Variant] = {
         options={"horizon_s": 2.0, "judge_after_s": 1.0},
     ),
     "dt-rh/3s": Variant("dt-rh", "a 3 s horizon", options={"horizon_s": 3.0}),
-    "dt-rh/narrow": Variant("dt-rh", "lanes -3..3 m (not -5..5 m)", grid="narrow"),
-    "cv-mpc/narrow": Variant("cv-mpc", "lanes -3..3 m (not -5..5 m)", grid="narrow"),
+    "dt-rh/narrow": Variant("dt-rh", _NARROW, grid="narrow"),
+    "cv-mpc/narrow": Variant("cv-mpc", _NARROW, grid="narrow"),
     "dt-rh/one-retreat": Variant(
         "dt-rh",
-        "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)",
+        _ONE_RETREAT,
         grid="one-retreat",
     ),
     "dt-rh/ladder": Variant(
@@ -177,17 +182,15 @@ VARIANTS: dict[str, Variant] = {
     ),
     "cv-mpc/one-retreat": Variant(
         "cv-mpc",
-        "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)",
+        _ONE_RETREAT,
         grid="one-retreat",
     ),
     "oracle-visible/one-retreat": Variant(
         "oracle-visible",
-        "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)",
+        _ONE_RETREAT,
         grid="one-retreat",
     ),
-    "oracle-visible/narrow": Variant(
-        "oracle-visible", "lanes -3..3 m (not -5..5 m)", grid="narrow"
-    ),
+    "oracle-visible/narrow": Variant("oracle-visible", _NARROW, grid="narrow"),
     "dt-rh/hysteresis": Variant(
         "dt-rh",
         "clearances ranked to 0.1 m, the least change deciding among equals",

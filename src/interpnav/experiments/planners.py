@@ -414,28 +414,21 @@ def rollout_planner(
         planner_config = replace(planner_config, decision_every_steps=decision_every_steps)
     top = config.robot.max_speed_mps
     retreat = planner_config.nominal_speed_mps
-    if grid == "fine":
-        candidates = CandidateSet.fine(
+    every_speed = tuple(round(0.2 * k, 10) for k in range(1, round(top / 0.2) + 1))
+    candidate_sets: dict[str, Callable[[], CandidateSet]] = {
+        "fine": lambda: CandidateSet.fine(
             max_speed_mps=top, max_lane_m=5.0, retreat_mps=(retreat, top)
-        )
-    elif grid == "narrow":
-        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=(retreat, top))
-    elif grid == "one-retreat":
-        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=retreat)
-    elif grid == "forward":
-        candidates = CandidateSet.fine(max_speed_mps=top)
-    elif grid == "ladder":  # lanes -3..3 m
-        every = tuple(round(0.2 * k, 10) for k in range(1, round(top / 0.2) + 1))
-        candidates = CandidateSet.fine(max_speed_mps=top, retreat_mps=every)
-    elif grid == "capped":
-        candidates = CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps)
-    elif grid == "training":
-        candidates = CandidateSet.of_grid(scenario.grid)
-    else:
-        raise PlannerError(
-            f"unknown candidate grid {grid!r} (known: fine, narrow, one-retreat, forward, "
-            "ladder, capped, training)"
-        )
+        ),
+        "narrow": lambda: CandidateSet.fine(max_speed_mps=top, retreat_mps=(retreat, top)),
+        "one-retreat": lambda: CandidateSet.fine(max_speed_mps=top, retreat_mps=retreat),
+        "forward": lambda: CandidateSet.fine(max_speed_mps=top),
+        "ladder": lambda: CandidateSet.fine(max_speed_mps=top, retreat_mps=every_speed),
+        "capped": lambda: CandidateSet.fine(max_speed_mps=planner_config.nominal_speed_mps),
+        "training": lambda: CandidateSet.of_grid(scenario.grid),
+    }
+    if grid not in candidate_sets:
+        raise PlannerError(f"unknown candidate grid {grid!r} (known: {', '.join(candidate_sets)})")
+    candidates = candidate_sets[grid]()
     common: dict[str, object] = {
         "candidates": candidates,
         "planner_config": planner_config,
