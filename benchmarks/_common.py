@@ -55,6 +55,14 @@ def write_results(path: Path, results: dict[str, Any]) -> None:
     print(f"\nwrote {path}" + (f" in {elapsed:.0f} s" if elapsed is not None else ""))
 
 
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from the command line: ``LOW-HIGH`` (both included) or ``A,B,C``."""
+    if "-" in text:
+        low, high = (int(v) for v in text.split("-"))
+        return list(range(low, high + 1))
+    return [int(v) for v in text.split(",")]
+
+
 def percentiles(values: list[float]) -> dict[str, float | int | None]:
     """p50, p95, p99, max and mean of latencies (ms), and how many there were (None for
     each statistic of no values)."""

@@ -14,14 +14,12 @@ goals reached, mean samples added. Writes ``benchmarks/results/learning_crowd-<p
 
 from __future__ import annotations
 
-import _common  # noqa: F401 -- before numpy: one thread per library
+import _common  # before numpy: one thread per library
 
 # isort: split
 import argparse
-import json
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -34,8 +32,6 @@ from interpnav.experiments.planners import (
 from interpnav.experiments.run import run_episode, scenario_dataset
 from interpnav.experiments.stats import wilson_interval
 from interpnav.scenarios import load_scenario
-
-RESULTS = Path(__file__).parent / "results"
 
 
 def trial(scenario_name: str, planner_name: str, seed: int, learning: bool) -> dict[str, Any]:
@@ -100,12 +96,10 @@ def main() -> int:
                 f"[{low:.2f}, {high:.2f}]  events {t['mean_events']:.2f}  goal "
                 f"{t['reached_goal']:.2f}  added {t['mean_samples_added']:.0f}"
             )
-    RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / f"learning_crowd-{args.planner}.json"
-    out.write_text(
-        json.dumps({"command": " ".join(sys.argv), "table": table, "runs": runs}, indent=1) + "\n"
+    _common.write_results(
+        _common.RESULTS_DIR / f"learning_crowd-{args.planner}.json",
+        {"command": " ".join(sys.argv), "table": table, "runs": runs},
     )
-    print(f"wrote {out}")
     return 0
 
 

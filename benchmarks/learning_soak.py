@@ -35,7 +35,7 @@ Writes ``benchmarks/results/learning_soak.json`` (or ``--out``) and prints a tab
 
 from __future__ import annotations
 
-import _common  # noqa: F401 -- before numpy: one thread per library
+import _common  # before numpy: one thread per library
 
 # isort: split
 import argparse
@@ -66,7 +66,7 @@ from interpnav.planners.validation import LearningPlanner
 from interpnav.scenarios import load_scenario
 from interpnav.types import SampleBatch
 
-RESULTS = Path(__file__).parent / "results"
+RESULTS = _common.RESULTS_DIR
 #: Window of the first/last comparison, simulated s.
 WINDOW_S = 300.0
 
@@ -306,9 +306,7 @@ def main() -> int:
             f"{'passes' if result['memory_check'] else 'FAILS'})"
         )
     if args.out != os.devnull:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(json.dumps(result, indent=1) + "\n")
-        print(f"wrote {args.out}")
+        _common.write_results(Path(args.out), result)
     return 0
 
 

@@ -36,7 +36,7 @@ run and a summary.
 
 from __future__ import annotations
 
-import _common  # noqa: F401 -- before numpy: one thread per library
+import _common  # before numpy: one thread per library
 
 # isort: split
 import argparse
@@ -61,15 +61,6 @@ from interpnav.planners.base import PlannerOutput
 from interpnav.planners.validation import LearningPlanner, OnlineValidator
 from interpnav.scenarios import load_scenario
 from interpnav.types import Observation
-
-RESULTS = Path(__file__).parent / "results"
-
-
-def _seeds(text: str) -> list[int]:
-    if "-" in text:
-        low, high = (int(v) for v in text.split("-"))
-        return list(range(low, high + 1))
-    return [int(v) for v in text.split(",")]
 
 
 def _leaf_members(prediction: Any) -> np.ndarray:
@@ -280,7 +271,7 @@ def main() -> int:
     scenario = load_scenario(args.scenario)
     training = DatasetTraining(scenario_dataset(scenario), scenario)
     runs = []
-    for seed in _seeds(args.seeds):
+    for seed in _common.parse_seeds(args.seeds):
         modes = {"both": (True, False), "on": (True,), "off": (False,)}[args.learning]
         for learning in modes:
             run = probe_run(training, args.planner, seed, learning, args.variant)
@@ -309,7 +300,6 @@ def main() -> int:
             "mean_samples_added": _mean([r["samples_added"] for r in chosen]),
         }
     print(json.dumps(summary, indent=1))
-    RESULTS.mkdir(exist_ok=True)
     name = f"online_learning_probe-{args.scenario}-{args.planner}-{args.variant}.json"
     if args.learning != "both":
         name = name.replace(".json", f"-learn-{args.learning}.json")
@@ -321,7 +311,8 @@ def main() -> int:
         "summary": summary,
         "runs": runs,
     }
-    out = Path(args.out) if args.out else RESULTS / name
+    out = Path(args.out) if args.out else _common.RESULTS_DIR / name
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(result, indent=1, default=str) + "\n")
     print(f"wrote {out}")
     return 0

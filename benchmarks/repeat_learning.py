@@ -16,15 +16,13 @@ learning curve).
 
 from __future__ import annotations
 
-import _common  # noqa: F401 -- before numpy: one thread per library
+import _common  # before numpy: one thread per library
 
 # isort: split
 import argparse
-import json
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,15 +35,6 @@ from interpnav.experiments.planners import (
 from interpnav.experiments.run import run_episode, scenario_dataset
 from interpnav.metrics import episode_metrics
 from interpnav.scenarios import load_scenario
-
-RESULTS = Path(__file__).parent / "results"
-
-
-def _seeds(text: str) -> list[int]:
-    if "-" in text:
-        low, high = (int(v) for v in text.split("-"))
-        return list(range(low, high + 1))
-    return [int(v) for v in text.split(",")]
 
 
 def one_run(scenario_name: str, planner_name: str, seed: int, learning: bool) -> dict[str, Any]:
@@ -89,7 +78,7 @@ def main() -> int:
     jobs = [
         (name, args.planner, seed, learning)
         for name in chosen
-        for seed in _seeds(args.seeds)
+        for seed in _common.parse_seeds(args.seeds)
         for learning in (True, False)
     ]
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
@@ -117,11 +106,8 @@ def main() -> int:
                 + " ".join(f"{m:<6.2f}" for m in mean)
                 + f"  persons 2-{args.k}: {later:.2f}"
             )
-    RESULTS.mkdir(exist_ok=True)
-    out = RESULTS / f"repeat_learning-{args.planner}.json"
     result = {"command": " ".join(sys.argv), "table": table, "runs": runs}
-    out.write_text(json.dumps(result, indent=1) + "\n")
-    print(f"wrote {out}")
+    _common.write_results(_common.RESULTS_DIR / f"repeat_learning-{args.planner}.json", result)
     return 0
 
 
