@@ -43,7 +43,7 @@ from interpnav.config import (
 from interpnav.experiments.recorded import load_scene, recorded_humans
 from interpnav.io import DatasetMetadata
 from interpnav.io.ethucy import Recording, crossing_line
-from interpnav.monitor.attributes import attributes_batch
+from interpnav.monitor.attributes import attributes_batch, label_interfering
 from interpnav.monitor.queries import command_columns
 from interpnav.sim import Crowd, HumanSpec, World
 from interpnav.types import (
@@ -223,32 +223,6 @@ def plan_recorded_encounters(
                     )
                 )
     return plans
-
-
-def label_interfering(inside: np.ndarray, horizon_steps: int | None) -> np.ndarray:
-    """Labels from the steps at which the robot is within ``delta_th`` of one person.
-
-    Parameters
-    ----------
-    inside : array of shape (T,), bool
-        Whether the robot is closer than ``delta_th`` to the person at each step.
-    horizon_steps : int or None
-        A step is interfering when ``inside`` holds at it or within this many later steps;
-        ``None``: at any later step.
-
-    Returns
-    -------
-    array of shape (T,), bool
-    """
-    inside = np.asarray(inside, dtype=bool)
-    steps = inside.shape[0]
-    # Index of the next step (>= k) at which the robot is inside, or a sentinel past the end.
-    sentinel = np.iinfo(np.int64).max // 2
-    marks = np.where(inside, np.arange(steps), sentinel)
-    next_inside = np.minimum.accumulate(marks[::-1])[::-1]
-    if horizon_steps is None:
-        return np.asarray(next_inside < sentinel)
-    return np.asarray(next_inside - np.arange(steps) <= horizon_steps)
 
 
 def run_encounter(

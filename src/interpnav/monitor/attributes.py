@@ -1,4 +1,5 @@
-"""The 8 attributes of a (human, robot) pair (paper Eq. 2; ``docs/architecture.md``, "Terms").
+"""The 8 attributes of a (human, robot) pair (paper Eq. 2; ``docs/architecture.md``, "Terms"),
+and the label rule of a sample (:func:`label_interfering`).
 
 ``dx, dy`` are the human's position minus the robot's, ``theta`` the human's heading minus the
 robot's (degrees, wrapped to [-180, 180)), ``d`` their distance, ``d_dot`` its rate of change,
@@ -38,6 +39,7 @@ __all__ = [
     "N_ATTRIBUTES",
     "attributes_batch",
     "compute_attributes",
+    "label_interfering",
     "nearest_lane",
     "observation_rows",
     "within_range",
@@ -190,3 +192,29 @@ def within_range(
 ) -> list[TrackedHuman]:
     """The humans whose centre is at most ``range_m`` (m) from the robot's, in order."""
     return [h for h in humans if float(np.hypot(*(h.position - robot.position))) <= range_m]
+
+
+def label_interfering(inside: np.ndarray, horizon_steps: int | None) -> np.ndarray:
+    """Labels from the steps at which the robot is within ``delta_th`` of one person.
+
+    Parameters
+    ----------
+    inside : array of shape (T,), bool
+        Whether the robot is closer than ``delta_th`` to the person at each step.
+    horizon_steps : int or None
+        A step is interfering when ``inside`` holds at it or within this many later steps;
+        ``None``: at any later step.
+
+    Returns
+    -------
+    array of shape (T,), bool
+    """
+    inside = np.asarray(inside, dtype=bool)
+    steps = inside.shape[0]
+    # Index of the next step (>= k) at which the robot is inside, or a sentinel past the end.
+    sentinel = np.iinfo(np.int64).max // 2
+    marks = np.where(inside, np.arange(steps), sentinel)
+    next_inside = np.minimum.accumulate(marks[::-1])[::-1]
+    if horizon_steps is None:
+        return np.asarray(next_inside < sentinel)
+    return np.asarray(next_inside - np.arange(steps) <= horizon_steps)

@@ -46,7 +46,7 @@ from typing import Final
 import numpy as np
 
 from interpnav.monitor import InterferenceMonitor, Prediction, compute_attributes
-from interpnav.monitor.attributes import attributes_batch
+from interpnav.monitor.attributes import attributes_batch, label_interfering
 from interpnav.types import (
     FloatArray,
     LaneFrame,
@@ -120,17 +120,6 @@ class _Track:
         self.unbounded = False
 
 
-def _label_rest(inside: np.ndarray, horizon_steps: int | None) -> np.ndarray:
-    """Interfering at a step when ``inside`` holds then or at a later step (within the horizon)."""
-    steps = inside.shape[0]
-    sentinel = np.iinfo(np.int64).max // 2
-    marks = np.where(inside, np.arange(steps), sentinel)
-    next_inside = np.minimum.accumulate(marks[::-1])[::-1]
-    if horizon_steps is None:
-        return np.asarray(next_inside < sentinel)
-    return np.asarray(next_inside - np.arange(steps) <= horizon_steps)
-
-
 def replay_track(
     times_s: FloatArray,
     human_positions: FloatArray,
@@ -200,7 +189,7 @@ def replay_track(
                 robot = frame.to_world(local)
                 offset = human - robot
                 distance = np.hypot(offset[:, 0], offset[:, 1])
-                label = _label_rest(distance < delta_th_m, horizon)
+                label = label_interfering(distance < delta_th_m, horizon)
                 keep = np.zeros(t.size, dtype=bool)
                 keep[::stride] = True
                 keep &= distance <= sensing_range_m
