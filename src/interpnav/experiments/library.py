@@ -225,6 +225,32 @@ def plan_recorded_encounters(
     return plans
 
 
+def _encounter_world(
+    plan: EncounterPlan,
+    config: DatasetConfig,
+    world_config: WorldConfig,
+    human_config: HumanConfig,
+) -> World:
+    """The reset world of one library encounter: the robot on its lane at its speed."""
+    world_config = replace(world_config, time_limit_s=config.encounter_duration_s)
+    travel_m = plan.robot_speed_mps * config.encounter_duration_s + _GOAL_MARGIN_M
+    world = World(
+        plan.humans,
+        robot_start=plan.frame.to_world(np.array([0.0, plan.lane_m])),
+        robot_goal=plan.frame.to_world(np.array([travel_m, plan.lane_m])),
+        robot_initial_speed_mps=plan.robot_speed_mps,
+        world=world_config,
+        human_config=human_config,
+        # The library's robot holds its speed exactly: no acceleration limit gets in the way.
+        robot_config=RobotConfig(max_speed_mps=max(plan.robot_speed_mps, 1e-3)),
+        shadow=False,
+        record=True,
+        tracking_noise_m=config.tracking_noise_m,
+    )
+    world.reset(seed=plan.world_seed)
+    return world
+
+
 def run_encounter(
     plan: EncounterPlan,
     config: DatasetConfig,
@@ -247,23 +273,8 @@ def run_encounter(
         Recorded as every sample's provenance.
     """
     dt = world_config.dt_s
-    world_config = replace(world_config, time_limit_s=config.encounter_duration_s)
     frame = plan.frame
-    travel_m = plan.robot_speed_mps * config.encounter_duration_s + _GOAL_MARGIN_M
-    world = World(
-        plan.humans,
-        robot_start=frame.to_world(np.array([0.0, plan.lane_m])),
-        robot_goal=frame.to_world(np.array([travel_m, plan.lane_m])),
-        robot_initial_speed_mps=plan.robot_speed_mps,
-        world=world_config,
-        human_config=human_config,
-        # The library's robot holds its speed exactly: no acceleration limit gets in the way.
-        robot_config=RobotConfig(max_speed_mps=max(plan.robot_speed_mps, 1e-3)),
-        shadow=False,
-        record=True,
-        tracking_noise_m=config.tracking_noise_m,
-    )
-    world.reset(seed=plan.world_seed)
+    world = _encounter_world(plan, config, world_config, human_config)
     command = Command(speed=plan.robot_speed_mps)
     every = max(1, round(config.decision_dt_s / dt))
     # Raw states per sample; the attributes are computed for all of them at once at the end.
@@ -480,22 +491,8 @@ def run_counterfactual_encounter(
         )
     dt = world_config.dt_s
     delta_th = world_config.delta_th_m
-    world_config = replace(world_config, time_limit_s=config.encounter_duration_s)
     frame = plan.frame
-    travel_m = plan.robot_speed_mps * config.encounter_duration_s + _GOAL_MARGIN_M
-    world = World(
-        plan.humans,
-        robot_start=frame.to_world(np.array([0.0, plan.lane_m])),
-        robot_goal=frame.to_world(np.array([travel_m, plan.lane_m])),
-        robot_initial_speed_mps=plan.robot_speed_mps,
-        world=world_config,
-        human_config=human_config,
-        robot_config=RobotConfig(max_speed_mps=max(plan.robot_speed_mps, 1e-3)),
-        shadow=False,
-        record=True,
-        tracking_noise_m=config.tracking_noise_m,
-    )
-    world.reset(seed=plan.world_seed)
+    world = _encounter_world(plan, config, world_config, human_config)
     command = Command(speed=plan.robot_speed_mps)
     every = max(1, round(config.decision_dt_s / dt))
     # Per decision step with someone in range: who, and the tracker's positions and velocities.
