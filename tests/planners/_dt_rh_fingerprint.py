@@ -4,8 +4,10 @@ The library is synthetic (``tests/monitor/monitor_synthetic.py``) and the situat
 hand-made, so the fingerprint depends on the planner, its rollouts and the monitor only, not on
 the simulator or the library generator. ``tests/planners/data/dt_rh_paper_decisions.json`` was
 written by this module from the planner as it was before it learned to ask counterfactual
-libraries (issue 18); regenerate it only for a change that is meant to alter ``dt-rh``'s
-choices on the paper's library::
+libraries (issue 18), and rewritten once since, when a unicycle's retreat began to turn round
+on the spot (four of the six situations changed: each has a retreat among its best
+candidates); regenerate it only for a change that is meant to alter ``dt-rh``'s choices on the
+paper's library::
 
     python tests/planners/_dt_rh_fingerprint.py --write
 """

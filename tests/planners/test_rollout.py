@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from interpnav.config import PlannerConfig, RobotConfig
-from interpnav.planners.pursuit import lane_point, lookahead_distance, pursue_point
+from interpnav.planners.pursuit import lane_point, lookahead_distance, pursue_point, pursue_retreat
 from interpnav.planners.rollout import (
     CandidateSet,
     breach_times,
@@ -139,6 +139,62 @@ def test_a_retreat_is_the_robot_model_driving_the_lane_away_from_the_goal(model:
         assert paths.velocities[i, -1, 0] < -0.3
         assert paths.positions[i, -1, 0] < 0.0
     assert CandidateSet.fine(retreat_mps=0.6).speeds_mps[0] == -0.6
+
+
+@pytest.mark.parametrize("model", ["unicycle", "omni"])
+def test_a_spot_turn_retreat_is_the_robot_model_turning_on_the_spot(model: str) -> None:
+    """``spot_turn_retreat``: step for step the robot under :func:`pursue_retreat`."""
+    robot = RobotConfig(model=model)  # type: ignore[arg-type]
+    commands = np.array([[-1.2, 0.0], [-1.2, 1.0], [-0.6, -2.0]])
+    paths = rollout(
+        np.zeros(2),
+        0.8,
+        commands,
+        steps=50,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=robot,
+        goal_x_m=100.0,
+        spot_turn_retreat=True,
+    )
+    arcs = rollout(
+        np.zeros(2),
+        0.8,
+        commands,
+        steps=50,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=robot,
+        goal_x_m=100.0,
+    )
+    kinematics = make_robot_model(robot)
+    frame = LaneFrame()
+    for i, (speed, lane) in enumerate(commands):
+        state = RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([0.8, 0.0]))
+        for k in range(50):
+            ahead = lookahead_distance(PLANNER, state.speed)
+            point = lane_point(frame, state, float(lane), -ahead)
+            command = pursue_retreat(
+                state,
+                point,
+                -float(speed),
+                model,
+                robot.max_omega_radps,  # type: ignore[arg-type]
+            )
+            state = kinematics.step(state, command, 0.1)
+            np.testing.assert_allclose(paths.positions[i, k], state.position, atol=1e-9)
+        assert paths.velocities[i, -1, 0] < -0.3  # it does retreat: heading back
+    if model == "omni":  # nothing to turn: the same motion
+        np.testing.assert_array_equal(paths.positions, arcs.positions)
+    else:
+        # Braking from 0.8 m/s at 1 m/s^2 while it turns: it stops within 0.8 * 0.8 / 2 m of
+        # where it began, where the pursuit arc sweeps on at |v| (0.8 m radius at 1.2 m/s).
+        # (Only the lane straight behind: a lane to the side comes ahead of the robot before it
+        # faces back, and it sets off along it sooner.)
+        first_second = np.hypot(*paths.positions[:1, :10].transpose(2, 0, 1))
+        assert first_second.max() <= 0.32 + 1e-9
+        swept = np.hypot(*arcs.positions[:, :20].transpose(2, 0, 1))
+        assert swept.max() > 1.0
 
 
 def test_clearances_and_breach_against_hand_values() -> None:

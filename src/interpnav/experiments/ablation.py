@@ -47,6 +47,7 @@ class Variant:
 
 
 #: What the rows on the candidate sets before the wide one change (shared by the planners).
+_ARC = "a unicycle turns round for a retreat on the pursuit arc at |v|, not on the spot"
 _NARROW = "lanes -3..3 m (not -5..5 m)"
 _ONE_RETREAT = (
     "lanes -3..3 m and one retreat, at the nominal speed (the design before the wide set)"
@@ -118,7 +119,8 @@ VARIANTS: dict[str, Variant] = {
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
     "dt-rh": Variant(
         "dt-rh",
-        "trees and the clearance check judge, fine candidates (two retreats, lanes -5..5 m)",
+        "trees and the clearance check judge, fine candidates (two retreats, lanes -5..5 m)"
+        " and a unicycle turning round on the spot for a retreat",
     ),
     "dt-rh/trees": Variant("dt-rh", "the trees judge alone", options={"judge": "trees"}),
     "dt-rh/trees-grid": Variant(
@@ -201,6 +203,9 @@ VARIANTS: dict[str, Variant] = {
         "0.5 m of clearance demanded beyond delta_th (not 0.2 m)",
         options={"margin_m": 0.5},
     ),
+    "dt-rh/arc": Variant("dt-rh", _ARC, options={"spot_turn_retreat": False}),
+    "cv-mpc/arc": Variant("cv-mpc", _ARC, options={"spot_turn_retreat": False}),
+    "oracle-visible/arc": Variant("oracle-visible", _ARC, options={"spot_turn_retreat": False}),
     "dt-rh/discount": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m less clearance",

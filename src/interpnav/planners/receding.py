@@ -5,8 +5,8 @@ robot's motion under every candidate command for ``horizon_s`` (:func:`~interpna
 rollout.rollout`), predict the people in sensing range over the same horizon, and pick one
 command; the robot then follows that command's lane line directly with pure pursuit (no
 ghost) until the next decision. A negative speed is a retreat: the lane line driven away from
-the goal at ``|v|`` (a unicycle turns round to do it), for a person who walks at the robot
-faster than any forward command can clear.
+the goal at ``|v|`` (a unicycle first turns round on the spot), for a person who walks at the
+robot faster than any forward command can clear.
 
 ``cv-mpc`` (:class:`CvMpcPlanner`) is what a roboticist would try first: people extrapolated at
 constant velocity (Schöller et al., "What the constant velocity model can teach us about
@@ -62,6 +62,7 @@ from interpnav.planners.pursuit import (
     lane_point,
     lookahead_distance,
     pursue_point,
+    pursue_retreat,
     stopping_speed,
 )
 from interpnav.planners.rollout import (
@@ -163,6 +164,10 @@ class RolloutPlanner:
     progress_first : bool
         Rank progress before the least change (default); off: the command closest to the
         current and nominal ones first (ORCA's preference; an ablation).
+    spot_turn_retreat : bool
+        A unicycle turns round for a retreat on the spot (default), not on the pursuit arc,
+        which sweeps half a circle at ``|v|`` towards whoever is beside it
+        (:func:`~interpnav.planners.pursuit.pursue_retreat`); rollouts and driving alike.
     """
 
     name = "rollout"
@@ -184,7 +189,9 @@ class RolloutPlanner:
         clearance_growth_mps: float = 0.0,
         safety_resolution_m: float = 0.0,
         progress_first: bool = True,
+        spot_turn_retreat: bool = True,
     ) -> None:
+        self.spot_turn_retreat = spot_turn_retreat
         if safety not in ("clearance", "breach-time"):
             raise InterpnavError(
                 f"rollout planner safety must be 'clearance' or 'breach-time', got {safety!r}"
@@ -272,6 +279,7 @@ class RolloutPlanner:
             heading_rad=robot.heading - self._frame.angle,
             omega_radps=robot.omega,
             velocity=self._frame.rotate_to_frame(robot.velocity),
+            spot_turn_retreat=self.spot_turn_retreat,
         )
         times = self.dt_s * np.arange(1, self.steps + 1, dtype=np.float64)
         people = self.predict(observation, times)
@@ -324,6 +332,10 @@ class RolloutPlanner:
         lookahead = lookahead_distance(self.config, robot.speed)
         if speed < 0.0:  # a retreat: the lane line away from the goal
             point = lane_point(self._frame, robot, lane, -lookahead)
+            if self.spot_turn_retreat:
+                return pursue_retreat(
+                    robot, point, -speed, self.robot_model, self.robot.max_omega_radps
+                )
             return pursue_point(robot, point, -speed, self.robot_model)
         to_goal = float(math.dist(robot.position, self._goal))
         speed = min(speed, stopping_speed(to_goal, GOAL_DECEL_MPS2, GOAL_CREEP_MPS))
@@ -446,7 +458,8 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         it, in the lane); "counterfactual", about the robot's real geometry now with the
         command (see the module's docstring; retreats by the clearance check alone).
     planner_config, robot, delta_th_m, margin_m, horizon_s, dt_s, safety, pull_nominal, \
-evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_first
+evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_first, \
+spot_turn_retreat
         As for :class:`RolloutPlanner`.
     """
 
@@ -479,8 +492,10 @@ evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_f
         safety_resolution_m: float = 0.0,
         progress_first: bool = True,
         library_kind: LibraryKind = "paper",
+        spot_turn_retreat: bool = True,
     ) -> None:
         super().__init__(
+            spot_turn_retreat=spot_turn_retreat,
             progress_first=progress_first,
             clearance_growth_mps=clearance_growth_mps,
             safety_resolution_m=safety_resolution_m,

@@ -153,6 +153,7 @@ def rollout(
     omega_radps: float = 0.0,
     velocity: FloatArray | None = None,
     goal_tolerance_m: float = 0.2,
+    spot_turn_retreat: bool = False,
 ) -> Rollouts:
     """Robot motion under each constant command on the robot's own model, start-goal frame.
 
@@ -187,6 +188,11 @@ def rollout(
     goal_tolerance_m : float
         Within this distance of the goal the robot has arrived and stays, m (the episode ends
         there).
+    spot_turn_retreat : bool
+        A unicycle's retreat whose look-ahead point is behind it turns on the spot (speed 0,
+        the top turn rate towards the point) until the point is ahead, then drives
+        (:func:`~interpnav.planners.pursuit.pursue_retreat`); off: it turns round on the
+        pure-pursuit arc at ``|v|``.
 
     Returns
     -------
@@ -260,6 +266,10 @@ def rollout(
                 curvature,
             )
             turn = np.minimum(np.maximum(curvature * wanted, -max_omega), max_omega)
+            if spot_turn_retreat:
+                spot = behind & ~forward
+                turn = np.where(spot, np.copysign(max_omega, lateral), turn)
+                wanted = np.where(spot, 0.0, wanted)
             omega = np.minimum(
                 np.maximum(omega + np.minimum(np.maximum(turn - omega, -dw), dw), -max_omega),
                 max_omega,
