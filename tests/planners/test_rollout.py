@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +20,10 @@ from interpnav.planners.rollout import (
     rollout,
 )
 from interpnav.sim.robot import make_robot_model
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _rollout_reference import array_rollout
+
 from interpnav.types import InterpnavError, LaneFrame, RobotState, TrainingGrid
 
 PLANNER = PlannerConfig()
@@ -255,3 +261,36 @@ def test_ranking_is_safety_then_progress_then_effort() -> None:
         admissible=admissible,
     )
     assert order.tolist()[:2] == [5, 0]
+
+
+@pytest.mark.parametrize("model", ["unicycle", "omni"])
+@pytest.mark.parametrize("spot_turn_retreat", [False, True])
+def test_the_compiled_rollout_equals_the_array_expressions_bit_for_bit(
+    model: str, spot_turn_retreat: bool
+) -> None:
+    """Random starts, headings, turn rates, speeds and goals (some within reach), 189 commands."""
+    robot = RobotConfig(model=model)  # type: ignore[arg-type]
+    commands = CandidateSet.fine(max_speed_mps=1.2, max_lane_m=5.0, retreat_mps=(0.6, 1.2)).commands
+    rng = np.random.default_rng(17)
+    for trial in range(25):
+        start = rng.uniform([-1.0, -4.0], [14.0, 4.0])
+        goal_x = float(rng.choice([14.0, start[0] + rng.uniform(0.0, 1.0)]))
+        speed = float(rng.choice([0.0, rng.uniform(0.0, 1.2)]))
+        heading = 0.0 if trial % 7 == 0 else float(rng.uniform(-math.pi, math.pi))
+        omega = 0.0 if trial % 7 == 0 else float(rng.uniform(-1.0, 1.0))
+        options = dict(
+            steps=40,
+            dt_s=0.1,
+            planner=PLANNER,
+            robot=robot,
+            goal_x_m=goal_x,
+            heading_rad=heading,
+            omega_radps=omega,
+            spot_turn_retreat=spot_turn_retreat,
+        )
+        compiled = rollout(start, speed, commands, **options)  # type: ignore[arg-type]
+        reference = array_rollout(start, speed, commands, **options)  # type: ignore[arg-type]
+        for field in ("positions", "velocities", "final_speed"):
+            got, want = getattr(compiled, field), getattr(reference, field)
+            assert got.shape == want.shape
+            np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64), err_msg=field)
