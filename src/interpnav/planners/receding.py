@@ -418,6 +418,9 @@ class CvMpcPlanner(RolloutPlanner):
 #: Which judgements a tree planner's candidates must pass.
 JudgeName = Literal["trees+cv", "trees"]
 
+#: Candidates whose attribute rows are computed together, in the order they are asked.
+ROWS_PER_BATCH = 8
+
 #: What a retreat's option says when a counterfactual library cannot judge it.
 RETREAT_NOT_ASKED = (
     "a retreat: not asked of the local trees (the counterfactual library has no robot driving "
@@ -590,53 +593,70 @@ spot_turn_retreat
     # ------------------------------------------------------------------ judging
 
     def _judge_rows(
-        self, observation: Observation, paths: Rollouts, candidate: int
-    ) -> tuple[FloatArray, float]:
-        """Attribute rows of every person for ``candidate`` and the time they are judged at."""
-        v, lane = (float(c) for c in self.commands[candidate])
+        self, observation: Observation, paths: Rollouts, candidates: list[int]
+    ) -> dict[int, tuple[FloatArray, float]]:
+        """Attribute rows of every person for each of ``candidates``, and the time judged at.
+
+        One array computation for all of them (a decision asks up to ``max_questions``
+        candidates, and a call per candidate cost more than the arithmetic).
+        """
         if self.query_mode == "command":
             # The counterfactual library's question: the real robot now, tracking (v, lane).
-            rows = command_rows(
-                observation.robot,
-                observation.humans,
-                np.array([[v, lane]]),
-                lanes_m=self.grid.lanes,
-                library_kind=self.library_kind,
-                frame=self._frame,
-            )
-            return rows, 0.0
-        lateral = paths.positions[candidate, :, 1]
-        settled = np.flatnonzero(np.abs(lateral - lane) < 0.05)
-        start_lateral = float(self._frame.to_frame(observation.robot.position)[1])
-        if abs(start_lateral - lane) < 0.05:
-            when = 0.0
-        elif settled.size:
-            when = min((int(settled[0]) + 1) * self.dt_s, self.judge_after_s)
-        else:
-            when = self.judge_after_s
-        if when == 0.0:
-            position = self._frame.to_frame(observation.robot.position)
-        else:
-            position, _ = paths.at(when)
-            position = position[candidate]
+            return {
+                candidate: (
+                    command_rows(
+                        observation.robot,
+                        observation.humans,
+                        self.commands[candidate : candidate + 1],
+                        lanes_m=self.grid.lanes,
+                        library_kind=self.library_kind,
+                        frame=self._frame,
+                    ),
+                    0.0,
+                )
+                for candidate in candidates
+            }
+        chosen = np.asarray(candidates, dtype=np.int64)
+        speed = self.commands[chosen, 0]
+        lane = self.commands[chosen, 1]
+        # Judged once the rollout holds the lane (now, if it does already), at most after
+        # judge_after_s.
+        settled = np.abs(paths.positions[chosen, :, 1] - lane[:, None]) < 0.05
+        start = self._frame.to_frame(observation.robot.position)
+        when = np.where(
+            np.abs(float(start[1]) - lane) < 0.05,
+            0.0,
+            np.where(
+                settled.any(axis=1),
+                np.minimum((np.argmax(settled, axis=1) + 1) * self.dt_s, self.judge_after_s),
+                self.judge_after_s,
+            ),
+        )
+        step = np.clip(
+            np.rint(when / self.dt_s).astype(np.int64) - 1, 0, paths.positions.shape[1] - 1
+        )
+        position = np.where((when == 0.0)[:, None], start[None, :], paths.positions[chosen, step])
         humans = observation.humans
         n = len(humans)
-        robot_world = self._frame.to_world(position)
         direction = np.array([math.cos(self._frame.angle), math.sin(self._frame.angle)])
-        human_positions = np.array([h.position for h in humans]) + when * np.array(
-            [h.velocity for h in humans]
-        )
+        human_positions = np.array([h.position for h in humans])
+        human_velocities = np.array([h.velocity for h in humans])
         rows = attributes_batch(
-            np.repeat(robot_world[None, :], n, axis=0),
-            np.repeat((v * direction)[None, :], n, axis=0),
+            np.repeat(self._frame.to_world(position), n, axis=0),
+            np.repeat(speed[:, None] * direction[None, :], n, axis=0),
             # A retreat drives the lane the other way round.
-            np.full(n, self._frame.angle + (math.pi if v < 0 else 0.0)),
-            human_positions,
-            np.array([h.velocity for h in humans]),
+            np.repeat(self._frame.angle + np.where(speed < 0, math.pi, 0.0), n),
+            (
+                human_positions[None, :, :] + when[:, None, None] * human_velocities[None, :, :]
+            ).reshape(-1, 2),
+            np.tile(human_velocities, (chosen.size, 1)),
             self.grid.lanes,
             self._frame,
         )
-        return rows, when
+        return {
+            candidate: (rows[k * n : (k + 1) * n], float(when[k]))
+            for k, candidate in enumerate(candidates)
+        }
 
     def choose(self, observation: Observation) -> tuple[tuple[float, float], Decision | None]:
         """Ask the trees about the candidates in the ``cv-mpc`` order; take the first clear one."""
@@ -655,6 +675,7 @@ spot_turn_retreat
         rejecters: list[int] = []  # people (index) who rejected a candidate, latest first
         questions = 0
         chosen: WhatIfOption | None = None
+        judged: dict[int, tuple[FloatArray, float]] = {}  # candidate: rows, time judged at
         self._judged_now = [False] * len(humans)
         for rank, candidate in enumerate(order.tolist()):
             command = (float(self.commands[candidate, 0]), float(self.commands[candidate, 1]))
@@ -690,7 +711,13 @@ spot_turn_retreat
                 continue
             if questions + len(humans) > self.max_questions and options:
                 break
-            rows, when = self._judge_rows(observation, paths, candidate) if humans else (None, 0.0)
+            if humans and candidate not in judged:
+                judged.update(
+                    self._judge_rows(
+                        observation, paths, order[rank : rank + ROWS_PER_BATCH].tolist()
+                    )
+                )
+            rows, when = judged[candidate] if humans else (None, 0.0)
             asked: dict[int, Prediction] = {}
             blocker: int | None = None
             for j in [*rejecters, *(j for j in range(len(humans)) if j not in rejecters)]:
