@@ -117,6 +117,29 @@ def test_rollout_is_the_robot_model_under_lane_pursuit(model: str) -> None:
             np.testing.assert_allclose(paths.velocities[i, k], state.velocity, atol=1e-9)
 
 
+def _driven_retreats(
+    robot: RobotConfig, commands: np.ndarray, speed_mps: float, steps: int, *, spot_turn: bool
+) -> np.ndarray:
+    """The simulated robot following each retreat from the origin, positions (n, steps, 2)."""
+    kinematics = make_robot_model(robot)
+    frame = LaneFrame()
+    positions = np.empty((commands.shape[0], steps, 2))
+    for i, (speed, lane) in enumerate(commands):
+        state = RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([speed_mps, 0.0]))
+        for k in range(steps):
+            ahead = lookahead_distance(PLANNER, state.speed)
+            point = lane_point(frame, state, float(lane), -ahead)
+            if spot_turn:
+                command = pursue_retreat(
+                    state, point, -float(speed), robot.model, robot.max_omega_radps
+                )
+            else:
+                command = pursue_point(state, point, -float(speed), robot.model)
+            state = kinematics.step(state, command, 0.1)
+            positions[i, k] = state.position
+    return positions
+
+
 @pytest.mark.parametrize("model", ["unicycle", "omni"])
 def test_a_retreat_is_the_robot_model_driving_the_lane_away_from_the_goal(model: str) -> None:
     """A negative speed: the look-ahead point behind, driven at ``|v|``; it ends behind."""
@@ -131,19 +154,13 @@ def test_a_retreat_is_the_robot_model_driving_the_lane_away_from_the_goal(model:
         planner=PLANNER,
         robot=robot,
         goal_x_m=100.0,
+        spot_turn_retreat=False,
     )
-    kinematics = make_robot_model(robot)
-    frame = LaneFrame()
-    for i, (speed, lane) in enumerate(commands):
-        state = RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([0.6, 0.0]))
-        for k in range(40):
-            ahead = lookahead_distance(PLANNER, state.speed)
-            point = lane_point(frame, state, float(lane), -ahead)
-            state = kinematics.step(state, pursue_point(state, point, -float(speed), model), 0.1)  # type: ignore[arg-type]
-            np.testing.assert_allclose(paths.positions[i, k], state.position, atol=1e-9)
-        # Turned round (a unicycle) or reversed (omni): heading back, behind where it began.
-        assert paths.velocities[i, -1, 0] < -0.3
-        assert paths.positions[i, -1, 0] < 0.0
+    driven = _driven_retreats(robot, commands, 0.6, 40, spot_turn=False)
+    np.testing.assert_allclose(paths.positions, driven, atol=1e-9)
+    # Turned round (a unicycle) or reversed (omni): heading back, behind where it began.
+    assert np.all(paths.velocities[:, -1, 0] < -0.3)
+    assert np.all(paths.positions[:, -1, 0] < 0.0)
     assert CandidateSet.fine(retreat_mps=0.6).speeds_mps[0] == -0.6
 
 
@@ -152,44 +169,12 @@ def test_a_spot_turn_retreat_is_the_robot_model_turning_on_the_spot(model: str) 
     """``spot_turn_retreat``: step for step the robot under :func:`pursue_retreat`."""
     robot = RobotConfig(model=model)  # type: ignore[arg-type]
     commands = np.array([[-1.2, 0.0], [-1.2, 1.0], [-0.6, -2.0]])
-    paths = rollout(
-        np.zeros(2),
-        0.8,
-        commands,
-        steps=50,
-        dt_s=0.1,
-        planner=PLANNER,
-        robot=robot,
-        goal_x_m=100.0,
-        spot_turn_retreat=True,
-    )
-    arcs = rollout(
-        np.zeros(2),
-        0.8,
-        commands,
-        steps=50,
-        dt_s=0.1,
-        planner=PLANNER,
-        robot=robot,
-        goal_x_m=100.0,
-    )
-    kinematics = make_robot_model(robot)
-    frame = LaneFrame()
-    for i, (speed, lane) in enumerate(commands):
-        state = RobotState(position=np.zeros(2), heading=0.0, velocity=np.array([0.8, 0.0]))
-        for k in range(50):
-            ahead = lookahead_distance(PLANNER, state.speed)
-            point = lane_point(frame, state, float(lane), -ahead)
-            command = pursue_retreat(
-                state,
-                point,
-                -float(speed),
-                model,
-                robot.max_omega_radps,  # type: ignore[arg-type]
-            )
-            state = kinematics.step(state, command, 0.1)
-            np.testing.assert_allclose(paths.positions[i, k], state.position, atol=1e-9)
-        assert paths.velocities[i, -1, 0] < -0.3  # it does retreat: heading back
+    options = dict(steps=50, dt_s=0.1, planner=PLANNER, robot=robot, goal_x_m=100.0)
+    paths = rollout(np.zeros(2), 0.8, commands, spot_turn_retreat=True, **options)  # type: ignore[arg-type]
+    arcs = rollout(np.zeros(2), 0.8, commands, spot_turn_retreat=False, **options)  # type: ignore[arg-type]
+    driven = _driven_retreats(robot, commands, 0.8, 50, spot_turn=True)
+    np.testing.assert_allclose(paths.positions, driven, atol=1e-9)
+    assert np.all(paths.velocities[:, -1, 0] < -0.3)  # it does retreat: heading back
     if model == "omni":  # nothing to turn: the same motion
         np.testing.assert_array_equal(paths.positions, arcs.positions)
     else:
