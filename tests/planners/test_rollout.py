@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from interpnav.config import PlannerConfig, RobotConfig
-from interpnav.planners.pursuit import lane_point, lookahead_distance, pursue_point, pursue_retreat
+from interpnav.planners.pursuit import lane_point, lookahead_distance, pursue_point
 from interpnav.planners.rollout import (
     CandidateSet,
     breach_times,
@@ -129,12 +129,8 @@ def _driven_retreats(
         for k in range(steps):
             ahead = lookahead_distance(PLANNER, state.speed)
             point = lane_point(frame, state, float(lane), -ahead)
-            if spot_turn:
-                command = pursue_retreat(
-                    state, point, -float(speed), robot.model, robot.max_omega_radps
-                )
-            else:
-                command = pursue_point(state, point, -float(speed), robot.model)
+            spot = robot.max_omega_radps if spot_turn else None
+            command = pursue_point(state, point, -float(speed), robot.model, spot_turn_radps=spot)
             state = kinematics.step(state, command, 0.1)
             positions[i, k] = state.position
     return positions
@@ -166,7 +162,7 @@ def test_a_retreat_is_the_robot_model_driving_the_lane_away_from_the_goal(model:
 
 @pytest.mark.parametrize("model", ["unicycle", "omni"])
 def test_a_spot_turn_retreat_is_the_robot_model_turning_on_the_spot(model: str) -> None:
-    """``spot_turn_retreat``: step for step the robot under :func:`pursue_retreat`."""
+    """``spot_turn_retreat``: step for step the robot turning on the spot (``pursue_point``)."""
     robot = RobotConfig(model=model)  # type: ignore[arg-type]
     commands = np.array([[-1.2, 0.0], [-1.2, 1.0], [-0.6, -2.0]])
     options = dict(steps=50, dt_s=0.1, planner=PLANNER, robot=robot, goal_x_m=100.0)

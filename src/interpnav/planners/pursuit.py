@@ -25,7 +25,6 @@ __all__ = [
     "RobotModelName",
     "lookahead_distance",
     "pursue_point",
-    "pursue_retreat",
     "stopping_speed",
 ]
 
@@ -54,7 +53,12 @@ def lane_point(
 
 
 def pursue_point(
-    robot: RobotState, point: FloatArray, speed_mps: float, model: RobotModelName
+    robot: RobotState,
+    point: FloatArray,
+    speed_mps: float,
+    model: RobotModelName,
+    *,
+    spot_turn_radps: float | None = None,
 ) -> Command:
     """The command that drives towards ``point`` (world, m) at ``speed_mps`` (m/s).
 
@@ -68,6 +72,11 @@ def pursue_point(
         Forward speed to drive at, m/s (non-negative).
     model : {"unicycle", "omni"}
         Unicycle: pure-pursuit curvature ``2 y / l^2``; omni: velocity towards the point.
+    spot_turn_radps : float or None
+        A unicycle whose point is behind it: ``None`` turns round on the pursuit arc, keeping
+        ``speed_mps`` (a half circle of radius ``v / omega_max``, 0.8 m at 1.2 m/s: towards
+        whoever it backs away from, when they are beside it); a turn rate (rad/s, the top
+        one for a retreat) turns on the spot at it, speed 0, until the point is ahead.
     """
     offset = np.asarray(point, dtype=np.float64) - robot.position
     if model == "omni":
@@ -82,46 +91,11 @@ def pursue_point(
     curvature = 2.0 * lateral / distance_sq
     ahead = c * float(offset[0]) + s * float(offset[1])
     if ahead < 0.0:
+        if spot_turn_radps is not None:
+            return Command(speed=0.0, turn_rate=math.copysign(spot_turn_radps, lateral))
         # A point behind the robot: turn on the spot as fast as the speed allows, towards it.
         curvature = math.copysign(max(abs(curvature), 2.0 / math.sqrt(distance_sq)), lateral)
     return Command(speed=speed_mps, turn_rate=curvature * speed_mps)
-
-
-def pursue_retreat(
-    robot: RobotState,
-    point: FloatArray,
-    speed_mps: float,
-    model: RobotModelName,
-    max_omega_radps: float,
-) -> Command:
-    """A retreat's command: a unicycle turns on the spot until ``point`` is ahead, then pursues.
-
-    A unicycle that turns round on the pure-pursuit arc keeps its speed and sweeps a half
-    circle of radius ``v / omega_max`` (0.8 m at 1.2 m/s) -- towards whoever it backs away
-    from, when they are beside it. Turning on the spot (speed 0, the top turn rate towards the
-    point) keeps the robot where it is until it faces away. An omnidirectional robot never
-    turns: :func:`pursue_point`.
-
-    Parameters
-    ----------
-    robot : RobotState
-        The robot.
-    point : array of shape (2,)
-        The retreat's look-ahead point (behind the robot at first), world frame, m.
-    speed_mps : float
-        Speed to drive at once facing it, m/s (non-negative).
-    model : {"unicycle", "omni"}
-        The robot model.
-    max_omega_radps : float
-        The unicycle's top turn rate, rad/s.
-    """
-    if model == "unicycle":
-        offset = np.asarray(point, dtype=np.float64) - robot.position
-        c, s = math.cos(robot.heading), math.sin(robot.heading)
-        if c * float(offset[0]) + s * float(offset[1]) < 0.0:
-            lateral = -s * float(offset[0]) + c * float(offset[1])
-            return Command(speed=0.0, turn_rate=math.copysign(max_omega_radps, lateral))
-    return pursue_point(robot, point, speed_mps, model)
 
 
 def stopping_speed(distance_m: float, decel_mps2: float, floor_mps: float) -> float:

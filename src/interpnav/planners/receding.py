@@ -62,7 +62,6 @@ from interpnav.planners.pursuit import (
     lane_point,
     lookahead_distance,
     pursue_point,
-    pursue_retreat,
     stopping_speed,
 )
 from interpnav.planners.rollout import (
@@ -167,7 +166,7 @@ class RolloutPlanner:
     spot_turn_retreat : bool
         A unicycle turns round for a retreat on the spot (default), not on the pursuit arc,
         which sweeps half a circle at ``|v|`` towards whoever is beside it
-        (:func:`~interpnav.planners.pursuit.pursue_retreat`); rollouts and driving alike.
+        (:func:`~interpnav.planners.pursuit.pursue_point`); rollouts and driving alike.
     """
 
     name = "rollout"
@@ -332,11 +331,8 @@ class RolloutPlanner:
         lookahead = lookahead_distance(self.config, robot.speed)
         if speed < 0.0:  # a retreat: the lane line away from the goal
             point = lane_point(self._frame, robot, lane, -lookahead)
-            if self.spot_turn_retreat:
-                return pursue_retreat(
-                    robot, point, -speed, self.robot_model, self.robot.max_omega_radps
-                )
-            return pursue_point(robot, point, -speed, self.robot_model)
+            spot = self.robot.max_omega_radps if self.spot_turn_retreat else None
+            return pursue_point(robot, point, -speed, self.robot_model, spot_turn_radps=spot)
         to_goal = float(math.dist(robot.position, self._goal))
         speed = min(speed, stopping_speed(to_goal, GOAL_DECEL_MPS2, GOAL_CREEP_MPS))
         if self._goal_x - along <= lookahead and abs(lane) < 1e-9:
@@ -600,59 +596,57 @@ spot_turn_retreat
         One array computation for all of them (a decision asks up to ``max_questions``
         candidates, and a call per candidate cost more than the arithmetic).
         """
-        if self.query_mode == "command":
-            # The counterfactual library's question: the real robot now, tracking (v, lane).
-            return {
-                candidate: (
-                    command_rows(
-                        observation.robot,
-                        observation.humans,
-                        self.commands[candidate : candidate + 1],
-                        lanes_m=self.grid.lanes,
-                        library_kind=self.library_kind,
-                        frame=self._frame,
-                    ),
-                    0.0,
-                )
-                for candidate in candidates
-            }
         chosen = np.asarray(candidates, dtype=np.int64)
-        speed = self.commands[chosen, 0]
-        lane = self.commands[chosen, 1]
-        # Judged once the rollout holds the lane (now, if it does already), at most after
-        # judge_after_s.
-        settled = np.abs(paths.positions[chosen, :, 1] - lane[:, None]) < 0.05
-        start = self._frame.to_frame(observation.robot.position)
-        when = np.where(
-            np.abs(float(start[1]) - lane) < 0.05,
-            0.0,
-            np.where(
-                settled.any(axis=1),
-                np.minimum((np.argmax(settled, axis=1) + 1) * self.dt_s, self.judge_after_s),
-                self.judge_after_s,
-            ),
-        )
-        step = np.clip(
-            np.rint(when / self.dt_s).astype(np.int64) - 1, 0, paths.positions.shape[1] - 1
-        )
-        position = np.where((when == 0.0)[:, None], start[None, :], paths.positions[chosen, step])
         humans = observation.humans
         n = len(humans)
-        direction = np.array([math.cos(self._frame.angle), math.sin(self._frame.angle)])
-        human_positions = np.array([h.position for h in humans])
-        human_velocities = np.array([h.velocity for h in humans])
-        rows = attributes_batch(
-            np.repeat(self._frame.to_world(position), n, axis=0),
-            np.repeat(speed[:, None] * direction[None, :], n, axis=0),
-            # A retreat drives the lane the other way round.
-            np.repeat(self._frame.angle + np.where(speed < 0, math.pi, 0.0), n),
-            (
-                human_positions[None, :, :] + when[:, None, None] * human_velocities[None, :, :]
-            ).reshape(-1, 2),
-            np.tile(human_velocities, (chosen.size, 1)),
-            self.grid.lanes,
-            self._frame,
-        )
+        if self.query_mode == "command":
+            # The counterfactual library's question: the real robot now, tracking (v, lane).
+            when = np.zeros(chosen.size)
+            rows = command_rows(
+                observation.robot,
+                humans,
+                self.commands[chosen],
+                lanes_m=self.grid.lanes,
+                library_kind=self.library_kind,
+                frame=self._frame,
+            )
+        else:
+            speed = self.commands[chosen, 0]
+            lane = self.commands[chosen, 1]
+            # Judged once the rollout holds the lane (now, if it does already), at most after
+            # judge_after_s.
+            settled = np.abs(paths.positions[chosen, :, 1] - lane[:, None]) < 0.05
+            start = self._frame.to_frame(observation.robot.position)
+            when = np.where(
+                np.abs(float(start[1]) - lane) < 0.05,
+                0.0,
+                np.where(
+                    settled.any(axis=1),
+                    np.minimum((np.argmax(settled, axis=1) + 1) * self.dt_s, self.judge_after_s),
+                    self.judge_after_s,
+                ),
+            )
+            step = np.clip(
+                np.rint(when / self.dt_s).astype(np.int64) - 1, 0, paths.positions.shape[1] - 1
+            )
+            position = np.where(
+                (when == 0.0)[:, None], start[None, :], paths.positions[chosen, step]
+            )
+            direction = np.array([math.cos(self._frame.angle), math.sin(self._frame.angle)])
+            human_positions = np.array([h.position for h in humans])
+            human_velocities = np.array([h.velocity for h in humans])
+            rows = attributes_batch(
+                np.repeat(self._frame.to_world(position), n, axis=0),
+                np.repeat(speed[:, None] * direction[None, :], n, axis=0),
+                # A retreat drives the lane the other way round.
+                np.repeat(self._frame.angle + np.where(speed < 0, math.pi, 0.0), n),
+                (
+                    human_positions[None, :, :] + when[:, None, None] * human_velocities[None, :, :]
+                ).reshape(-1, 2),
+                np.tile(human_velocities, (chosen.size, 1)),
+                self.grid.lanes,
+                self._frame,
+            )
         return {
             candidate: (rows[k * n : (k + 1) * n], float(when[k]))
             for k, candidate in enumerate(candidates)

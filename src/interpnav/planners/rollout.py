@@ -192,8 +192,8 @@ def rollout(
     spot_turn_retreat : bool
         A unicycle's retreat whose look-ahead point is behind it turns on the spot (speed 0,
         the top turn rate towards the point) until the point is ahead, then drives
-        (:func:`~interpnav.planners.pursuit.pursue_retreat`); off: it turns round on the
-        pure-pursuit arc at ``|v|``.
+        (:func:`~interpnav.planners.pursuit.pursue_point` with ``spot_turn_radps``); off: it
+        turns round on the pure-pursuit arc at ``|v|``.
 
     Returns
     -------
