@@ -46,7 +46,7 @@ class Variant:
     decision_every_steps: int | None = None
 
 
-#: What the rows on the candidate sets before the wide one change (shared by the planners).
+#: What a row changes, where the same change is a row of several planners.
 _ARC = "a unicycle turns round for a retreat on the pursuit arc at |v|, not on the spot"
 _NARROW = "lanes -3..3 m (not -5..5 m)"
 _ONE_RETREAT = (
