@@ -206,6 +206,12 @@ VARIANTS: dict[str, Variant] = {
     "dt-rh/arc": Variant("dt-rh", _ARC, options={"spot_turn_retreat": False}),
     "cv-mpc/arc": Variant("cv-mpc", _ARC, options={"spot_turn_retreat": False}),
     "oracle-visible/arc": Variant("oracle-visible", _ARC, options={"spot_turn_retreat": False}),
+    "dt-rh/breach": Variant(
+        "dt-rh",
+        "safety ranks the time of the first predicted breach of delta_th + margin first "
+        "(later first): only the fall-back changes, as every clear candidate ties",
+        options={"safety": "breach-time"},
+    ),
     "dt-rh/discount": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m less clearance",
