@@ -3,11 +3,12 @@
 Usage::
 
     python benchmarks/counterfactual_validity.py --counterfactual DIR [--paper DIR]
-        [--held-out-seed 1] [--runs 4] [--situations 400]
+        [--held-out-seed 1] [--runs 4] [--situations 400] [--out FILE]
 
-Held-out forks: a counterfactual library generated with another seed (``--runs`` encounters
-per grid command), of which ``--situations`` random (fork, person) situations are kept with
-every command's branch outcome. Each (situation, command) is asked of a local-tree monitor
+Held-out forks: a counterfactual library generated with another seed on the counterfactual
+library's own command grid (``--runs`` encounters per grid command), of which ``--situations``
+random (fork, person) situations are kept with every command's branch outcome. Each
+(situation, command) is asked of a local-tree monitor
 
 * fitted on the paper's library (``--paper``, default the built-in one), asked as the paper's
   what-if asks: the robot teleported into the command's lane (its lateral offset plus the
@@ -18,7 +19,8 @@ every command's branch outcome. Each (situation, command) is asked of a local-tr
 
 and its prediction is compared with the branch's outcome: accuracy, balanced accuracy,
 recall and precision of the interfering class, overall and on the situations whose outcome
-depends on the command. Writes ``benchmarks/results/counterfactual_validity.json``.
+depends on the command. Writes ``benchmarks/results/counterfactual_validity.json`` (or
+``--out``).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ import argparse
 import json
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +40,14 @@ from interpnav.experiments.library import generate_library, plan_encounters
 from interpnav.experiments.run import builtin_library
 from interpnav.io import Dataset, load
 from interpnav.monitor import InterferenceMonitor, attributes_batch
-from interpnav.types import ATTRIBUTE_INDEX, BoolArray, FloatArray, InterpnavError, SampleBatch
+from interpnav.types import (
+    ATTRIBUTE_INDEX,
+    BoolArray,
+    FloatArray,
+    InterpnavError,
+    SampleBatch,
+    TrainingGrid,
+)
 
 RESULTS = Path(__file__).resolve().parent / "results" / "counterfactual_validity.json"
 A = ATTRIBUTE_INDEX
@@ -62,9 +72,11 @@ def scores(truth: BoolArray, predicted: BoolArray) -> dict[str, float]:
 
 
 def held_out(
-    seed: int, runs: int, situations: int
+    seed: int, runs: int, situations: int, grid: TrainingGrid | None = None
 ) -> tuple[SampleBatch, FloatArray, FloatArray, BoolArray]:
     """Held-out branch samples, the speed and lane of each one's real robot, and 'mixed'.
+
+    ``grid`` is the command grid of the forks (default: the default configuration's).
 
     Returns
     -------
@@ -76,6 +88,8 @@ def held_out(
         The situation's outcome depends on the command.
     """
     config = DatasetConfig(runs_per_command=runs, counterfactual=True)
+    if grid is not None:
+        config = replace(config, velocities_mps=grid.velocities, lanes_m=grid.lanes)
     samples = generate_library(config, seed=seed, jobs=2, progress=False)
     plans = plan_encounters(config, np.random.default_rng(seed))  # the same draws come first
     key = np.stack([samples.run_id, np.round(samples.time * 10).astype(np.int64), samples.human_id])
@@ -141,6 +155,7 @@ def main() -> None:
     parser.add_argument("--held-out-seed", type=int, default=1)
     parser.add_argument("--runs", type=int, default=4, help="held-out encounters per command")
     parser.add_argument("--situations", type=int, default=400)
+    parser.add_argument("--out", type=Path, default=RESULTS, help="result file (JSON)")
     args = parser.parse_args()
 
     paper: Dataset = load(args.paper) if args.paper else builtin_library(1.5)
@@ -152,7 +167,9 @@ def main() -> None:
         )
     if forked.metadata.generator_seed == args.held_out_seed:
         raise InterpnavError("the held-out seed must differ from the counterfactual library's")
-    samples, speed, lateral, mixed = held_out(args.held_out_seed, args.runs, args.situations)
+    samples, speed, lateral, mixed = held_out(
+        args.held_out_seed, args.runs, args.situations, forked.metadata.grid
+    )
     truth = samples.interfering
     grid = paper.metadata.grid
     result: dict[str, object] = {
@@ -199,9 +216,9 @@ def main() -> None:
             f"command-dependent situations balanced {dependent['balanced_accuracy']:.3f} "
             f"({len(samples)} rows, {seconds:.1f} s)"
         )
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"wrote {RESULTS}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"wrote {args.out}")
 
 
 if __name__ == "__main__":
