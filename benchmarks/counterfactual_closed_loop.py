@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/counterfactual_closed_loop.py --counterfactual DIR [DIR ...]
-        [--paper DIR [DIR ...]] [--planners dt dt-rh] [--scenarios crowd crowd-sparse]
+        [--paper builtin|DIR [DIR ...]] [--planners dt dt-rh] [--scenarios crowd crowd-sparse]
         [--trials 50] [--seed 0] [--jobs 2] [--out DIR]
 
 For every scenario and library it runs ``interpnav bench SCENARIO --planners dt,dt-rh
@@ -131,7 +131,9 @@ def main() -> None:
     parser.add_argument(
         "--counterfactual", nargs="+", required=True, help="counterfactual libraries"
     )
-    parser.add_argument("--paper", nargs="+", help="paper libraries (default: the built-in one)")
+    parser.add_argument(
+        "--paper", nargs="+", help="paper libraries; builtin: the built-in one (the default)"
+    )
     parser.add_argument("--planners", nargs="+", default=["dt", "dt-rh"])
     parser.add_argument("--scenarios", nargs="+", default=["crowd", "crowd-sparse"])
     parser.add_argument("--trials", type=int, default=50)
@@ -142,7 +144,10 @@ def main() -> None:
     started = time.perf_counter()
     machine = _common.machine_info()
     given = {
-        "paper": [str(Path(p).resolve()) for p in args.paper or [builtin_library(1.5).path]],
+        "paper": [
+            str(builtin_library(1.5).path if p == "builtin" else Path(p).resolve())
+            for p in args.paper or ["builtin"]
+        ],
         "counterfactual": [str(Path(p).resolve()) for p in args.counterfactual],
     }
     # Each library by its kind and grid: "paper", "counterfactual", "counterfactual-6x7", ...
