@@ -54,7 +54,7 @@ def _interval(rate: float | None, low: float | None, high: float | None) -> str:
 
 
 def grid_name(metadata: DatasetMetadata) -> str:
-    """A library's command grid as ``speeds x lanes`` with their ranges, e.g. ``5 x 5``."""
+    """A library's grid, e.g. ``5 x 5 (0.2..1 m/s, lanes -2..2 m)``: speeds x lanes, ranges."""
     v, lanes = metadata.velocities_mps, metadata.lanes_m
     return f"{len(v)} x {len(lanes)} ({v[0]:g}..{v[-1]:g} m/s, lanes {lanes[0]:g}..{lanes[-1]:g} m)"
 
