@@ -212,6 +212,11 @@ VARIANTS: dict[str, Variant] = {
         "(later first): only the fall-back changes, as every clear candidate ties",
         options={"safety": "breach-time"},
     ),
+    "dt-rh/questions80": Variant(
+        "dt-rh",
+        "up to 80 tree questions per decision (not 40)",
+        options={"max_questions": 80},
+    ),
     "dt-rh/discount": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m less clearance",
