@@ -217,6 +217,11 @@ VARIANTS: dict[str, Variant] = {
         "up to 80 tree questions per decision (not 40)",
         options={"max_questions": 80},
     ),
+    "dt-rh/margin0": Variant(
+        "dt-rh",
+        "no clearance demanded beyond delta_th (not 0.2 m)",
+        options={"margin_m": 0.0},
+    ),
     "dt-rh/discount": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m less clearance",
