@@ -29,7 +29,6 @@ import argparse
 import json
 import os
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -72,11 +71,11 @@ def scores(truth: BoolArray, predicted: BoolArray) -> dict[str, float]:
 
 
 def held_out(
-    seed: int, runs: int, situations: int, grid: TrainingGrid | None = None
+    seed: int, runs: int, situations: int, grid: TrainingGrid
 ) -> tuple[SampleBatch, FloatArray, FloatArray, BoolArray]:
     """Held-out branch samples, the speed and lane of each one's real robot, and 'mixed'.
 
-    ``grid`` is the command grid of the forks (default: the default configuration's).
+    ``grid`` is the command grid of the forks (the counterfactual library's own).
 
     Returns
     -------
@@ -87,9 +86,12 @@ def held_out(
     mixed : bool array of shape (n,)
         The situation's outcome depends on the command.
     """
-    config = DatasetConfig(runs_per_command=runs, counterfactual=True)
-    if grid is not None:
-        config = replace(config, velocities_mps=grid.velocities, lanes_m=grid.lanes)
+    config = DatasetConfig(
+        runs_per_command=runs,
+        counterfactual=True,
+        velocities_mps=grid.velocities,
+        lanes_m=grid.lanes,
+    )
     samples = generate_library(config, seed=seed, jobs=2, progress=False)
     plans = plan_encounters(config, np.random.default_rng(seed))  # the same draws come first
     key = np.stack([samples.run_id, np.round(samples.time * 10).astype(np.int64), samples.human_id])
