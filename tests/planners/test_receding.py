@@ -190,3 +190,70 @@ def test_cv_mpc_drives_the_chosen_lane_with_pure_pursuit() -> None:
     # The unicycle turns towards the chosen lane: the turn rate has the lane's sign.
     assert output.mode == "correct"
     assert math.copysign(1.0, output.command.turn_rate) == math.copysign(1.0, command[1])
+
+
+#: Six people round the robot, 2-3 m away, walking at it: no command held for 4 s keeps 1.7 m.
+HEMMED_IN = tuple(
+    (
+        r * math.cos(a),
+        r * math.sin(a),
+        -0.8 * math.cos(a),
+        -0.8 * math.sin(a),
+    )
+    for r, a in zip(
+        (2.5, 3.0, 2.6, 2.8, 3.0, 2.4), np.linspace(0.3, 2 * math.pi + 0.3, 7)[:-1], strict=True
+    )
+)
+
+
+def test_a_contingency_counts_a_change_of_command_only_where_it_keeps_more() -> None:
+    hemmed = _observation(*HEMMED_IN)
+    held = CvMpcPlanner(candidates=CandidateSet.fine(), delta_th_m=DELTA_TH_M)
+    changing = CvMpcPlanner(
+        candidates=CandidateSet.fine(), delta_th_m=DELTA_TH_M, contingency="fallback"
+    )
+    for planner in (held, changing):
+        planner.reset(hemmed, np.random.default_rng(0))
+    before, after = held.evaluate(hemmed), changing.evaluate(hemmed)
+    assert before.worst_clearance_m.max() < REQUIRED_M  # nothing held is clear
+    assert (before.follow_up == -1).all()
+    counted = after.follow_up >= 0
+    assert counted.any()
+    assert (after.worst_clearance_m[counted] > before.worst_clearance_m[counted]).all()
+    np.testing.assert_array_equal(
+        after.worst_clearance_m[~counted], before.worst_clearance_m[~counted]
+    )
+    # The per-person clearances are those of the same plan: their minimum is the worst.
+    np.testing.assert_allclose(
+        after.clearance_by_person_m.min(axis=1), after.worst_clearance_m, rtol=0, atol=1e-12
+    )
+    # "fallback" changes nothing where a held candidate is clear.
+    clear = _observation(*CROSSING)
+    for planner in (held, changing):
+        planner.reset(clear, np.random.default_rng(0))
+    np.testing.assert_array_equal(held.evaluate(clear).order, changing.evaluate(clear).order)
+
+
+def test_dt_rh_says_when_a_clearance_counts_a_change_of_command() -> None:
+    planner = _dt_rh(contingency="always")
+    observation = _observation(*HEMMED_IN)
+    planner.reset(observation, np.random.default_rng(0))
+    evaluation = planner.evaluate(observation)
+    _, decision = planner.choose(observation)
+    assert decision is not None
+    noted = 0
+    for option in decision.whatif:
+        index = int(np.flatnonzero((planner.commands == option.command).all(axis=1))[0])
+        follow = int(evaluation.follow_up[index])
+        if follow < 0:
+            assert "change to" not in option.note
+            continue
+        v, lane = planner.follow_ups.commands[follow]
+        assert f"change to v_r = {v:g} m/s, lane = {lane:g} m after 1 s" in option.note
+        assert option.note in option.render()
+        noted += 1
+    assert noted > 0
+    with pytest.raises(InterpnavError, match="contingency_after_s"):
+        _dt_rh(contingency="always", contingency_after_s=4.0)
+    with pytest.raises(InterpnavError, match="contingency"):
+        _dt_rh(contingency="sometimes")

@@ -222,6 +222,33 @@ VARIANTS: dict[str, Variant] = {
         "no clearance demanded beyond delta_th (not 0.2 m)",
         options={"margin_m": 0.0},
     ),
+    "dt-rh/contingency": Variant(
+        "dt-rh",
+        "a candidate's clearance counts one change of command after 1 s (to a stop, a retreat, "
+        "the nominal or the top speed on a lane every 2 m) where that keeps more than holding it",
+        options={"contingency": "always"},
+    ),
+    "cv-mpc/contingency": Variant(
+        "cv-mpc",
+        "as dt-rh/contingency",
+        options={"contingency": "always"},
+    ),
+    "oracle-visible/contingency": Variant(
+        "oracle-visible",
+        "as dt-rh/contingency",
+        options={"contingency": "always"},
+    ),
+    "dt-rh/contingency-fallback": Variant(
+        "dt-rh",
+        "as dt-rh/contingency, but only when no candidate held for the horizon keeps "
+        "delta_th + margin",
+        options={"contingency": "fallback"},
+    ),
+    "cv-mpc/contingency-fallback": Variant(
+        "cv-mpc",
+        "as dt-rh/contingency-fallback",
+        options={"contingency": "fallback"},
+    ),
     "dt-rh/discount": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m less clearance",

@@ -240,9 +240,14 @@ class WhatIfOption:
         v, lane = self.command
         head = f"v_r = {v:g} m/s, lane = {lane:g} m: "
         check = self._clearance_text()
-        if self.fallback:
-            return head + "taken as the safest, nothing being clear (" + check + ")"
         noted = [self.note] if self.note else []
+        if self.fallback:
+            return (
+                head
+                + "taken as the safest, nothing being clear ("
+                + "; ".join([check, *noted])
+                + ")"
+            )
         if self.admissible:
             reasons = [
                 f"human {p.human_id} not interfering because {p.explanation.render()}"

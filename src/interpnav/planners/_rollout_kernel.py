@@ -1,10 +1,11 @@
-"""The compiled rollout loop of :func:`interpnav.planners.rollout.rollout`.
+"""The compiled loops of :mod:`interpnav.planners.rollout`: rollouts and contingency clearances.
 
 One candidate at a time, the same IEEE operations in the same order as the array expressions
-it replaces (``np.minimum``/``np.maximum`` keep their first argument on a tie, as here), so the
+they replace (``np.minimum``/``np.maximum`` keep their first argument on a tie, as here), so the
 rollouts are equal bit for bit (``tests/planners/test_rollout.py`` checks it against the array
 version kept there). numba compiles without ``fastmath``: no reassociation, no fused
-multiply-add.
+multiply-add. Both loops advance the robot with :func:`_advance`, so a contingency's first
+segment is the rollout of its command, step for step.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from interpnav.types import FloatArray
+from interpnav.types import FloatArray, IntArray
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -25,6 +26,138 @@ def _max(a: float, b: float) -> float:
 @njit(cache=True, nogil=True, inline="always")
 def _min(a: float, b: float) -> float:
     return a if a <= b else b
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _advance(
+    state: FloatArray,
+    target_speed: float,
+    forward: bool,
+    lane: float,
+    dt_s: float,
+    lookahead_gain_s: float,
+    lookahead_min_m: float,
+    lookahead_max_m: float,
+    goal_decel_mps2: float,
+    goal_creep_mps: float,
+    goal_x_m: float,
+    goal_tolerance_m: float,
+    dv: float,
+    dw: float,
+    top: float,
+    max_omega: float,
+    omni: bool,
+    spot_turn_retreat: bool,
+) -> None:
+    """One step of lane pursuit on the robot's model, in place on ``state``.
+
+    ``state`` holds ``x, y, heading, omega, speed, vx, vy, cos(heading), sin(heading),
+    to_goal, arrived (0 or 1), arrived_x, arrived_y`` (frame, m, rad, rad/s, m/s).
+    """
+    x = state[0]
+    y = state[1]
+    heading = state[2]
+    omega = state[3]
+    speed = state[4]
+    vx = state[5]
+    vy = state[6]
+    to_goal = state[9]
+    lookahead = _min(_max(lookahead_gain_s * abs(speed), lookahead_min_m), lookahead_max_m)
+    ahead = _max(_min(lookahead, _max(goal_x_m - x, 0.0)), 1e-3)
+    ox = ahead if forward else -lookahead
+    oy = lane - y
+    if forward:
+        stopping = _max(math.sqrt(2.0 * goal_decel_mps2 * to_goal), goal_creep_mps)
+    else:
+        stopping = np.inf
+    wanted = _min(_max(_min(target_speed, stopping), 0.0), top)
+    if omni:
+        norm = math.hypot(ox, oy)
+        wx = wanted * ox / norm
+        wy = wanted * oy / norm
+        cx = wx - vx
+        cy = wy - vy
+        change = math.hypot(cx, cy)
+        scale = dv / _max(change, 1e-12) if change > dv else 1.0
+        vx = vx + cx * scale
+        vy = vy + cy * scale
+        total = math.hypot(vx, vy)
+        cap = top / _max(total, 1e-12) if total > top else 1.0
+        vx = vx * cap
+        vy = vy * cap
+        speed = math.hypot(vx, vy)
+        x = x + vx * dt_s
+        y = y + vy * dt_s
+    else:
+        c = state[7]
+        s_ = state[8]
+        lateral = -s_ * ox + c * oy
+        distance_sq = ox * ox + oy * oy
+        curvature = 2.0 * lateral / distance_sq
+        behind = (c * ox + s_ * oy) < 0.0
+        if behind:
+            curvature = math.copysign(_max(abs(curvature), 2.0 / math.sqrt(distance_sq)), lateral)
+        turn = _min(_max(curvature * wanted, -max_omega), max_omega)
+        if spot_turn_retreat and behind and not forward:
+            turn = math.copysign(max_omega, lateral)
+            wanted = 0.0
+        omega = _min(_max(omega + _min(_max(turn - omega, -dw), dw), -max_omega), max_omega)
+        speed = _min(_max(speed + _min(_max(wanted - speed, -dv), dv), 0.0), top)
+        middle = heading + 0.5 * omega * dt_s
+        heading = heading + omega * dt_s
+        x = x + speed * dt_s * math.cos(middle)
+        y = y + speed * dt_s * math.sin(middle)
+        state[7] = math.cos(heading)
+        state[8] = math.sin(heading)
+        vx = speed * state[7]
+        vy = speed * state[8]
+    if state[10] != 0.0:  # who had arrived before this step stays where they arrived
+        x = state[11]
+        y = state[12]
+        vx = 0.0
+        vy = 0.0
+    to_goal = math.hypot(goal_x_m - x, y)
+    if to_goal <= goal_tolerance_m:
+        state[10] = 1.0
+    state[0] = x
+    state[1] = y
+    state[2] = heading
+    state[3] = omega
+    state[4] = speed
+    state[5] = vx
+    state[6] = vy
+    state[9] = to_goal
+    state[11] = x
+    state[12] = y
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _start_state(
+    start_x: float,
+    start_y: float,
+    heading0: float,
+    omega0: float,
+    speed0: float,
+    vx0: float,
+    vy0: float,
+    goal_x_m: float,
+    goal_tolerance_m: float,
+) -> FloatArray:
+    state = np.empty(13)
+    state[0] = start_x
+    state[1] = start_y
+    state[2] = heading0
+    state[3] = omega0
+    state[4] = speed0
+    state[5] = vx0
+    state[6] = vy0
+    state[7] = math.cos(heading0)
+    state[8] = math.sin(heading0)
+    state[9] = math.hypot(goal_x_m - start_x, start_y)
+    state[10] = 1.0 if state[9] <= goal_tolerance_m else 0.0
+    state[11] = start_x
+    state[12] = start_y
+    return state
 
 
 @njit(cache=True, nogil=True)
@@ -61,86 +194,170 @@ def rollout_loop(
     dv = max_accel_mps2 * dt_s
     dw = max_angular_accel_radps2 * dt_s
     for i in range(n):
-        target_speed = abs(commands[i, 0])
-        forward = commands[i, 0] >= 0.0
-        lane = commands[i, 1]
-        x = start_x
-        y = start_y
-        heading = heading0
-        omega = omega0
-        speed = speed0
-        vx = vx0
-        vy = vy0
-        to_goal = math.hypot(goal_x_m - x, y)
-        arrived = to_goal <= goal_tolerance_m
-        arrived_x = x
-        arrived_y = y
-        cos_heading = math.cos(heading)
-        sin_heading = math.sin(heading)
+        state = _start_state(
+            start_x, start_y, heading0, omega0, speed0, vx0, vy0, goal_x_m, goal_tolerance_m
+        )
         for k in range(steps):
-            lookahead = _min(_max(lookahead_gain_s * abs(speed), lookahead_min_m), lookahead_max_m)
-            ahead = _max(_min(lookahead, _max(goal_x_m - x, 0.0)), 1e-3)
-            ox = ahead if forward else -lookahead
-            oy = lane - y
-            if forward:
-                stopping = _max(math.sqrt(2.0 * goal_decel_mps2 * to_goal), goal_creep_mps)
-            else:
-                stopping = np.inf
-            wanted = _min(_max(_min(target_speed, stopping), 0.0), top)
-            if omni:
-                norm = math.hypot(ox, oy)
-                wx = wanted * ox / norm
-                wy = wanted * oy / norm
-                cx = wx - vx
-                cy = wy - vy
-                change = math.hypot(cx, cy)
-                scale = dv / _max(change, 1e-12) if change > dv else 1.0
-                vx = vx + cx * scale
-                vy = vy + cy * scale
-                total = math.hypot(vx, vy)
-                cap = top / _max(total, 1e-12) if total > top else 1.0
-                vx = vx * cap
-                vy = vy * cap
-                speed = math.hypot(vx, vy)
-                x = x + vx * dt_s
-                y = y + vy * dt_s
-            else:
-                c = cos_heading
-                s_ = sin_heading
-                lateral = -s_ * ox + c * oy
-                distance_sq = ox * ox + oy * oy
-                curvature = 2.0 * lateral / distance_sq
-                behind = (c * ox + s_ * oy) < 0.0
-                if behind:
-                    curvature = math.copysign(
-                        _max(abs(curvature), 2.0 / math.sqrt(distance_sq)), lateral
-                    )
-                turn = _min(_max(curvature * wanted, -max_omega), max_omega)
-                if spot_turn_retreat and behind and not forward:
-                    turn = math.copysign(max_omega, lateral)
-                    wanted = 0.0
-                omega = _min(_max(omega + _min(_max(turn - omega, -dw), dw), -max_omega), max_omega)
-                speed = _min(_max(speed + _min(_max(wanted - speed, -dv), dv), 0.0), top)
-                middle = heading + 0.5 * omega * dt_s
-                heading = heading + omega * dt_s
-                x = x + speed * dt_s * math.cos(middle)
-                y = y + speed * dt_s * math.sin(middle)
-                cos_heading = math.cos(heading)
-                sin_heading = math.sin(heading)
-                vx = speed * cos_heading
-                vy = speed * sin_heading
-            if arrived:  # who had arrived before this step stays where they arrived
-                x = arrived_x
-                y = arrived_y
-                vx = 0.0
-                vy = 0.0
-            to_goal = math.hypot(goal_x_m - x, y)
-            arrived = arrived or to_goal <= goal_tolerance_m
-            arrived_x = x
-            arrived_y = y
-            positions[i, k, 0] = x
-            positions[i, k, 1] = y
-            velocities[i, k, 0] = vx
-            velocities[i, k, 1] = vy
-        final_speed[i] = speed
+            _advance(
+                state,
+                abs(commands[i, 0]),
+                commands[i, 0] >= 0.0,
+                commands[i, 1],
+                dt_s,
+                lookahead_gain_s,
+                lookahead_min_m,
+                lookahead_max_m,
+                goal_decel_mps2,
+                goal_creep_mps,
+                goal_x_m,
+                goal_tolerance_m,
+                dv,
+                dw,
+                top,
+                max_omega,
+                omni,
+                spot_turn_retreat,
+            )
+            positions[i, k, 0] = state[0]
+            positions[i, k, 1] = state[1]
+            velocities[i, k, 0] = state[5]
+            velocities[i, k, 1] = state[6]
+        final_speed[i] = state[4]
     return positions, velocities, final_speed
+
+
+@njit(cache=True, nogil=True)
+def contingency_loop(
+    commands: FloatArray,
+    follow_ups: FloatArray,
+    switch_steps: int,
+    people: FloatArray,
+    growth_mps: float,
+    enough_m: float,
+    start_x: float,
+    start_y: float,
+    heading0: float,
+    omega0: float,
+    speed0: float,
+    vx0: float,
+    vy0: float,
+    steps: int,
+    dt_s: float,
+    lookahead_gain_s: float,
+    lookahead_min_m: float,
+    lookahead_max_m: float,
+    goal_decel_mps2: float,
+    goal_creep_mps: float,
+    goal_x_m: float,
+    goal_tolerance_m: float,
+    max_accel_mps2: float,
+    max_angular_accel_radps2: float,
+    top: float,
+    max_omega: float,
+    omni: bool,
+    spot_turn_retreat: bool,
+) -> tuple[FloatArray, IntArray, FloatArray]:
+    """Each command held ``switch_steps``, then its best follow-up: clearance, which, per person.
+
+    ``people`` (steps, h, 2) are the predicted frame positions (NaN: not there); a distance at
+    step ``k`` counts as ``distance - growth_mps * (k + 1) * dt_s``, as in
+    :func:`interpnav.planners.rollout.clearances`. A follow-up is better when its worst
+    clearance (over the first segment and its own) is larger; the first to reach ``enough_m``
+    ends the search (more is no safer), and a follow-up is dropped as soon as it falls below
+    the best so far. Returns the worst clearance (n,), m, the index of the follow-up that
+    reaches it (n,) (-1 when there is nobody, or when the first segment alone is already the
+    worst), and that follow-up's clearance per person (n, h), m (inf: never there).
+    """
+    n = commands.shape[0]
+    m = follow_ups.shape[0]
+    h = people.shape[1]
+    worst = np.full(n, np.inf)
+    which = np.full(n, -1, dtype=np.int64)
+    per_person = np.full((n, h), np.inf)
+    first = np.empty(h)
+    running = np.empty(h)
+    dv = max_accel_mps2 * dt_s
+    dw = max_angular_accel_radps2 * dt_s
+    for i in range(n):
+        state = _start_state(
+            start_x, start_y, heading0, omega0, speed0, vx0, vy0, goal_x_m, goal_tolerance_m
+        )
+        first[:] = np.inf
+        for k in range(min(switch_steps, steps)):
+            _advance(
+                state,
+                abs(commands[i, 0]),
+                commands[i, 0] >= 0.0,
+                commands[i, 1],
+                dt_s,
+                lookahead_gain_s,
+                lookahead_min_m,
+                lookahead_max_m,
+                goal_decel_mps2,
+                goal_creep_mps,
+                goal_x_m,
+                goal_tolerance_m,
+                dv,
+                dw,
+                top,
+                max_omega,
+                omni,
+                spot_turn_retreat,
+            )
+            for p in range(h):
+                dx = state[0] - people[k, p, 0]
+                dy = state[1] - people[k, p, 1]
+                d = math.sqrt(dx * dx + dy * dy) - growth_mps * (k + 1) * dt_s
+                if d < first[p]:  # False for NaN: a person not there
+                    first[p] = d
+        bound = np.inf
+        for p in range(h):
+            bound = _min(bound, first[p])
+        per_person[i] = first
+        worst[i] = bound
+        if h == 0 or switch_steps >= steps:
+            continue
+        switched = state.copy()
+        best = -np.inf
+        for j in range(m):
+            state[:] = switched
+            running[:] = first
+            low = bound
+            for k in range(switch_steps, steps):
+                _advance(
+                    state,
+                    abs(follow_ups[j, 0]),
+                    follow_ups[j, 0] >= 0.0,
+                    follow_ups[j, 1],
+                    dt_s,
+                    lookahead_gain_s,
+                    lookahead_min_m,
+                    lookahead_max_m,
+                    goal_decel_mps2,
+                    goal_creep_mps,
+                    goal_x_m,
+                    goal_tolerance_m,
+                    dv,
+                    dw,
+                    top,
+                    max_omega,
+                    omni,
+                    spot_turn_retreat,
+                )
+                for p in range(h):
+                    dx = state[0] - people[k, p, 0]
+                    dy = state[1] - people[k, p, 1]
+                    d = math.sqrt(dx * dx + dy * dy) - growth_mps * (k + 1) * dt_s
+                    if d < running[p]:
+                        running[p] = d
+                        low = _min(low, d)
+                if low <= best:
+                    break
+            if low > best:
+                best = low
+                worst[i] = low
+                which[i] = j
+                per_person[i] = running
+                if low >= enough_m:
+                    break
+    return worst, which, per_person

@@ -70,6 +70,7 @@ from interpnav.planners.rollout import (
     breach_times,
     clearances,
     constant_velocity,
+    contingency_clearances,
     rank_candidates,
     rollout,
 )
@@ -111,6 +112,9 @@ class Evaluation:
         Predicted progress towards the goal over the horizon, m.
     held : Rollouts
         Each candidate held for the whole horizon (where the trees judge it).
+    follow_up : int array of shape (n,)
+        Where the clearances count a change of command after ``contingency_after_s``: the
+        index of the follow-up command that keeps it; -1 where the candidate is counted held.
     """
 
     order: IntArray
@@ -118,10 +122,17 @@ class Evaluation:
     clearance_by_person_m: FloatArray
     progress_m: FloatArray
     held: Rollouts
+    follow_up: IntArray
 
 
 #: How a rollout planner ranks safety.
 SafetyName = Literal["clearance", "breach-time"]
+
+#: When a rollout planner's clearance counts one change of command (see ``contingency``).
+ContingencyName = Literal["off", "always", "fallback"]
+
+#: Default time after which a contingency may change command, s.
+DEFAULT_CONTINGENCY_AFTER_S = 1.0
 
 
 class RolloutPlanner:
@@ -167,6 +178,18 @@ class RolloutPlanner:
         A unicycle turns round for a retreat on the spot (default), not on the pursuit arc,
         which sweeps half a circle at ``|v|`` towards whoever is beside it
         (:func:`~interpnav.planners.pursuit.pursue_point`); rollouts and driving alike.
+    contingency : {"off", "always", "fallback"}
+        Whether a candidate's clearance may count one change of command: the candidate held
+        for ``contingency_after_s``, then the best of ``follow_ups``
+        (:func:`~interpnav.planners.rollout.contingency_clearances`), where that keeps more
+        than holding it: "always", or "fallback", only when no candidate held keeps
+        ``delta_th + margin``; "off": every candidate is held for the horizon.
+    contingency_after_s : float
+        When the contingency changes command, s.
+    follow_ups : CandidateSet or None
+        The commands a contingency may change to; None: speeds the fastest retreat, a stop,
+        the nominal and the top speed among the candidates', on the candidate lanes that are
+        multiples of 2 m.
     """
 
     name = "rollout"
@@ -189,6 +212,9 @@ class RolloutPlanner:
         safety_resolution_m: float = 0.0,
         progress_first: bool = True,
         spot_turn_retreat: bool = True,
+        contingency: ContingencyName = "off",
+        contingency_after_s: float = DEFAULT_CONTINGENCY_AFTER_S,
+        follow_ups: CandidateSet | None = None,
     ) -> None:
         self.spot_turn_retreat = spot_turn_retreat
         if safety not in ("clearance", "breach-time"):
@@ -210,6 +236,23 @@ class RolloutPlanner:
             raise InterpnavError(f"rollout planner needs horizon_s >= dt_s > 0, got {horizon_s}")
         if not (math.isfinite(margin_m) and margin_m >= 0):
             raise InterpnavError(f"rollout planner margin_m must be >= 0, got {margin_m}")
+        if contingency not in ("off", "always", "fallback"):
+            raise InterpnavError(
+                "rollout planner contingency must be 'off', 'always' or 'fallback', "
+                f"got {contingency!r}"
+            )
+        if not (math.isfinite(contingency_after_s) and 0 < contingency_after_s < horizon_s):
+            raise InterpnavError(
+                "rollout planner contingency_after_s must lie strictly between 0 and the "
+                f"horizon ({horizon_s} s), got {contingency_after_s}"
+            )
+        self.contingency: ContingencyName = contingency
+        self.contingency_after_s = contingency_after_s
+        self.follow_ups = (
+            follow_ups
+            if follow_ups is not None
+            else default_follow_ups(candidates, planner_config.nominal_speed_mps)
+        )
         self.candidates = candidates
         self.config = planner_config
         self.robot = robot
@@ -293,6 +336,38 @@ class RolloutPlanner:
             # touches sooner, whatever their clearance; those that touch nobody tie here.
             breach = breach_times(held, people, self.contact_m)
         worst = per_person.min(axis=1) if per_person.shape[1] else np.full(n, np.inf)
+        follow_up = np.full(n, -1, dtype=np.int64)
+        if (
+            self.contingency != "off"
+            and people.shape[1]
+            and (
+                self.contingency == "always"
+                or not np.any(worst >= self.required_clearance_m - 1e-9)
+            )
+        ):
+            changed, which, changed_per_person = contingency_clearances(
+                start,
+                robot.speed,
+                self.commands,
+                self.follow_ups.commands,
+                people,
+                switch_s=self.contingency_after_s,
+                enough_m=self.required_clearance_m,
+                steps=self.steps,
+                dt_s=self.dt_s,
+                planner=self.config,
+                robot=self.robot,
+                goal_x_m=self._goal_x,
+                heading_rad=robot.heading - self._frame.angle,
+                omega_radps=robot.omega,
+                velocity=self._frame.rotate_to_frame(robot.velocity),
+                spot_turn_retreat=self.spot_turn_retreat,
+                growth_mps=self.clearance_growth_mps,
+            )
+            better = changed > worst
+            worst = np.where(better, changed, worst)
+            per_person = np.where(better[:, None], changed_per_person, per_person)
+            follow_up = np.where(better, which, -1)
         progress = before - np.hypot(*(goal_frame[None, :] - held.positions[:, -1]).T)
         order = rank_candidates(
             self.commands,
@@ -313,6 +388,7 @@ class RolloutPlanner:
             clearance_by_person_m=per_person,
             progress_m=progress,
             held=held,
+            follow_up=follow_up,
         )
 
     def choose(self, observation: Observation) -> tuple[tuple[float, float], Decision | None]:
@@ -405,6 +481,26 @@ class RolloutPlanner:
         return SampleBatch.empty()
 
 
+def _joined(*notes: str) -> str:
+    """The non-empty notes, joined by "; "."""
+    return "; ".join(note for note in notes if note)
+
+
+def default_follow_ups(candidates: CandidateSet, nominal_speed_mps: float) -> CandidateSet:
+    """The commands a contingency may change to, by default (see :class:`RolloutPlanner`).
+
+    Speeds (m/s): the fastest retreat (if any), a stop (if a candidate), the nominal speed and
+    the top speed, each only if it is a candidate speed; lanes (m): the candidate lanes that
+    are multiples of 2 m (all of them if none is).
+    """
+    speeds = candidates.speeds_mps
+    wanted = {speeds[0], 0.0, nominal_speed_mps, speeds[-1]}
+    lanes = tuple(lane for lane in candidates.lanes_m if abs(lane / 2.0 - round(lane / 2.0)) < 1e-9)
+    return CandidateSet(
+        speeds_mps=tuple(v for v in speeds if v in wanted), lanes_m=lanes or candidates.lanes_m
+    )
+
+
 class CvMpcPlanner(RolloutPlanner):
     """``cv-mpc``: constant-velocity prediction of the people in range, the rollout ranking."""
 
@@ -458,7 +554,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         command (see the module's docstring; retreats by the clearance check alone).
     planner_config, robot, delta_th_m, margin_m, horizon_s, dt_s, safety, pull_nominal, \
 evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_first, \
-spot_turn_retreat
+spot_turn_retreat, contingency, contingency_after_s, follow_ups
         As for :class:`RolloutPlanner`.
     """
 
@@ -492,8 +588,14 @@ spot_turn_retreat
         progress_first: bool = True,
         library_kind: LibraryKind = "paper",
         spot_turn_retreat: bool = True,
+        contingency: ContingencyName = "off",
+        contingency_after_s: float = DEFAULT_CONTINGENCY_AFTER_S,
+        follow_ups: CandidateSet | None = None,
     ) -> None:
         super().__init__(
+            contingency=contingency,
+            contingency_after_s=contingency_after_s,
+            follow_ups=follow_ups,
             spot_turn_retreat=spot_turn_retreat,
             progress_first=progress_first,
             clearance_growth_mps=clearance_growth_mps,
@@ -652,6 +754,17 @@ spot_turn_retreat
             for k, candidate in enumerate(candidates)
         }
 
+    def _contingency_note(self, evaluation: Evaluation, candidate: int) -> str:
+        """How the candidate's clearance was counted, when with a change of command ("" held)."""
+        follow = int(evaluation.follow_up[candidate])
+        if follow < 0:
+            return ""
+        v, lane = self.follow_ups.commands[follow]
+        return (
+            f"its clearance counts a change to v_r = {v:g} m/s, lane = {lane:g} m after "
+            f"{self.contingency_after_s:g} s"
+        )
+
     def choose(self, observation: Observation) -> tuple[tuple[float, float], Decision | None]:
         """Ask the trees about the candidates in the ``cv-mpc`` order; take the first clear one."""
         assert self.monitor is not None
@@ -681,6 +794,7 @@ spot_turn_retreat
                 required_clearance_m=required if self.judge == "trees+cv" else None,
                 nearest_human_id=ids[nearest] if nearest is not None else None,
             )
+            contingency = self._contingency_note(evaluation, candidate)
             if self.judge == "trees+cv" and not cv_ok:
                 # The order is safest first: no later candidate passes the check either.
                 break
@@ -692,10 +806,14 @@ spot_turn_retreat
                     admissible=self.judge == "trees+cv",
                     cost=float(rank),
                     predictions=(),
-                    note=RETREAT_NOT_ASKED
-                    if self.judge == "trees+cv"
-                    else "a retreat: not asked of the local trees (the counterfactual library "
-                    "has no robot driving away from its goal) and no clearance check to judge it",
+                    note=_joined(
+                        RETREAT_NOT_ASKED
+                        if self.judge == "trees+cv"
+                        else "a retreat: not asked of the local trees (the counterfactual "
+                        "library has no robot driving away from its goal) and no clearance "
+                        "check to judge it",
+                        contingency,
+                    ),
                     **check,  # type: ignore[arg-type]
                 )
                 options.append(retreat)
@@ -727,6 +845,7 @@ spot_turn_retreat
                     admissible=True,
                     cost=float(rank),
                     predictions=tuple(asked[j] for j in range(len(humans))),
+                    note=contingency,
                     **check,  # type: ignore[arg-type]
                 )
                 self._judged_now = [when == 0.0] * len(humans)
@@ -738,6 +857,7 @@ spot_turn_retreat
                     admissible=False,
                     cost=float(rank),
                     predictions=tuple(asked.values()),
+                    note=contingency,
                     **check,  # type: ignore[arg-type]
                 )
             )
@@ -761,11 +881,13 @@ spot_turn_retreat
                     else ""
                 )
             )
-            if chosen.note:
+            if chosen.note.startswith("a retreat"):
                 reason = (
                     "the best candidate (safety, progress, least change) whose "
                     f"constant-velocity clearance suffices: {chosen.note}"
                 )
+            elif chosen.note:
+                reason = f"{reason} ({chosen.note})"
             action: Literal["nominal", "correct"] = (
                 "nominal" if chosen.command == self._nominal and not options[:-1] else "correct"
             )
@@ -810,6 +932,7 @@ spot_turn_retreat
             required_clearance_m=required,
             nearest_human_id=ids[nearest] if nearest is not None else None,
             fallback=True,
+            note=self._contingency_note(evaluation, best),
         )
         predictions = options[-1].predictions if options else ()
         return command, Decision(

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from interpnav.config import PlannerConfig, RobotConfig
-from interpnav.planners._rollout_kernel import rollout_loop
+from interpnav.planners._rollout_kernel import contingency_loop, rollout_loop
 from interpnav.planners.pursuit import GOAL_CREEP_MPS, GOAL_DECEL_MPS2
 from interpnav.types import FloatArray, IntArray, InterpnavError, TrainingGrid
 
@@ -33,6 +33,7 @@ __all__ = [
     "breach_times",
     "clearances",
     "constant_velocity",
+    "contingency_clearances",
     "rank_candidates",
     "rollout",
 ]
@@ -140,6 +141,77 @@ class Rollouts:
         return self.positions[:, k], self.velocities[:, k]
 
 
+#: Start state (7 floats), steps, step and look-ahead rule, goal rule, limits, model switches.
+_ModelArguments = tuple[
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    int,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    float,
+    bool,
+    bool,
+]
+
+
+def _model_arguments(
+    start: FloatArray,
+    speed_mps: float,
+    *,
+    steps: int,
+    dt_s: float,
+    planner: PlannerConfig,
+    robot: RobotConfig,
+    goal_x_m: float,
+    heading_rad: float,
+    omega_radps: float,
+    velocity: FloatArray | None,
+    goal_tolerance_m: float,
+    spot_turn_retreat: bool,
+) -> _ModelArguments:
+    """The start state and the model's limits, as the compiled loops take them."""
+    if velocity is None:
+        velocity = speed_mps * np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    return (
+        float(start[0]),
+        float(start[1]),
+        float(heading_rad),
+        float(omega_radps),
+        float(speed_mps),
+        float(velocity[0]),
+        float(velocity[1]),
+        int(steps),
+        float(dt_s),
+        float(planner.lookahead_gain_s),
+        float(planner.lookahead_min_m),
+        float(planner.lookahead_max_m),
+        GOAL_DECEL_MPS2,
+        GOAL_CREEP_MPS,
+        float(goal_x_m),
+        float(goal_tolerance_m),
+        float(robot.max_accel_mps2),
+        float(robot.max_angular_accel_radps2),
+        float(robot.max_speed_mps),
+        float(robot.max_omega_radps),
+        robot.model == "omni",
+        bool(spot_turn_retreat),
+    )
+
+
 def rollout(
     start: FloatArray,
     speed_mps: float,
@@ -199,34 +271,104 @@ def rollout(
     -------
     Rollouts
     """
-    if velocity is None:
-        velocity = speed_mps * np.array([math.cos(heading_rad), math.sin(heading_rad)])
     positions, velocities, final_speed = rollout_loop(
         np.ascontiguousarray(commands, dtype=np.float64),
-        float(start[0]),
-        float(start[1]),
-        float(heading_rad),
-        float(omega_radps),
-        float(speed_mps),
-        float(velocity[0]),
-        float(velocity[1]),
-        int(steps),
-        float(dt_s),
-        float(planner.lookahead_gain_s),
-        float(planner.lookahead_min_m),
-        float(planner.lookahead_max_m),
-        GOAL_DECEL_MPS2,
-        GOAL_CREEP_MPS,
-        float(goal_x_m),
-        float(goal_tolerance_m),
-        float(robot.max_accel_mps2),
-        float(robot.max_angular_accel_radps2),
-        float(robot.max_speed_mps),
-        float(robot.max_omega_radps),
-        robot.model == "omni",
-        bool(spot_turn_retreat),
+        *_model_arguments(
+            start,
+            speed_mps,
+            steps=steps,
+            dt_s=dt_s,
+            planner=planner,
+            robot=robot,
+            goal_x_m=goal_x_m,
+            heading_rad=heading_rad,
+            omega_radps=omega_radps,
+            velocity=velocity,
+            goal_tolerance_m=goal_tolerance_m,
+            spot_turn_retreat=spot_turn_retreat,
+        ),
     )
     return Rollouts(positions=positions, velocities=velocities, dt_s=dt_s, final_speed=final_speed)
+
+
+def contingency_clearances(
+    start: FloatArray,
+    speed_mps: float,
+    commands: FloatArray,
+    follow_ups: FloatArray,
+    people: FloatArray,
+    *,
+    switch_s: float,
+    enough_m: float,
+    steps: int,
+    dt_s: float,
+    planner: PlannerConfig,
+    robot: RobotConfig,
+    goal_x_m: float,
+    heading_rad: float = 0.0,
+    omega_radps: float = 0.0,
+    velocity: FloatArray | None = None,
+    goal_tolerance_m: float = 0.2,
+    spot_turn_retreat: bool = False,
+    growth_mps: float = 0.0,
+) -> tuple[FloatArray, IntArray, FloatArray]:
+    """How clear each command stays if the robot may change command once, after ``switch_s``.
+
+    Each command is rolled out as :func:`rollout` does for ``switch_s``; from where that puts
+    the robot (pose, speed, turn rate), each of ``follow_ups`` is rolled out for the rest of
+    the ``steps``. A command's *contingency clearance* is the largest, over its follow-ups, of
+    the worst clearance to anyone over both segments: what a planner that re-plans can still
+    keep, where :func:`clearances` asks what holding one command for the whole horizon keeps.
+
+    Parameters
+    ----------
+    start, speed_mps, commands, steps, dt_s, planner, robot, goal_x_m, heading_rad, \
+omega_radps, velocity, goal_tolerance_m, spot_turn_retreat
+        As for :func:`rollout`.
+    follow_ups : array of shape (m, 2)
+        ``(v, lane)`` of the commands the robot may switch to, (m/s, m).
+    people : array of shape (steps, h, 2)
+        Predicted frame positions, m (NaN: not there).
+    switch_s : float
+        When the robot switches, s (rounded to a step).
+    enough_m : float
+        A clearance beyond which more is no safer, m: the search among follow-ups stops at the
+        first that reaches it.
+    growth_mps : float
+        As for :func:`clearances`.
+
+    Returns
+    -------
+    worst_m : array of shape (n,)
+        Each command's contingency clearance, m (inf with nobody predicted).
+    follow_up : int array of shape (n,)
+        Index into ``follow_ups`` of the follow-up that keeps it (-1: nobody predicted).
+    per_person_m : array of shape (n, h)
+        That follow-up's clearance per person over both segments, m.
+    """
+    worst, follow_up, per_person = contingency_loop(
+        np.ascontiguousarray(commands, dtype=np.float64),
+        np.ascontiguousarray(follow_ups, dtype=np.float64),
+        max(1, round(switch_s / dt_s)),
+        np.ascontiguousarray(people, dtype=np.float64),
+        float(growth_mps),
+        float(enough_m),
+        *_model_arguments(
+            start,
+            speed_mps,
+            steps=steps,
+            dt_s=dt_s,
+            planner=planner,
+            robot=robot,
+            goal_x_m=goal_x_m,
+            heading_rad=heading_rad,
+            omega_radps=omega_radps,
+            velocity=velocity,
+            goal_tolerance_m=goal_tolerance_m,
+            spot_turn_retreat=spot_turn_retreat,
+        ),
+    )
+    return worst, follow_up, per_person
 
 
 def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> FloatArray:
