@@ -257,3 +257,21 @@ def test_dt_rh_says_when_a_clearance_counts_a_change_of_command() -> None:
         _dt_rh(contingency="always", contingency_after_s=4.0)
     with pytest.raises(InterpnavError, match="contingency"):
         _dt_rh(contingency="sometimes")
+
+
+def test_a_stopping_margin_counts_each_clearance_less_its_stopping_distance() -> None:
+    observation = _observation(*CROSSING)
+    plain = _cv_mpc()
+    stopping = CvMpcPlanner(
+        candidates=CandidateSet.fine(), delta_th_m=DELTA_TH_M, stopping_margin=True
+    )
+    for planner in (plain, stopping):
+        planner.reset(observation, np.random.default_rng(0))
+    speeds = plain.commands[:, 0]
+    # 1 m/s^2: 0.72 m at 1.2 m/s, nothing at a stop.
+    np.testing.assert_allclose(
+        stopping.evaluate(observation).worst_clearance_m,
+        plain.evaluate(observation).worst_clearance_m - speeds**2 / 2.0,
+        rtol=0,
+        atol=1e-12,
+    )

@@ -249,6 +249,13 @@ VARIANTS: dict[str, Variant] = {
         "as dt-rh/contingency-fallback",
         options={"contingency": "fallback"},
     ),
+    "dt-rh/stopping": Variant(
+        "dt-rh",
+        "each candidate's clearance counts less its stopping distance at its speed "
+        "(v^2 / 2 a: 0.72 m at 1.2 m/s, 0.18 m at 0.6 m/s)",
+        options={"stopping_margin": True},
+    ),
+    "cv-mpc/stopping": Variant("cv-mpc", "as dt-rh/stopping", options={"stopping_margin": True}),
     "dt-rh/discount": Variant(
         "dt-rh",
         "a prediction t s ahead needs 0.1 t m less clearance",

@@ -178,6 +178,10 @@ class RolloutPlanner:
         A unicycle turns round for a retreat on the spot (default), not on the pursuit arc,
         which sweeps half a circle at ``|v|`` towards whoever is beside it
         (:func:`~interpnav.planners.pursuit.pursue_point`); rollouts and driving alike.
+    stopping_margin : bool
+        Count each candidate's clearance less its stopping distance at its speed,
+        ``v^2 / (2 max_accel)`` (m; 0.72 m at 1.2 m/s), so that a faster command needs more
+        room (an ablation; off by default).
     contingency : {"off", "always", "fallback"}
         Whether a candidate's clearance may count one change of command: the candidate held
         for ``contingency_after_s``, then the best of ``follow_ups``
@@ -215,7 +219,9 @@ class RolloutPlanner:
         contingency: ContingencyName = "off",
         contingency_after_s: float = DEFAULT_CONTINGENCY_AFTER_S,
         follow_ups: CandidateSet | None = None,
+        stopping_margin: bool = False,
     ) -> None:
+        self.stopping_margin = stopping_margin
         self.spot_turn_retreat = spot_turn_retreat
         if safety not in ("clearance", "breach-time"):
             raise InterpnavError(
@@ -328,6 +334,10 @@ class RolloutPlanner:
         goal_frame = np.array([self._goal_x, 0.0])
         before = float(np.hypot(*(goal_frame - start)))
         per_person = clearances(held, people, self.clearance_growth_mps)
+        if self.stopping_margin:
+            # A faster command needs room to stop for what it cannot see coming yet.
+            stopping = self.commands[:, 0] ** 2 / (2.0 * self.robot.max_accel_mps2)
+            per_person = per_person - stopping[:, None]
         breach = None
         if self.safety == "breach-time":
             breach = breach_times(held, people, self.required_clearance_m)
@@ -554,7 +564,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         command (see the module's docstring; retreats by the clearance check alone).
     planner_config, robot, delta_th_m, margin_m, horizon_s, dt_s, safety, pull_nominal, \
 evade_within_m, contact_m, clearance_growth_mps, safety_resolution_m, progress_first, \
-spot_turn_retreat, contingency, contingency_after_s, follow_ups
+spot_turn_retreat, contingency, contingency_after_s, follow_ups, stopping_margin
         As for :class:`RolloutPlanner`.
     """
 
@@ -591,8 +601,10 @@ spot_turn_retreat, contingency, contingency_after_s, follow_ups
         contingency: ContingencyName = "off",
         contingency_after_s: float = DEFAULT_CONTINGENCY_AFTER_S,
         follow_ups: CandidateSet | None = None,
+        stopping_margin: bool = False,
     ) -> None:
         super().__init__(
+            stopping_margin=stopping_margin,
             contingency=contingency,
             contingency_after_s=contingency_after_s,
             follow_ups=follow_ups,
