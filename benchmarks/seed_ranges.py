@@ -1,0 +1,155 @@
+"""Interference-free rates over several seed ranges of the same scenarios, and pooled.
+
+Usage::
+
+    python benchmarks/seed_ranges.py DIR [DIR ...] [--out FILE]
+
+Each ``DIR`` is the output of ``interpnav bench`` (or of ``benchmarks/planner_ablation.py``):
+its ``trials.csv`` has one row per trial with the scenario, the planner, the seed, whether it
+stayed interference-free and its contacts. A table of 50 seeds moves by a few trials on its
+own (a 95% interval of about +-0.1 at 0.9), so a difference of one or two trials between two
+planners on one range says little; this script puts the ranges side by side and pools them
+(Wilson 95% intervals), per scenario and planner, and counts, for every pair of planners run
+on the same seeds, the trials one kept clear and the other did not.
+
+Writes ``benchmarks/results/seed_ranges.json`` (or ``--out FILE``) and prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+from interpnav.experiments.stats import wilson_interval
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def _read(directory: Path) -> list[dict[str, str]]:
+    path = directory / "trials.csv"
+    if not path.is_file():
+        raise SystemExit(f"seed_ranges: {path}: no trials.csv (a bench output directory?)")
+    with path.open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    needed = {"scenario", "planner", "seed", "status", "interference_free", "collisions"}
+    if rows and not needed <= set(rows[0]):
+        missing = ", ".join(sorted(needed - set(rows[0])))
+        raise SystemExit(f"seed_ranges: {path}: missing column(s) {missing}")
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("directories", nargs="+", type=Path, help="bench output directories")
+    parser.add_argument("--out", type=Path, default=RESULTS / "seed_ranges.json")
+    args = parser.parse_args(argv)
+    # (scenario, planner) -> seed -> (interference-free, contacts); a planner's ablation name
+    # "base/variant" is kept as it is.
+    trials: dict[tuple[str, str], dict[int, tuple[bool, int]]] = defaultdict(dict)
+    ranges: dict[tuple[str, str], list[tuple[str, int, int, int]]] = defaultdict(list)
+    for directory in args.directories:
+        by_key: dict[tuple[str, str], list[tuple[int, bool, int]]] = defaultdict(list)
+        for row in _read(directory):
+            if row["status"] != "ok":
+                raise SystemExit(
+                    f"seed_ranges: {directory}: trial {row['seed']} of {row['planner']} failed"
+                )
+            key = (row["scenario"], row["planner"])
+            seed = int(row["seed"])
+            if seed in trials[key]:
+                raise SystemExit(
+                    f"seed_ranges: {directory}: {row['planner']} on {row['scenario']} seed "
+                    f"{seed} is in an earlier directory too"
+                )
+            outcome = (row["interference_free"] == "true", int(row["collisions"]))
+            trials[key][seed] = outcome
+            by_key[key].append((seed, *outcome))
+        for key, rows in by_key.items():
+            seeds = [seed for seed, _, _ in rows]
+            free = sum(1 for _, ok, _ in rows if ok)
+            ranges[key].append(
+                (f"{min(seeds)}..{max(seeds)}", len(rows), free, sum(c for *_, c in rows))
+            )
+    summary: list[dict[str, object]] = []
+    for (scenario, planner), outcomes in sorted(trials.items()):
+        free = sum(ok for ok, _ in outcomes.values())
+        low, high = wilson_interval(free, len(outcomes))
+        summary.append(
+            {
+                "scenario": scenario,
+                "planner": planner,
+                "ranges": [
+                    {"seeds": name, "trials": n, "interference_free": k, "contacts": c}
+                    for name, n, k, c in ranges[(scenario, planner)]
+                ],
+                "trials": len(outcomes),
+                "interference_free_rate": free / len(outcomes),
+                "interference_free_rate_ci95": [low, high],
+                "contacts": sum(c for _, c in outcomes.values()),
+            }
+        )
+    pairs: list[dict[str, object]] = []
+    scenarios = sorted({scenario for scenario, _ in trials})
+    for scenario in scenarios:
+        planners = sorted(p for s, p in trials if s == scenario)
+        for first, second in itertools.combinations(planners, 2):
+            a, b = trials[(scenario, first)], trials[(scenario, second)]
+            common = sorted(set(a) & set(b))
+            if not common:
+                continue
+            pairs.append(
+                {
+                    "scenario": scenario,
+                    "planners": [first, second],
+                    "trials": len(common),
+                    "only_first_clear": sum(1 for s in common if a[s][0] and not b[s][0]),
+                    "only_second_clear": sum(1 for s in common if b[s][0] and not a[s][0]),
+                }
+            )
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(
+        json.dumps(
+            {
+                "directories": [str(d) for d in args.directories],
+                "planners": summary,
+                "pairs": pairs,
+            },
+            indent=2,
+        )
+        + "\n"
+    )
+    print(
+        "| scenario | planner | per seed range: clear / trials (contacts) | pooled (95% CI) "
+        "| contacts |"
+    )
+    print("|---|---|---|---|---|")
+    for entry in summary:
+        per_range = ", ".join(
+            f"{r['seeds']}: {r['interference_free']}/{r['trials']} ({r['contacts']})"
+            for r in entry["ranges"]  # type: ignore[attr-defined]
+        )
+        low, high = entry["interference_free_rate_ci95"]  # type: ignore[misc]
+        print(
+            f"| {entry['scenario']} | {entry['planner']} | {per_range} | "
+            f"{entry['interference_free_rate']:.3f} [{low:.2f}, {high:.2f}] | {entry['contacts']} |"
+        )
+    print()
+    print("| scenario | planners | common trials | only the first clear | only the second clear |")
+    print("|---|---|---|---|---|")
+    for pair in pairs:
+        first, second = pair["planners"]  # type: ignore[misc]
+        print(
+            f"| {pair['scenario']} | {first} vs {second} | {pair['trials']} | "
+            f"{pair['only_first_clear']} | {pair['only_second_clear']} |"
+        )
+    print(f"\nwrote {args.out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,85 @@
+"""`benchmarks/seed_ranges.py` on hand-made `trials.csv` files, answers counted by hand."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+from pathlib import Path
+from types import ModuleType
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "seed_ranges.py"
+HEADER = "scenario,planner,trial,seed,status,error,interference_free,collisions\n"
+
+
+def _load() -> ModuleType:
+    sys.path.insert(0, str(SCRIPT.parent))
+    spec = importlib.util.spec_from_file_location("seed_ranges", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+seed_ranges = _load()
+
+
+def _bench(directory: Path, rows: list[tuple[str, int, bool, int]]) -> Path:
+    directory.mkdir(parents=True)
+    lines = [
+        f"crowd,{planner},{i},{seed},ok,,{'true' if free else 'false'},{contacts}\n"
+        for i, (planner, seed, free, contacts) in enumerate(rows)
+    ]
+    (directory / "trials.csv").write_text(HEADER + "".join(lines))
+    return directory
+
+
+def test_ranges_are_pooled_and_paired(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    first = _bench(
+        tmp_path / "a",
+        [
+            ("dt-rh", 0, True, 0),
+            ("dt-rh", 1, False, 1),
+            ("cv-mpc", 0, False, 0),
+            ("cv-mpc", 1, True, 0),
+        ],
+    )
+    second = _bench(
+        tmp_path / "b",
+        [("dt-rh", 10, True, 0), ("dt-rh", 11, True, 0), ("cv-mpc", 10, False, 2)],
+    )
+    out = tmp_path / "ranges.json"
+    assert seed_ranges.main([str(first), str(second), "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    by_planner = {entry["planner"]: entry for entry in result["planners"]}
+    dt_rh = by_planner["dt-rh"]
+    assert dt_rh["trials"] == 4 and dt_rh["interference_free_rate"] == pytest.approx(0.75)
+    assert dt_rh["contacts"] == 1
+    assert [r["seeds"] for r in dt_rh["ranges"]] == ["0..1", "10..11"]
+    assert by_planner["cv-mpc"]["contacts"] == 2
+    low, high = dt_rh["interference_free_rate_ci95"]
+    assert low < 0.75 < high
+    # Seeds 0, 1 and 10 are common: dt-rh alone clear on 0 and 10, cv-mpc alone on 1.
+    (pair,) = result["pairs"]
+    assert pair["planners"] == ["cv-mpc", "dt-rh"] and pair["trials"] == 3
+    assert pair["only_first_clear"] == 1 and pair["only_second_clear"] == 2
+    assert "| crowd | dt-rh | 0..1: 1/2 (1), 10..11: 2/2 (0) | 0.750" in capsys.readouterr().out
+
+
+def test_a_seed_in_two_directories_is_an_error(tmp_path: Path) -> None:
+    first = _bench(tmp_path / "a", [("dt-rh", 0, True, 0)])
+    second = _bench(tmp_path / "b", [("dt-rh", 0, True, 0)])
+    with pytest.raises(SystemExit, match="seed 0 is in an earlier directory"):
+        seed_ranges.main([str(first), str(second), "--out", str(tmp_path / "x.json")])
+
+
+def test_a_directory_without_trials_or_columns_is_named(tmp_path: Path) -> None:
+    with pytest.raises(SystemExit, match=r"no trials\.csv"):
+        seed_ranges.main([str(tmp_path), "--out", str(tmp_path / "x.json")])
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "trials.csv").write_text("scenario,planner,seed\ncrowd,dt-rh,0\n")
+    with pytest.raises(SystemExit, match="missing column"):
+        seed_ranges.main([str(bad), "--out", str(tmp_path / "x.json")])
