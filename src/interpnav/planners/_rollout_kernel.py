@@ -18,6 +18,46 @@ from numba import njit
 from interpnav.types import FloatArray, IntArray
 
 
+def model_array(
+    dt_s: float,
+    lookahead_gain_s: float,
+    lookahead_min_m: float,
+    lookahead_max_m: float,
+    goal_decel_mps2: float,
+    goal_creep_mps: float,
+    goal_x_m: float,
+    goal_tolerance_m: float,
+    max_accel_mps2: float,
+    max_angular_accel_radps2: float,
+    top_mps: float,
+    max_omega_radps: float,
+    omni: bool,
+    spot_turn_retreat: bool,
+) -> FloatArray:
+    """The step (s), look-ahead rule (s, m, m), goal rule (m/s^2, m/s, m, m), the speed and turn
+    changes per step (m/s, rad/s), the limits (m/s, rad/s) and the two switches, as the loops
+    take them."""
+    return np.array(
+        [
+            dt_s,
+            lookahead_gain_s,
+            lookahead_min_m,
+            lookahead_max_m,
+            goal_decel_mps2,
+            goal_creep_mps,
+            goal_x_m,
+            goal_tolerance_m,
+            max_accel_mps2 * dt_s,
+            max_angular_accel_radps2 * dt_s,
+            top_mps,
+            max_omega_radps,
+            1.0 if omni else 0.0,
+            1.0 if spot_turn_retreat else 0.0,
+        ],
+        dtype=np.float64,
+    )
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _max(a: float, b: float) -> float:
     return a if a >= b else b
@@ -34,26 +74,28 @@ def _advance(
     target_speed: float,
     forward: bool,
     lane: float,
-    dt_s: float,
-    lookahead_gain_s: float,
-    lookahead_min_m: float,
-    lookahead_max_m: float,
-    goal_decel_mps2: float,
-    goal_creep_mps: float,
-    goal_x_m: float,
-    goal_tolerance_m: float,
-    dv: float,
-    dw: float,
-    top: float,
-    max_omega: float,
-    omni: bool,
-    spot_turn_retreat: bool,
+    model: FloatArray,
 ) -> None:
     """One step of lane pursuit on the robot's model, in place on ``state``.
 
     ``state`` holds ``x, y, heading, omega, speed, vx, vy, cos(heading), sin(heading),
-    to_goal, arrived (0 or 1), arrived_x, arrived_y`` (frame, m, rad, rad/s, m/s).
+    to_goal, arrived (0 or 1), arrived_x, arrived_y`` (frame, m, rad, rad/s, m/s); ``model``
+    the step, look-ahead rule, goal rule and limits (:func:`model_array`).
     """
+    dt_s = model[0]
+    lookahead_gain_s = model[1]
+    lookahead_min_m = model[2]
+    lookahead_max_m = model[3]
+    goal_decel_mps2 = model[4]
+    goal_creep_mps = model[5]
+    goal_x_m = model[6]
+    goal_tolerance_m = model[7]
+    dv = model[8]
+    dw = model[9]
+    top = model[10]
+    max_omega = model[11]
+    omni = model[12] != 0.0
+    spot_turn_retreat = model[13] != 0.0
     x = state[0]
     y = state[1]
     heading = state[2]
@@ -132,92 +174,39 @@ def _advance(
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _start_state(
-    start_x: float,
-    start_y: float,
-    heading0: float,
-    omega0: float,
-    speed0: float,
-    vx0: float,
-    vy0: float,
-    goal_x_m: float,
-    goal_tolerance_m: float,
-) -> FloatArray:
+def _start_state(start: FloatArray, model: FloatArray) -> FloatArray:
+    """The state of :func:`_advance` at ``start`` (``x, y, heading, omega, speed, vx, vy``)."""
     state = np.empty(13)
-    state[0] = start_x
-    state[1] = start_y
-    state[2] = heading0
-    state[3] = omega0
-    state[4] = speed0
-    state[5] = vx0
-    state[6] = vy0
-    state[7] = math.cos(heading0)
-    state[8] = math.sin(heading0)
-    state[9] = math.hypot(goal_x_m - start_x, start_y)
-    state[10] = 1.0 if state[9] <= goal_tolerance_m else 0.0
-    state[11] = start_x
-    state[12] = start_y
+    state[:7] = start
+    state[7] = math.cos(start[2])
+    state[8] = math.sin(start[2])
+    state[9] = math.hypot(model[6] - start[0], start[1])
+    state[10] = 1.0 if state[9] <= model[7] else 0.0
+    state[11] = start[0]
+    state[12] = start[1]
     return state
 
 
 @njit(cache=True, nogil=True)
 def rollout_loop(
     commands: FloatArray,
-    start_x: float,
-    start_y: float,
-    heading0: float,
-    omega0: float,
-    speed0: float,
-    vx0: float,
-    vy0: float,
+    start: FloatArray,
     steps: int,
-    dt_s: float,
-    lookahead_gain_s: float,
-    lookahead_min_m: float,
-    lookahead_max_m: float,
-    goal_decel_mps2: float,
-    goal_creep_mps: float,
-    goal_x_m: float,
-    goal_tolerance_m: float,
-    max_accel_mps2: float,
-    max_angular_accel_radps2: float,
-    top: float,
-    max_omega: float,
-    omni: bool,
-    spot_turn_retreat: bool,
+    model: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Positions (n, steps, 2), velocities (n, steps, 2) and final speeds (n,) of the rollouts."""
+    """Positions (n, steps, 2), velocities (n, steps, 2) and final speeds (n,) of the rollouts.
+
+    ``start`` is ``x, y, heading, omega, speed, vx, vy`` (frame: m, rad, rad/s, m/s), ``model``
+    the step, look-ahead rule, goal rule and limits (:func:`model_array`).
+    """
     n = commands.shape[0]
     positions = np.empty((n, steps, 2))
     velocities = np.empty((n, steps, 2))
     final_speed = np.empty(n)
-    dv = max_accel_mps2 * dt_s
-    dw = max_angular_accel_radps2 * dt_s
     for i in range(n):
-        state = _start_state(
-            start_x, start_y, heading0, omega0, speed0, vx0, vy0, goal_x_m, goal_tolerance_m
-        )
+        state = _start_state(start, model)
         for k in range(steps):
-            _advance(
-                state,
-                abs(commands[i, 0]),
-                commands[i, 0] >= 0.0,
-                commands[i, 1],
-                dt_s,
-                lookahead_gain_s,
-                lookahead_min_m,
-                lookahead_max_m,
-                goal_decel_mps2,
-                goal_creep_mps,
-                goal_x_m,
-                goal_tolerance_m,
-                dv,
-                dw,
-                top,
-                max_omega,
-                omni,
-                spot_turn_retreat,
-            )
+            _advance(state, abs(commands[i, 0]), commands[i, 0] >= 0.0, commands[i, 1], model)
             positions[i, k, 0] = state[0]
             positions[i, k, 1] = state[1]
             velocities[i, k, 0] = state[5]
@@ -234,28 +223,9 @@ def contingency_loop(
     people: FloatArray,
     growth_mps: float,
     enough_m: float,
-    start_x: float,
-    start_y: float,
-    heading0: float,
-    omega0: float,
-    speed0: float,
-    vx0: float,
-    vy0: float,
+    start: FloatArray,
     steps: int,
-    dt_s: float,
-    lookahead_gain_s: float,
-    lookahead_min_m: float,
-    lookahead_max_m: float,
-    goal_decel_mps2: float,
-    goal_creep_mps: float,
-    goal_x_m: float,
-    goal_tolerance_m: float,
-    max_accel_mps2: float,
-    max_angular_accel_radps2: float,
-    top: float,
-    max_omega: float,
-    omni: bool,
-    spot_turn_retreat: bool,
+    model: FloatArray,
 ) -> tuple[FloatArray, IntArray, FloatArray]:
     """Each command held ``switch_steps``, then its best follow-up: clearance, which, per person.
 
@@ -276,34 +246,12 @@ def contingency_loop(
     per_person = np.full((n, h), np.inf)
     first = np.empty(h)
     running = np.empty(h)
-    dv = max_accel_mps2 * dt_s
-    dw = max_angular_accel_radps2 * dt_s
+    dt_s = model[0]
     for i in range(n):
-        state = _start_state(
-            start_x, start_y, heading0, omega0, speed0, vx0, vy0, goal_x_m, goal_tolerance_m
-        )
+        state = _start_state(start, model)
         first[:] = np.inf
         for k in range(min(switch_steps, steps)):
-            _advance(
-                state,
-                abs(commands[i, 0]),
-                commands[i, 0] >= 0.0,
-                commands[i, 1],
-                dt_s,
-                lookahead_gain_s,
-                lookahead_min_m,
-                lookahead_max_m,
-                goal_decel_mps2,
-                goal_creep_mps,
-                goal_x_m,
-                goal_tolerance_m,
-                dv,
-                dw,
-                top,
-                max_omega,
-                omni,
-                spot_turn_retreat,
-            )
+            _advance(state, abs(commands[i, 0]), commands[i, 0] >= 0.0, commands[i, 1], model)
             for p in range(h):
                 dx = state[0] - people[k, p, 0]
                 dy = state[1] - people[k, p, 1]
@@ -325,24 +273,7 @@ def contingency_loop(
             low = bound
             for k in range(switch_steps, steps):
                 _advance(
-                    state,
-                    abs(follow_ups[j, 0]),
-                    follow_ups[j, 0] >= 0.0,
-                    follow_ups[j, 1],
-                    dt_s,
-                    lookahead_gain_s,
-                    lookahead_min_m,
-                    lookahead_max_m,
-                    goal_decel_mps2,
-                    goal_creep_mps,
-                    goal_x_m,
-                    goal_tolerance_m,
-                    dv,
-                    dw,
-                    top,
-                    max_omega,
-                    omni,
-                    spot_turn_retreat,
+                    state, abs(follow_ups[j, 0]), follow_ups[j, 0] >= 0.0, follow_ups[j, 1], model
                 )
                 for p in range(h):
                     dx = state[0] - people[k, p, 0]

@@ -66,6 +66,7 @@ from interpnav.planners.pursuit import (
 )
 from interpnav.planners.rollout import (
     CandidateSet,
+    RolloutModel,
     Rollouts,
     breach_times,
     clearances,
@@ -315,10 +316,7 @@ class RolloutPlanner:
         robot = observation.robot
         start = self._frame.to_frame(robot.position)
         n = self.commands.shape[0]
-        held = rollout(
-            start,
-            robot.speed,
-            self.commands,
+        model = RolloutModel(
             steps=self.steps,
             dt_s=self.dt_s,
             planner=self.config,
@@ -329,15 +327,12 @@ class RolloutPlanner:
             velocity=self._frame.rotate_to_frame(robot.velocity),
             spot_turn_retreat=self.spot_turn_retreat,
         )
+        held = rollout(start, robot.speed, self.commands, **model)
         times = self.dt_s * np.arange(1, self.steps + 1, dtype=np.float64)
         people = self.predict(observation, times)
         goal_frame = np.array([self._goal_x, 0.0])
         before = float(np.hypot(*(goal_frame - start)))
         per_person = clearances(held, people, self.clearance_growth_mps)
-        if self.stopping_margin:
-            # A faster command needs room to stop for what it cannot see coming yet.
-            stopping = self.commands[:, 0] ** 2 / (2.0 * self.robot.max_accel_mps2)
-            per_person = per_person - stopping[:, None]
         breach = None
         if self.safety == "breach-time":
             breach = breach_times(held, people, self.required_clearance_m)
@@ -363,21 +358,18 @@ class RolloutPlanner:
                 people,
                 switch_s=self.contingency_after_s,
                 enough_m=self.required_clearance_m,
-                steps=self.steps,
-                dt_s=self.dt_s,
-                planner=self.config,
-                robot=self.robot,
-                goal_x_m=self._goal_x,
-                heading_rad=robot.heading - self._frame.angle,
-                omega_radps=robot.omega,
-                velocity=self._frame.rotate_to_frame(robot.velocity),
-                spot_turn_retreat=self.spot_turn_retreat,
                 growth_mps=self.clearance_growth_mps,
+                **model,
             )
             better = changed > worst
             worst = np.where(better, changed, worst)
             per_person = np.where(better[:, None], changed_per_person, per_person)
             follow_up = np.where(better, which, -1)
+        if self.stopping_margin:
+            # A faster command needs room to stop for what it cannot see coming yet.
+            stopping = self.commands[:, 0] ** 2 / (2.0 * self.robot.max_accel_mps2)
+            per_person = per_person - stopping[:, None]
+            worst = worst - stopping
         progress = before - np.hypot(*(goal_frame[None, :] - held.positions[:, -1]).T)
         order = rank_candidates(
             self.commands,

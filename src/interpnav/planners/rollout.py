@@ -19,16 +19,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TypedDict
 
 import numpy as np
 
 from interpnav.config import PlannerConfig, RobotConfig
-from interpnav.planners._rollout_kernel import contingency_loop, rollout_loop
+from interpnav.planners._rollout_kernel import contingency_loop, model_array, rollout_loop
 from interpnav.planners.pursuit import GOAL_CREEP_MPS, GOAL_DECEL_MPS2
 from interpnav.types import FloatArray, IntArray, InterpnavError, TrainingGrid
 
 __all__ = [
     "CandidateSet",
+    "RolloutModel",
     "Rollouts",
     "breach_times",
     "clearances",
@@ -114,6 +116,25 @@ class CandidateSet:
         return (self.lanes_m[-1] - self.lanes_m[0]) or 1.0
 
 
+class RolloutModel(TypedDict):
+    """The keyword arguments :func:`rollout` and :func:`contingency_clearances` share.
+
+    ``steps``, ``dt_s`` (s), ``planner``, ``robot``, ``goal_x_m`` (m), ``heading_rad`` (rad),
+    ``omega_radps`` (rad/s), ``velocity`` (frame, m/s), ``spot_turn_retreat``: as for
+    :func:`rollout`.
+    """
+
+    steps: int
+    dt_s: float
+    planner: PlannerConfig
+    robot: RobotConfig
+    goal_x_m: float
+    heading_rad: float
+    omega_radps: float
+    velocity: FloatArray | None
+    spot_turn_retreat: bool
+
+
 @dataclass(frozen=True, eq=False)
 class Rollouts:
     """Predicted robot motion under every candidate.
@@ -141,37 +162,9 @@ class Rollouts:
         return self.positions[:, k], self.velocities[:, k]
 
 
-#: Start state (7 floats), steps, step and look-ahead rule, goal rule, limits, model switches.
-_ModelArguments = tuple[
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    int,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    float,
-    bool,
-    bool,
-]
-
-
 def _model_arguments(
     start: FloatArray,
     speed_mps: float,
-    *,
     steps: int,
     dt_s: float,
     planner: PlannerConfig,
@@ -182,34 +175,31 @@ def _model_arguments(
     velocity: FloatArray | None,
     goal_tolerance_m: float,
     spot_turn_retreat: bool,
-) -> _ModelArguments:
-    """The start state and the model's limits, as the compiled loops take them."""
+) -> tuple[FloatArray, int, FloatArray]:
+    """The start state (x, y, heading, omega, speed, vx, vy), steps and model of the loops."""
     if velocity is None:
         velocity = speed_mps * np.array([math.cos(heading_rad), math.sin(heading_rad)])
-    return (
-        float(start[0]),
-        float(start[1]),
-        float(heading_rad),
-        float(omega_radps),
-        float(speed_mps),
-        float(velocity[0]),
-        float(velocity[1]),
-        int(steps),
-        float(dt_s),
-        float(planner.lookahead_gain_s),
-        float(planner.lookahead_min_m),
-        float(planner.lookahead_max_m),
+    start_state = np.array(
+        [start[0], start[1], heading_rad, omega_radps, speed_mps, velocity[0], velocity[1]],
+        dtype=np.float64,
+    )
+    model = model_array(
+        dt_s,
+        planner.lookahead_gain_s,
+        planner.lookahead_min_m,
+        planner.lookahead_max_m,
         GOAL_DECEL_MPS2,
         GOAL_CREEP_MPS,
-        float(goal_x_m),
-        float(goal_tolerance_m),
-        float(robot.max_accel_mps2),
-        float(robot.max_angular_accel_radps2),
-        float(robot.max_speed_mps),
-        float(robot.max_omega_radps),
+        goal_x_m,
+        goal_tolerance_m,
+        robot.max_accel_mps2,
+        robot.max_angular_accel_radps2,
+        robot.max_speed_mps,
+        robot.max_omega_radps,
         robot.model == "omni",
-        bool(spot_turn_retreat),
+        spot_turn_retreat,
     )
+    return start_state, int(steps), model
 
 
 def rollout(
@@ -276,16 +266,16 @@ def rollout(
         *_model_arguments(
             start,
             speed_mps,
-            steps=steps,
-            dt_s=dt_s,
-            planner=planner,
-            robot=robot,
-            goal_x_m=goal_x_m,
-            heading_rad=heading_rad,
-            omega_radps=omega_radps,
-            velocity=velocity,
-            goal_tolerance_m=goal_tolerance_m,
-            spot_turn_retreat=spot_turn_retreat,
+            steps,
+            dt_s,
+            planner,
+            robot,
+            goal_x_m,
+            heading_rad,
+            omega_radps,
+            velocity,
+            goal_tolerance_m,
+            spot_turn_retreat,
         ),
     )
     return Rollouts(positions=positions, velocities=velocities, dt_s=dt_s, final_speed=final_speed)
@@ -356,16 +346,16 @@ omega_radps, velocity, goal_tolerance_m, spot_turn_retreat
         *_model_arguments(
             start,
             speed_mps,
-            steps=steps,
-            dt_s=dt_s,
-            planner=planner,
-            robot=robot,
-            goal_x_m=goal_x_m,
-            heading_rad=heading_rad,
-            omega_radps=omega_radps,
-            velocity=velocity,
-            goal_tolerance_m=goal_tolerance_m,
-            spot_turn_retreat=spot_turn_retreat,
+            steps,
+            dt_s,
+            planner,
+            robot,
+            goal_x_m,
+            heading_rad,
+            omega_radps,
+            velocity,
+            goal_tolerance_m,
+            spot_turn_retreat,
         ),
     )
     return worst, follow_up, per_person
