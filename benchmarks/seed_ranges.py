@@ -10,7 +10,9 @@ stayed interference-free and its contacts. A table of 50 seeds moves by a few tr
 own (a 95% interval of about +-0.1 at 0.9), so a difference of one or two trials between two
 planners on one range says little; this script puts the ranges side by side and pools them
 (Wilson 95% intervals), per scenario and planner, and counts, for every pair of planners run
-on the same seeds, the trials one kept clear and the other did not.
+on the same seeds, the trials one kept clear and the other did not (the pooled rates of two
+planners run on different seeds are not paired: read the per-range counts or the pairs).
+Every trial must have status "ok": a failed one is an error, not left out.
 
 Writes ``benchmarks/results/seed_ranges.json`` (or ``--out FILE``) and prints a Markdown table.
 """
@@ -43,6 +45,17 @@ def _read(directory: Path) -> list[dict[str, str]]:
     return rows
 
 
+def _runs(seeds: list[int]) -> str:
+    """The seeds as runs of consecutive ones: "0..49", or "0..9+20..29" where there is a gap."""
+    runs: list[tuple[int, int]] = []
+    for seed in sorted(seeds):
+        if runs and seed == runs[-1][1] + 1:
+            runs[-1] = (runs[-1][0], seed)
+        else:
+            runs.append((seed, seed))
+    return "+".join(f"{low}..{high}" if high > low else str(low) for low, high in runs)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("directories", nargs="+", type=Path, help="bench output directories")
@@ -62,19 +75,22 @@ def main(argv: list[str] | None = None) -> int:
             key = (row["scenario"], row["planner"])
             seed = int(row["seed"])
             if seed in trials[key]:
+                where = (
+                    "twice in this directory"
+                    if any(seed == earlier for earlier, *_ in by_key[key])
+                    else "in an earlier directory too"
+                )
                 raise SystemExit(
                     f"seed_ranges: {directory}: {row['planner']} on {row['scenario']} seed "
-                    f"{seed} is in an earlier directory too"
+                    f"{seed} is {where}"
                 )
             outcome = (row["interference_free"] == "true", int(row["collisions"]))
             trials[key][seed] = outcome
             by_key[key].append((seed, *outcome))
         for key, rows in by_key.items():
-            seeds = [seed for seed, _, _ in rows]
             free = sum(1 for _, ok, _ in rows if ok)
-            ranges[key].append(
-                (f"{min(seeds)}..{max(seeds)}", len(rows), free, sum(c for *_, c in rows))
-            )
+            label = _runs([seed for seed, _, _ in rows])
+            ranges[key].append((label, len(rows), free, sum(c for *_, c in rows)))
     summary: list[dict[str, object]] = []
     for (scenario, planner), outcomes in sorted(trials.items()):
         free = sum(ok for ok, _ in outcomes.values())

@@ -83,3 +83,14 @@ def test_a_directory_without_trials_or_columns_is_named(tmp_path: Path) -> None:
     (bad / "trials.csv").write_text("scenario,planner,seed\ncrowd,dt-rh,0\n")
     with pytest.raises(SystemExit, match="missing column"):
         seed_ranges.main([str(bad), "--out", str(tmp_path / "x.json")])
+
+
+def test_a_seed_twice_in_one_directory_and_gaps_in_a_range_are_named(tmp_path: Path) -> None:
+    twice = _bench(tmp_path / "a", [("dt-rh", 0, True, 0), ("dt-rh", 0, False, 0)])
+    with pytest.raises(SystemExit, match="seed 0 is twice in this directory"):
+        seed_ranges.main([str(twice), "--out", str(tmp_path / "x.json")])
+    gappy = _bench(tmp_path / "b", [("dt-rh", s, True, 0) for s in (0, 1, 2, 7, 9, 10)])
+    out = tmp_path / "y.json"
+    seed_ranges.main([str(gappy), "--out", str(out)])
+    (entry,) = json.loads(out.read_text())["planners"]
+    assert entry["ranges"][0]["seeds"] == "0..2+7+9..10"

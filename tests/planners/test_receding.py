@@ -13,7 +13,7 @@ import pytest
 from interpnav.config import PlannerConfig, RobotConfig
 from interpnav.io import load
 from interpnav.monitor import Decision
-from interpnav.planners.receding import CvMpcPlanner, TreeRecedingPlanner
+from interpnav.planners.receding import CvMpcPlanner, TreeRecedingPlanner, default_follow_ups
 from interpnav.planners.rollout import CandidateSet
 from interpnav.types import InterpnavError, Observation, RobotState, SampleBatch, TrackedHuman
 
@@ -275,3 +275,19 @@ def test_a_stopping_margin_counts_each_clearance_less_its_stopping_distance() ->
         rtol=0,
         atol=1e-12,
     )
+
+
+def test_contingency_settings_that_cannot_work_are_named() -> None:
+    with pytest.raises(InterpnavError, match="a step before the horizon"):
+        CvMpcPlanner(candidates=CandidateSet.fine(), contingency="always", contingency_after_s=3.96)
+    with pytest.raises(InterpnavError, match="not combined with stopping_margin"):
+        CvMpcPlanner(candidates=CandidateSet.fine(), contingency="always", stopping_margin=True)
+    with pytest.raises(InterpnavError, match="not combined"):
+        CvMpcPlanner(candidates=CandidateSet.fine(), contingency="fallback", contact_m=0.65)
+
+
+def test_default_follow_ups_take_a_retreat_only_if_there_is_one() -> None:
+    forward = default_follow_ups(CandidateSet(speeds_mps=(0.2, 0.6, 1.2), lanes_m=(-1.0, 0.0)), 0.6)
+    assert forward.speeds_mps == (0.6, 1.2) and forward.lanes_m == (0.0,)
+    fine = default_follow_ups(CandidateSet.fine(max_lane_m=5.0, retreat_mps=(0.6, 1.2)), 0.6)
+    assert fine.speeds_mps == (-1.2, 0.0, 0.6, 1.2) and fine.lanes_m == (-4.0, -2.0, 0.0, 2.0, 4.0)

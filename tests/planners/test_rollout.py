@@ -400,3 +400,21 @@ def test_a_contingency_stops_searching_at_enough_clearance() -> None:
         goal_x_m=100.0,
     )
     assert np.isinf(worst[0]) and which[0] == -1 and per_person.shape == (1, 0)
+
+
+def test_contingency_people_must_have_a_row_per_step() -> None:
+    with pytest.raises(InterpnavError, match=r"people of shape \(40, h, 2\)"):
+        contingency_clearances(
+            np.zeros(2),
+            0.6,
+            np.array([[0.6, 0.0]]),
+            np.array([[0.0, 0.0]]),
+            np.zeros((5, 1, 2)),
+            switch_s=1.0,
+            enough_m=1.7,
+            steps=40,
+            dt_s=0.1,
+            planner=PLANNER,
+            robot=OMNI,
+            goal_x_m=100.0,
+        )

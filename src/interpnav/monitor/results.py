@@ -242,12 +242,8 @@ class WhatIfOption:
         check = self._clearance_text()
         noted = [self.note] if self.note else []
         if self.fallback:
-            return (
-                head
-                + "taken as the safest, nothing being clear ("
-                + "; ".join([check, *noted])
-                + ")"
-            )
+            said = "; ".join(text for text in (check, *noted) if text)
+            return head + "taken as the safest, nothing being clear (" + said + ")"
         if self.admissible:
             reasons = [
                 f"human {p.human_id} not interfering because {p.explanation.render()}"

@@ -230,13 +230,15 @@ def contingency_loop(
     """Each command held ``switch_steps``, then its best follow-up: clearance, which, per person.
 
     ``people`` (steps, h, 2) are the predicted frame positions (NaN: not there); a distance at
-    step ``k`` counts as ``distance - growth_mps * (k + 1) * dt_s``, as in
+    step ``k`` counts as ``distance - growth_mps * dt_s * (k + 1)``, as in
     :func:`interpnav.planners.rollout.clearances`. A follow-up is better when its worst
     clearance (over the first segment and its own) is larger; the first to reach ``enough_m``
-    ends the search (more is no safer), and a follow-up is dropped as soon as it falls below
-    the best so far. Returns the worst clearance (n,), m, the index of the follow-up that
-    reaches it (n,) (-1 when there is nobody, or when the first segment alone is already the
-    worst), and that follow-up's clearance per person (n, h), m (inf: never there).
+    ends the search (more is no safer), and a follow-up is dropped as soon as its worst so far
+    is no larger than the best so far (so where the first segment alone decides, the first
+    follow-up is the one returned). Returns the worst clearance (n,), m, the index of the
+    follow-up that keeps it (n,) (-1 where no follow-up was searched: nobody in ``people``, or
+    the switch at or after the horizon, where the first segment's clearance is returned), and
+    that plan's clearance per person (n, h), m (inf: never there).
     """
     n = commands.shape[0]
     m = follow_ups.shape[0]
@@ -253,9 +255,8 @@ def contingency_loop(
         for k in range(min(switch_steps, steps)):
             _advance(state, abs(commands[i, 0]), commands[i, 0] >= 0.0, commands[i, 1], model)
             for p in range(h):
-                dx = state[0] - people[k, p, 0]
-                dy = state[1] - people[k, p, 1]
-                d = math.sqrt(dx * dx + dy * dy) - growth_mps * (k + 1) * dt_s
+                d = math.hypot(state[0] - people[k, p, 0], state[1] - people[k, p, 1])
+                d = d - growth_mps * (dt_s * (k + 1))
                 if d < first[p]:  # False for NaN: a person not there
                     first[p] = d
         bound = np.inf
@@ -276,9 +277,8 @@ def contingency_loop(
                     state, abs(follow_ups[j, 0]), follow_ups[j, 0] >= 0.0, follow_ups[j, 1], model
                 )
                 for p in range(h):
-                    dx = state[0] - people[k, p, 0]
-                    dy = state[1] - people[k, p, 1]
-                    d = math.sqrt(dx * dx + dy * dy) - growth_mps * (k + 1) * dt_s
+                    d = math.hypot(state[0] - people[k, p, 0], state[1] - people[k, p, 1])
+                    d = d - growth_mps * (dt_s * (k + 1))
                     if d < running[p]:
                         running[p] = d
                         low = _min(low, d)

@@ -89,7 +89,7 @@ from interpnav.types import (
     TrainingGrid,
 )
 
-__all__ = ["CvMpcPlanner", "RolloutPlanner", "TreeRecedingPlanner"]
+__all__ = ["CvMpcPlanner", "RolloutPlanner", "TreeRecedingPlanner", "default_follow_ups"]
 
 #: Default horizon of the rollouts, s: the issue's ablation found 4 s as good as 8 s (row 15).
 DEFAULT_HORIZON_S = 4.0
@@ -134,6 +134,8 @@ ContingencyName = Literal["off", "always", "fallback"]
 
 #: Default time after which a contingency may change command, s.
 DEFAULT_CONTINGENCY_AFTER_S = 1.0
+#: A contingency's clearance must exceed the held one by more than this to count, m.
+CONTINGENCY_GAIN_M = 1e-9
 
 
 class RolloutPlanner:
@@ -248,10 +250,20 @@ class RolloutPlanner:
                 "rollout planner contingency must be 'off', 'always' or 'fallback', "
                 f"got {contingency!r}"
             )
-        if not (math.isfinite(contingency_after_s) and 0 < contingency_after_s < horizon_s):
+        switch_steps = (
+            round(contingency_after_s / dt_s) if math.isfinite(contingency_after_s) else 0
+        )
+        if not (contingency_after_s > 0 and 1 <= switch_steps < round(horizon_s / dt_s)):
             raise InterpnavError(
-                "rollout planner contingency_after_s must lie strictly between 0 and the "
-                f"horizon ({horizon_s} s), got {contingency_after_s}"
+                "rollout planner contingency_after_s must lie at least a step after 0 and a step "
+                f"before the horizon ({horizon_s} s, steps of {dt_s} s), got {contingency_after_s}"
+            )
+        if contingency != "off" and (stopping_margin or safety != "clearance" or contact_m):
+            # Each ranks or corrects the held rollouts only; combined, a follow-up would count
+            # for some keys and not for others.
+            raise InterpnavError(
+                "rollout planner contingency is not combined with stopping_margin, "
+                "safety='breach-time' or contact_m"
             )
         self.contingency: ContingencyName = contingency
         self.contingency_after_s = contingency_after_s
@@ -344,6 +356,7 @@ class RolloutPlanner:
         follow_up = np.full(n, -1, dtype=np.int64)
         if (
             self.contingency != "off"
+            and by_clearance
             and people.shape[1]
             and (
                 self.contingency == "always"
@@ -361,7 +374,9 @@ class RolloutPlanner:
                 growth_mps=self.clearance_growth_mps,
                 **model,
             )
-            better = changed > worst
+            # A follow-up counts where it keeps more than holding the command does, beyond the
+            # rounding between the two computations of the same first segment.
+            better = changed > worst + CONTINGENCY_GAIN_M
             worst = np.where(better, changed, worst)
             per_person = np.where(better[:, None], changed_per_person, per_person)
             follow_up = np.where(better, which, -1)
@@ -496,7 +511,7 @@ def default_follow_ups(candidates: CandidateSet, nominal_speed_mps: float) -> Ca
     are multiples of 2 m (all of them if none is).
     """
     speeds = candidates.speeds_mps
-    wanted = {speeds[0], 0.0, nominal_speed_mps, speeds[-1]}
+    wanted = {0.0, nominal_speed_mps, speeds[-1]} | ({speeds[0]} if speeds[0] < 0 else set())
     lanes = tuple(lane for lane in candidates.lanes_m if abs(lane / 2.0 - round(lane / 2.0)) < 1e-9)
     return CandidateSet(
         speeds_mps=tuple(v for v in speeds if v in wanted), lanes_m=lanes or candidates.lanes_m
@@ -870,8 +885,14 @@ spot_turn_retreat, contingency, contingency_after_s, follow_ups, stopping_margin
             rejecters.insert(0, blocker)
         timings = {"total": (time.perf_counter() - started) * 1e3}
         n_clear = int(np.count_nonzero(worst >= required - 1e-9))
+        changing = (
+            " (counting one change of command where that keeps more)"
+            if np.any(evaluation.follow_up >= 0)
+            else ""
+        )
         checked = (
-            f"; {n_clear} of {len(worst)} candidates keep {required:g} m under constant velocity"
+            f"; {n_clear} of {len(worst)} candidates keep {required:g} m under constant "
+            f"velocity{changing}"
             if self.judge == "trees+cv"
             else ""
         )

@@ -327,15 +327,27 @@ omega_radps, velocity, goal_tolerance_m, spot_turn_retreat
     growth_mps : float
         As for :func:`clearances`.
 
+    Raises
+    ------
+    InterpnavError
+        For ``people`` that are not one row of positions per step.
+
     Returns
     -------
     worst_m : array of shape (n,)
         Each command's contingency clearance, m (inf with nobody predicted).
     follow_up : int array of shape (n,)
-        Index into ``follow_ups`` of the follow-up that keeps it (-1: nobody predicted).
+        Index into ``follow_ups`` of the follow-up that keeps it (the first one where the first
+        segment alone decides; -1 where none was searched: nobody predicted, or ``switch_s`` at
+        or after the horizon).
     per_person_m : array of shape (n, h)
         That follow-up's clearance per person over both segments, m.
     """
+    if people.ndim != 3 or people.shape[0] != steps or people.shape[2] != 2:
+        raise InterpnavError(
+            f"contingency clearances need people of shape ({steps}, h, 2), one row per step, "
+            f"got {people.shape}"
+        )
     worst, follow_up, per_person = contingency_loop(
         np.ascontiguousarray(commands, dtype=np.float64),
         np.ascontiguousarray(follow_ups, dtype=np.float64),
