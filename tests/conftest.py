@@ -8,6 +8,24 @@ from collections.abc import Iterator
 
 import pytest
 
+#: A 6 m scenario with a crowd of three, deciding every 5 steps (fast closed-loop trials).
+TINY_SCENARIO = """
+[scenario]
+name = "tiny"
+robot_start = [0.0, 0.0]
+robot_goal = [6.0, 0.0]
+robot_initial_speed_mps = 0.6
+time_limit_factor = 2.0
+
+[planner]
+decision_every_steps = 5
+
+[crowd]
+count = 3
+approach_distance_m = [3.0, 5.0]
+timing_jitter_s = 1.0
+"""
+
 
 def pytest_configure() -> None:
     """Point the dataset cache at a fresh directory of this session.
@@ -27,3 +45,25 @@ def without_numba() -> Iterator[None]:
 
     with compiled.disabled():
         yield
+
+
+@pytest.fixture(scope="session")
+def tiny_scenario(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """Path of :data:`TINY_SCENARIO` as a scenario file."""
+    path = tmp_path_factory.mktemp("scenario") / "tiny.toml"
+    path.write_text(TINY_SCENARIO)
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """Path of a tiny library (one 8 s encounter per grid command), built once per session."""
+    from interpnav.config import DatasetConfig, LibraryConfig
+    from interpnav.experiments.library import build_dataset
+    from interpnav.io import create
+
+    config = LibraryConfig(dataset=DatasetConfig(runs_per_command=1, encounter_duration_s=8.0))
+    samples, metadata = build_dataset(config, seed=0, jobs=1, progress=False)
+    path = tmp_path_factory.mktemp("dataset") / "tiny-library"
+    create(path, samples, metadata)
+    return str(path)

@@ -1,4 +1,9 @@
-"""A tiny scenario and a small real training library, shared by the benchmark tests."""
+"""A small real training library for the benchmark tests.
+
+It overrides the root conftest's ``tiny_dataset`` (one 8 s encounter per grid command) with a
+larger one, two 10 s encounters per grid command: the library these tests were written
+against. The tiny scenario is the root conftest's.
+"""
 
 from __future__ import annotations
 
@@ -9,31 +14,6 @@ import pytest
 from interpnav.config import DatasetConfig, LibraryConfig
 from interpnav.experiments.library import build_dataset
 from interpnav.io import create
-
-TINY_SCENARIO = """
-[scenario]
-name = "tiny"
-robot_start = [0.0, 0.0]
-robot_goal = [6.0, 0.0]
-robot_initial_speed_mps = 0.6
-time_limit_factor = 2.0
-
-[planner]
-decision_every_steps = 5
-
-[crowd]
-count = 3
-approach_distance_m = [3.0, 5.0]
-timing_jitter_s = 1.0
-"""
-
-
-@pytest.fixture(scope="session")
-def tiny_scenario(tmp_path_factory: pytest.TempPathFactory) -> str:
-    """Path of a 6 m scenario with a crowd of three, deciding every 5 steps (fast dt trials)."""
-    path = tmp_path_factory.mktemp("scenario") / "tiny.toml"
-    path.write_text(TINY_SCENARIO)
-    return str(path)
 
 
 @pytest.fixture(scope="session")

@@ -13,7 +13,6 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import interpnav.envs
-from interpnav.config import DatasetConfig, LibraryConfig
 from interpnav.envs import (
     ENVIRONMENTS,
     PERSON_FEATURES,
@@ -25,30 +24,11 @@ from interpnav.envs import (
 )
 from interpnav.experiments.bench import TrialTask, run_trial
 from interpnav.experiments.ethucy import recorded_scenario
-from interpnav.experiments.library import build_dataset
 from interpnav.experiments.planners import PlannerError
 from interpnav.experiments.run import run_episode
-from interpnav.io import create
 from interpnav.monitor import Decision
 from interpnav.planners.straight import StraightPlanner
 from interpnav.scenarios import ScenarioError, known_scenarios, load_scenario
-
-TINY = """
-[scenario]
-name = "tiny"
-robot_start = [0.0, 0.0]
-robot_goal = [6.0, 0.0]
-robot_initial_speed_mps = 0.6
-time_limit_factor = 2.0
-
-[planner]
-decision_every_steps = 5
-
-[crowd]
-count = 3
-approach_distance_m = [3.0, 5.0]
-timing_jitter_s = 1.0
-"""
 
 EMPTY = """
 [scenario]
@@ -58,22 +38,6 @@ robot_goal = [10.0, 0.0]
 robot_initial_speed_mps = 0.0
 time_limit_factor = 3.0
 """
-
-
-@pytest.fixture(scope="module")
-def tiny_scenario(tmp_path_factory: pytest.TempPathFactory) -> str:
-    path = tmp_path_factory.mktemp("scenario") / "tiny.toml"
-    path.write_text(TINY)
-    return str(path)
-
-
-@pytest.fixture(scope="module")
-def tiny_dataset(tmp_path_factory: pytest.TempPathFactory) -> str:
-    config = LibraryConfig(dataset=DatasetConfig(runs_per_command=1, encounter_duration_s=8.0))
-    samples, metadata = build_dataset(config, seed=0, jobs=1, progress=False)
-    path = tmp_path_factory.mktemp("dataset") / "tiny-library"
-    create(path, samples, metadata)
-    return str(path)
 
 
 def _episode(env: gym.Env[Any, Any], seed: int, policy: str = "planner") -> dict[str, Any]:

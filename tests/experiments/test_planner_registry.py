@@ -9,10 +9,9 @@ from pathlib import Path
 import pytest
 
 from interpnav.cli import main
-from interpnav.config import DatasetConfig, LibraryConfig, MonitorConfig, replace
+from interpnav.config import MonitorConfig, replace
 from interpnav.experiments import bench
 from interpnav.experiments.bench import BenchSpec, TrainingData, TrialTask, run_trial
-from interpnav.experiments.library import build_dataset
 from interpnav.experiments.planners import (
     DEFAULT_PLANNER,
     PLANNERS,
@@ -27,46 +26,12 @@ from interpnav.experiments.planners import (
 )
 from interpnav.experiments.run import make_planner as run_make_planner
 from interpnav.experiments.run import run_episode
-from interpnav.io import create, load
+from interpnav.io import load
 from interpnav.planners.base import PlannerOutput
 from interpnav.planners.monitored import MonitoredPlanner
 from interpnav.planners.straight import StraightPlanner
 from interpnav.scenarios import load_scenario
 from interpnav.types import Observation
-
-TINY = """
-[scenario]
-name = "tiny"
-robot_start = [0.0, 0.0]
-robot_goal = [6.0, 0.0]
-robot_initial_speed_mps = 0.6
-time_limit_factor = 2.0
-
-[planner]
-decision_every_steps = 5
-
-[crowd]
-count = 3
-approach_distance_m = [3.0, 5.0]
-timing_jitter_s = 1.0
-"""
-
-
-@pytest.fixture(scope="module")
-def tiny_scenario(tmp_path_factory: pytest.TempPathFactory) -> str:
-    path = tmp_path_factory.mktemp("scenario") / "tiny.toml"
-    path.write_text(TINY)
-    return str(path)
-
-
-@pytest.fixture(scope="module")
-def tiny_dataset(tmp_path_factory: pytest.TempPathFactory) -> str:
-    config = LibraryConfig(dataset=DatasetConfig(runs_per_command=1, encounter_duration_s=8.0))
-    samples, metadata = build_dataset(config, seed=0, jobs=1, progress=False)
-    path = tmp_path_factory.mktemp("dataset") / "tiny-library"
-    create(path, samples, metadata)
-    return str(path)
-
 
 # ------------------------------------------------------------------ the table
 
