@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -278,6 +279,18 @@ def test_the_compiled_rollout_equals_the_array_expressions_bit_for_bit(
             np.testing.assert_array_equal(got.view(np.int64), want.view(np.int64), err_msg=field)
 
 
+#: The contingency settings of the tests below: an omni robot, a switch after 1 s of 4 s.
+OMNI_CONTINGENCY: dict[str, Any] = dict(
+    switch_s=1.0,
+    enough_m=1.7,
+    steps=40,
+    dt_s=0.1,
+    planner=PLANNER,
+    robot=OMNI,
+    goal_x_m=100.0,
+)
+
+
 def _omni_brute_force_contingency(
     commands: np.ndarray, follow_ups: np.ndarray, people: np.ndarray, switch: int, steps: int
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -333,13 +346,7 @@ def test_a_contingency_is_the_best_follow_up_after_the_held_first_segment() -> N
         commands,
         follow_ups,
         people,
-        switch_s=1.0,
-        enough_m=np.inf,
-        steps=40,
-        dt_s=0.1,
-        planner=PLANNER,
-        robot=OMNI,
-        goal_x_m=100.0,
+        **{**OMNI_CONTINGENCY, "enough_m": np.inf},
     )
     expected, expected_per_person = _omni_brute_force_contingency(
         commands, follow_ups, people, switch=10, steps=40
@@ -375,13 +382,7 @@ def test_a_contingency_stops_searching_at_enough_clearance() -> None:
         commands,
         follow_ups,
         people,
-        switch_s=1.0,
-        enough_m=1.7,
-        steps=40,
-        dt_s=0.1,
-        planner=PLANNER,
-        robot=OMNI,
-        goal_x_m=100.0,
+        **OMNI_CONTINGENCY,
     )
     assert which[0] == 0 and worst[0] > 40.0
     nobody = np.zeros((40, 0, 2))
@@ -391,13 +392,7 @@ def test_a_contingency_stops_searching_at_enough_clearance() -> None:
         commands,
         follow_ups,
         nobody,
-        switch_s=1.0,
-        enough_m=1.7,
-        steps=40,
-        dt_s=0.1,
-        planner=PLANNER,
-        robot=OMNI,
-        goal_x_m=100.0,
+        **OMNI_CONTINGENCY,
     )
     assert np.isinf(worst[0]) and which[0] == -1 and per_person.shape == (1, 0)
 
@@ -410,11 +405,5 @@ def test_contingency_people_must_have_a_row_per_step() -> None:
             np.array([[0.6, 0.0]]),
             np.array([[0.0, 0.0]]),
             np.zeros((5, 1, 2)),
-            switch_s=1.0,
-            enough_m=1.7,
-            steps=40,
-            dt_s=0.1,
-            planner=PLANNER,
-            robot=OMNI,
-            goal_x_m=100.0,
+            **OMNI_CONTINGENCY,
         )

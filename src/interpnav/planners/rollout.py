@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TypedDict
+from typing import NotRequired, TypedDict, Unpack
 
 import numpy as np
 
@@ -119,9 +119,9 @@ class CandidateSet:
 class RolloutModel(TypedDict):
     """The keyword arguments :func:`rollout` and :func:`contingency_clearances` share.
 
-    ``steps``, ``dt_s`` (s), ``planner``, ``robot``, ``goal_x_m`` (m), ``heading_rad`` (rad),
-    ``omega_radps`` (rad/s), ``velocity`` (frame, m/s), ``spot_turn_retreat``: as for
-    :func:`rollout`.
+    ``steps``, ``dt_s`` (s), ``planner``, ``robot``, ``goal_x_m`` (m), and optionally
+    ``heading_rad`` (rad), ``omega_radps`` (rad/s), ``velocity`` (frame, m/s),
+    ``goal_tolerance_m`` (m), ``spot_turn_retreat``: as for :func:`rollout`, with its defaults.
     """
 
     steps: int
@@ -129,10 +129,11 @@ class RolloutModel(TypedDict):
     planner: PlannerConfig
     robot: RobotConfig
     goal_x_m: float
-    heading_rad: float
-    omega_radps: float
-    velocity: FloatArray | None
-    spot_turn_retreat: bool
+    heading_rad: NotRequired[float]
+    omega_radps: NotRequired[float]
+    velocity: NotRequired[FloatArray | None]
+    goal_tolerance_m: NotRequired[float]
+    spot_turn_retreat: NotRequired[bool]
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,16 +166,17 @@ class Rollouts:
 def _model_arguments(
     start: FloatArray,
     speed_mps: float,
+    *,
     steps: int,
     dt_s: float,
     planner: PlannerConfig,
     robot: RobotConfig,
     goal_x_m: float,
-    heading_rad: float,
-    omega_radps: float,
-    velocity: FloatArray | None,
-    goal_tolerance_m: float,
-    spot_turn_retreat: bool,
+    heading_rad: float = 0.0,
+    omega_radps: float = 0.0,
+    velocity: FloatArray | None = None,
+    goal_tolerance_m: float = 0.2,
+    spot_turn_retreat: bool = False,
 ) -> tuple[FloatArray, int, FloatArray]:
     """The start state (x, y, heading, omega, speed, vx, vy), steps and model of the loops."""
     if velocity is None:
@@ -266,16 +268,16 @@ def rollout(
         *_model_arguments(
             start,
             speed_mps,
-            steps,
-            dt_s,
-            planner,
-            robot,
-            goal_x_m,
-            heading_rad,
-            omega_radps,
-            velocity,
-            goal_tolerance_m,
-            spot_turn_retreat,
+            steps=steps,
+            dt_s=dt_s,
+            planner=planner,
+            robot=robot,
+            goal_x_m=goal_x_m,
+            heading_rad=heading_rad,
+            omega_radps=omega_radps,
+            velocity=velocity,
+            goal_tolerance_m=goal_tolerance_m,
+            spot_turn_retreat=spot_turn_retreat,
         ),
     )
     return Rollouts(positions=positions, velocities=velocities, dt_s=dt_s, final_speed=final_speed)
@@ -290,17 +292,8 @@ def contingency_clearances(
     *,
     switch_s: float,
     enough_m: float,
-    steps: int,
-    dt_s: float,
-    planner: PlannerConfig,
-    robot: RobotConfig,
-    goal_x_m: float,
-    heading_rad: float = 0.0,
-    omega_radps: float = 0.0,
-    velocity: FloatArray | None = None,
-    goal_tolerance_m: float = 0.2,
-    spot_turn_retreat: bool = False,
     growth_mps: float = 0.0,
+    **model: Unpack[RolloutModel],
 ) -> tuple[FloatArray, IntArray, FloatArray]:
     """How clear each command stays if the robot may change command once, after ``switch_s``.
 
@@ -312,9 +305,12 @@ def contingency_clearances(
 
     Parameters
     ----------
-    start, speed_mps, commands, steps, dt_s, planner, robot, goal_x_m, heading_rad, \
-omega_radps, velocity, goal_tolerance_m, spot_turn_retreat
+    start, speed_mps, commands
         As for :func:`rollout`.
+    **model
+        The rest of :func:`rollout`'s arguments (:class:`RolloutModel`): ``steps``, ``dt_s``,
+        ``planner``, ``robot``, ``goal_x_m``, and optionally ``heading_rad``, ``omega_radps``,
+        ``velocity``, ``goal_tolerance_m``, ``spot_turn_retreat``.
     follow_ups : array of shape (m, 2)
         ``(v, lane)`` of the commands the robot may switch to, (m/s, m).
     people : array of shape (steps, h, 2)
@@ -343,6 +339,7 @@ omega_radps, velocity, goal_tolerance_m, spot_turn_retreat
     per_person_m : array of shape (n, h)
         That follow-up's clearance per person over both segments, m.
     """
+    steps = model["steps"]
     if people.ndim != 3 or people.shape[0] != steps or people.shape[2] != 2:
         raise InterpnavError(
             f"contingency clearances need people of shape ({steps}, h, 2), one row per step, "
@@ -351,24 +348,11 @@ omega_radps, velocity, goal_tolerance_m, spot_turn_retreat
     worst, follow_up, per_person = contingency_loop(
         np.ascontiguousarray(commands, dtype=np.float64),
         np.ascontiguousarray(follow_ups, dtype=np.float64),
-        max(1, round(switch_s / dt_s)),
+        max(1, round(switch_s / model["dt_s"])),
         np.ascontiguousarray(people, dtype=np.float64),
         float(growth_mps),
         float(enough_m),
-        *_model_arguments(
-            start,
-            speed_mps,
-            steps,
-            dt_s,
-            planner,
-            robot,
-            goal_x_m,
-            heading_rad,
-            omega_radps,
-            velocity,
-            goal_tolerance_m,
-            spot_turn_retreat,
-        ),
+        *_model_arguments(start, speed_mps, **model),
     )
     return worst, follow_up, per_person
 
