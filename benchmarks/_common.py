@@ -79,3 +79,24 @@ def percentiles(values: list[float]) -> dict[str, float | int | None]:
         "mean": float(array.mean()),
         "n": int(array.size),
     }
+
+
+def read_trials(directory: Path, needed: set[str], script: str) -> list[dict[str, str]]:
+    """The rows of a bench output directory's ``trials.csv``, checked for the ``needed`` columns.
+
+    Raises
+    ------
+    SystemExit
+        Naming ``script`` and the file: no ``trials.csv`` there, or columns missing.
+    """
+    import csv
+
+    path = directory / "trials.csv"
+    if not path.is_file():
+        raise SystemExit(f"{script}: {path}: no trials.csv (a bench output directory?)")
+    with path.open(newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    if rows and not needed <= set(rows[0]):
+        missing = ", ".join(sorted(needed - set(rows[0])))
+        raise SystemExit(f"{script}: {path}: missing column(s) {missing}")
+    return rows

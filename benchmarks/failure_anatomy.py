@@ -23,8 +23,10 @@ Writes ``benchmarks/results/failure_anatomy.json`` (or ``--out FILE``) and print
 
 from __future__ import annotations
 
+from _common import read_trials  # before numpy: one thread per library
+
+# isort: split
 import argparse
-import csv
 import functools
 import json
 import math
@@ -41,20 +43,8 @@ from interpnav.experiments.planners import planner_entry
 from interpnav.experiments.run import run_episode, scenario_dataset
 
 RESULTS = Path(__file__).resolve().parent / "results"
-
-
-def _rows(directory: Path) -> list[dict[str, str]]:
-    """The trials of a bench output directory, checked for the columns used here."""
-    path = directory / "trials.csv"
-    if not path.is_file():
-        raise SystemExit(f"failure_anatomy: {path}: no trials.csv (a bench output directory?)")
-    with path.open(newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    needed = {"scenario", "planner", "seed", "status", "interference_free", "min_distance_m"}
-    if rows and not needed <= set(rows[0]):
-        missing = ", ".join(sorted(needed - set(rows[0])))
-        raise SystemExit(f"failure_anatomy: {path}: missing column(s) {missing}")
-    return rows
+#: The columns of ``trials.csv`` read here.
+NEEDED = {"scenario", "planner", "seed", "status", "interference_free", "min_distance_m"}
 
 
 @functools.cache
@@ -108,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     trials: list[dict[str, Any]] = []
     totals: dict[tuple[str, str], int] = defaultdict(int)
     for directory in args.directories:
-        for row in _rows(directory):
+        for row in read_trials(directory, NEEDED, "failure_anatomy"):
             if row["planner"] not in planners or row["status"] != "ok":
                 continue
             totals[(row["scenario"], row["planner"])] += 1

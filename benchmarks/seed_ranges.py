@@ -19,8 +19,10 @@ Writes ``benchmarks/results/seed_ranges.json`` (or ``--out FILE``) and prints a 
 
 from __future__ import annotations
 
+from _common import read_trials  # before numpy: one thread per library
+
+# isort: split
 import argparse
-import csv
 import itertools
 import json
 import sys
@@ -30,19 +32,8 @@ from pathlib import Path
 from interpnav.experiments.stats import wilson_interval
 
 RESULTS = Path(__file__).resolve().parent / "results"
-
-
-def _read(directory: Path) -> list[dict[str, str]]:
-    path = directory / "trials.csv"
-    if not path.is_file():
-        raise SystemExit(f"seed_ranges: {path}: no trials.csv (a bench output directory?)")
-    with path.open(newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    needed = {"scenario", "planner", "seed", "status", "interference_free", "collisions"}
-    if rows and not needed <= set(rows[0]):
-        missing = ", ".join(sorted(needed - set(rows[0])))
-        raise SystemExit(f"seed_ranges: {path}: missing column(s) {missing}")
-    return rows
+#: The columns of ``trials.csv`` read here.
+NEEDED = {"scenario", "planner", "seed", "status", "interference_free", "collisions"}
 
 
 def _runs(seeds: list[int]) -> str:
@@ -67,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     ranges: dict[tuple[str, str], list[tuple[str, int, int, int]]] = defaultdict(list)
     for directory in args.directories:
         by_key: dict[tuple[str, str], list[tuple[int, bool, int]]] = defaultdict(list)
-        for row in _read(directory):
+        for row in read_trials(directory, NEEDED, "seed_ranges"):
             if row["status"] != "ok":
                 raise SystemExit(
                     f"seed_ranges: {directory}: trial {row['seed']} of {row['planner']} failed"

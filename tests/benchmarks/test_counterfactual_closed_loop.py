@@ -2,29 +2,17 @@
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
-from types import ModuleType
 
 from interpnav.experiments.ethucy import resolve_scenario
 from interpnav.experiments.stats import TrialOutcome, summarize_planner, wilson_interval
 from interpnav.io import DatasetMetadata
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "counterfactual_closed_loop.py"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _scripts import load_script
 
-
-def _load() -> ModuleType:
-    sys.path.insert(0, str(SCRIPT.parent))  # as when run: ``_common`` beside it
-    spec = importlib.util.spec_from_file_location("counterfactual_closed_loop", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-closed_loop = _load()
+closed_loop = load_script("counterfactual_closed_loop")
 
 
 def _trial(trial: int, free: bool, applied: int, valid: int) -> TrialOutcome:

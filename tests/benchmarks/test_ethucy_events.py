@@ -6,31 +6,17 @@ t = 0 to 1.9 s, the event at t = 2.0 s.
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import numpy as np
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "ethucy_events.py"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _scripts import load_script
 
-
-def _load() -> ModuleType:
-    # As when the script is run: its folder (with ``_common``) on the path.
-    sys.path.insert(0, str(SCRIPT.parent))
-    spec = importlib.util.spec_from_file_location("ethucy_events", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    # dataclasses look their module up in sys.modules while the class is made.
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-events = _load()
+events = load_script("ethucy_events")
 
 STEP_S = 0.1
 TIMES_S = np.arange(20) * STEP_S  # 0.0 .. 1.9 s

@@ -3,29 +3,18 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
 from interpnav.experiments.bench import BenchSpec, run_benchmark, write_benchmark
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "failure_anatomy.py"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _scripts import load_script
 
-
-def _load() -> ModuleType:
-    sys.path.insert(0, str(SCRIPT.parent))
-    spec = importlib.util.spec_from_file_location("failure_anatomy", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-anatomy = _load()
+anatomy = load_script("failure_anatomy")
 
 
 @pytest.fixture(scope="module")

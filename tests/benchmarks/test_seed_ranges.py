@@ -2,28 +2,19 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 from pathlib import Path
-from types import ModuleType
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[2] / "benchmarks" / "seed_ranges.py"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _scripts import load_script
+
 HEADER = "scenario,planner,trial,seed,status,error,interference_free,collisions\n"
 
 
-def _load() -> ModuleType:
-    sys.path.insert(0, str(SCRIPT.parent))
-    spec = importlib.util.spec_from_file_location("seed_ranges", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-seed_ranges = _load()
+seed_ranges = load_script("seed_ranges")
 
 
 def _bench(directory: Path, rows: list[tuple[str, int, bool, int]]) -> Path:
