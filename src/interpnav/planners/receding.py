@@ -773,6 +773,10 @@ spot_turn_retreat, contingency, contingency_after_s, follow_ups, stopping_margin
             for k, candidate in enumerate(candidates)
         }
 
+    def _unasked_retreat(self, command: tuple[float, float], observation: Observation) -> bool:
+        """A retreat the trees are not asked about (a counterfactual library, people in range)."""
+        return self.query_mode == "command" and command[0] < 0.0 and bool(observation.humans)
+
     def _contingency_note(self, evaluation: Evaluation, candidate: int) -> str:
         """How the candidate's clearance was counted, when with a change of command ("" held)."""
         follow = int(evaluation.follow_up[candidate])
@@ -817,7 +821,7 @@ spot_turn_retreat, contingency, contingency_after_s, follow_ups, stopping_margin
             if self.judge == "trees+cv" and not cv_ok:
                 # The order is safest first: no later candidate passes the check either.
                 break
-            if self.query_mode == "command" and command[0] < 0.0 and humans:
+            if self._unasked_retreat(command, observation):
                 # A retreat lies outside the counterfactual library's commands: the clearance
                 # check (passed above) judges it alone; with the trees alone nothing does.
                 retreat = WhatIfOption(
@@ -906,7 +910,7 @@ spot_turn_retreat, contingency, contingency_after_s, follow_ups, stopping_margin
                     else ""
                 )
             )
-            if chosen.note.startswith("a retreat"):
+            if self._unasked_retreat(chosen.command, observation):
                 reason = (
                     "the best candidate (safety, progress, least change) whose "
                     f"constant-velocity clearance suffices: {chosen.note}"
