@@ -10,8 +10,13 @@ stayed interference-free and its contacts. A table of 50 seeds moves by a few tr
 own (a 95% interval of about +-0.1 at 0.9), so a difference of one or two trials between two
 planners on one range says little; this script puts the ranges side by side and pools them
 (Wilson 95% intervals), per scenario and planner, and counts, for every pair of planners run
-on the same seeds, the trials one kept clear and the other did not (the pooled rates of two
-planners run on different seeds are not paired: read the per-range counts or the pairs).
+on the same seeds, the trials one kept clear and the other did not, with the difference of
+their rates, its 95% interval (Newcombe's paired score interval) and the exact McNemar
+p-value (:func:`interpnav.bench.stats.paired_difference`): "above" in the issues is an
+interval wholly above 0, "not below" one that is not wholly below it. (The pooled rates of
+two planners run on different seeds are not paired: read the per-range counts or the pairs.)
+Where ``trials.csv`` has them (tables made since issue 31), the success rate, the contacts
+while the robot moved (``collisions_while_moving``) and the wall contacts are pooled too.
 Every trial must have status "ok": a failed one is an error, not left out.
 
 Writes ``benchmarks/results/seed_ranges.json`` (or ``--out FILE``) and prints a Markdown table.
@@ -29,11 +34,13 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
-from interpnav.bench.stats import wilson_interval
+from interpnav.bench.stats import paired_difference, wilson_interval
 
 RESULTS = Path(__file__).resolve().parent / "results"
 #: The columns of ``trials.csv`` read here.
 NEEDED = {"scenario", "planner", "seed", "status", "interference_free", "collisions"}
+#: Columns pooled when every directory of a (scenario, planner) has them.
+OPTIONAL_COUNTS = ("collisions_while_moving", "wall_collisions")
 
 
 def _runs(seeds: list[int]) -> str:
@@ -55,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
     # (scenario, planner) -> seed -> (interference-free, contacts); a planner's ablation name
     # "base/variant" is kept as it is.
     trials: dict[tuple[str, str], dict[int, tuple[bool, int]]] = defaultdict(dict)
+    # (scenario, planner) -> seed -> the optional columns of that trial ("" where absent).
+    extras: dict[tuple[str, str], dict[int, dict[str, str]]] = defaultdict(dict)
     ranges: dict[tuple[str, str], list[tuple[str, int, int, int]]] = defaultdict(list)
     for directory in args.directories:
         by_key: dict[tuple[str, str], list[tuple[int, bool, int]]] = defaultdict(list)
@@ -77,6 +86,9 @@ def main(argv: list[str] | None = None) -> int:
                 )
             outcome = (row["interference_free"] == "true", int(row["collisions"]))
             trials[key][seed] = outcome
+            extras[key][seed] = {
+                name: row.get(name, "") or "" for name in ("success", *OPTIONAL_COUNTS)
+            }
             by_key[key].append((seed, *outcome))
         for key, rows in by_key.items():
             free = sum(1 for _, ok, _ in rows if ok)
@@ -86,6 +98,13 @@ def main(argv: list[str] | None = None) -> int:
     for (scenario, planner), outcomes in sorted(trials.items()):
         free = sum(ok for ok, _ in outcomes.values())
         low, high = wilson_interval(free, len(outcomes))
+        pooled: dict[str, object] = {}
+        columns = extras[(scenario, planner)].values()
+        if all(c["success"] for c in columns):
+            pooled["success_rate"] = sum(c["success"] == "true" for c in columns) / len(outcomes)
+        for name in OPTIONAL_COUNTS:
+            if all(c[name] for c in columns):
+                pooled[name] = sum(int(c[name]) for c in columns)
         summary.append(
             {
                 "scenario": scenario,
@@ -98,6 +117,7 @@ def main(argv: list[str] | None = None) -> int:
                 "interference_free_rate": free / len(outcomes),
                 "interference_free_rate_ci95": [low, high],
                 "contacts": sum(c for _, c in outcomes.values()),
+                **pooled,
             }
         )
     pairs: list[dict[str, object]] = []
@@ -109,13 +129,25 @@ def main(argv: list[str] | None = None) -> int:
             common = sorted(set(a) & set(b))
             if not common:
                 continue
+            paired = paired_difference(
+                both=sum(1 for s in common if a[s][0] and b[s][0]),
+                only_first=sum(1 for s in common if a[s][0] and not b[s][0]),
+                only_second=sum(1 for s in common if b[s][0] and not a[s][0]),
+                neither=sum(1 for s in common if not a[s][0] and not b[s][0]),
+            )
             pairs.append(
                 {
                     "scenario": scenario,
                     "planners": [first, second],
                     "trials": len(common),
-                    "only_first_clear": sum(1 for s in common if a[s][0] and not b[s][0]),
-                    "only_second_clear": sum(1 for s in common if b[s][0] and not a[s][0]),
+                    "both_clear": paired.both,
+                    "only_first_clear": paired.only_first,
+                    "only_second_clear": paired.only_second,
+                    "neither_clear": paired.neither,
+                    "difference": paired.difference,
+                    "difference_ci95": [paired.ci95_low, paired.ci95_high],
+                    "mcnemar_p": paired.mcnemar_p,
+                    "first_vs_second": paired.verdict,
                 }
             )
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -132,27 +164,37 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         "| scenario | planner | per seed range: clear / trials (contacts) | pooled (95% CI) "
-        "| contacts |"
+        "| contacts | while moving | wall contacts | success |"
     )
-    print("|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for entry in summary:
         per_range = ", ".join(
             f"{r['seeds']}: {r['interference_free']}/{r['trials']} ({r['contacts']})"
             for r in entry["ranges"]  # type: ignore[attr-defined]
         )
         low, high = entry["interference_free_rate_ci95"]  # type: ignore[misc]
+        success = entry.get("success_rate")
         print(
             f"| {entry['scenario']} | {entry['planner']} | {per_range} | "
-            f"{entry['interference_free_rate']:.3f} [{low:.2f}, {high:.2f}] | {entry['contacts']} |"
+            f"{entry['interference_free_rate']:.3f} [{low:.2f}, {high:.2f}] | {entry['contacts']} "
+            f"| {entry.get('collisions_while_moving', 'n/a')} "
+            f"| {entry.get('wall_collisions', 'n/a')} "
+            f"| {'n/a' if success is None else format(success, '.2f')} |"
         )
     print()
-    print("| scenario | planners | common trials | only the first clear | only the second clear |")
-    print("|---|---|---|---|---|")
+    print(
+        "| scenario | planners | common trials | only the first clear | only the second clear "
+        "| difference (95% CI) | McNemar p | first vs second |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for pair in pairs:
         first, second = pair["planners"]  # type: ignore[misc]
+        d_low, d_high = pair["difference_ci95"]  # type: ignore[misc]
         print(
             f"| {pair['scenario']} | {first} vs {second} | {pair['trials']} | "
-            f"{pair['only_first_clear']} | {pair['only_second_clear']} |"
+            f"{pair['only_first_clear']} | {pair['only_second_clear']} | "
+            f"{pair['difference']:+.3f} [{d_low:+.3f}, {d_high:+.3f}] | "
+            f"{pair['mcnemar_p']:.3g} | {pair['first_vs_second']} |"
         )
     print(f"\nwrote {args.out}", file=sys.stderr)
     return 0

@@ -73,6 +73,7 @@ def hand_made_trials() -> list[TrialOutcome]:
             1,
             collision_free=False,
             collisions=3,
+            collisions_while_moving=2,
             intimate_time_share=0.05,
             personal_time_share=0.3,
             social_time_share=0.7,
@@ -84,6 +85,7 @@ def hand_made_trials() -> list[TrialOutcome]:
             2,
             collision_free=False,
             collisions=1,
+            collisions_while_moving=0,
             intimate_time_share=0.1,
             personal_time_share=0.2,
             social_time_share=0.6,
@@ -102,6 +104,7 @@ def test_summary_of_contact_and_comfort() -> None:
     assert summary.collision_free_rate_ci95_low == pytest.approx(low)
     assert summary.collision_free_rate_ci95_high == pytest.approx(high)
     assert summary.collisions == 4  # 0 + 3 + 1, the failed trial not counted
+    assert summary.collisions_while_moving == 2  # of the trials that counted them
     assert summary.mean_intimate_time_share == pytest.approx(0.05)
     assert summary.mean_personal_time_share == pytest.approx(0.2)
     assert summary.mean_social_time_share == pytest.approx(0.6)
@@ -146,7 +149,7 @@ def test_table_has_the_collision_and_comfort_columns() -> None:
         "trials",
         "interference-free (95% CI)",
         "collision-free",
-        "collisions",
+        "collisions (while moving)",
         "wall contacts",
         "mean min distance (m)",
         "success",
@@ -162,7 +165,7 @@ def test_table_has_the_collision_and_comfort_columns() -> None:
     assert rule.count("---") == len(names)
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert len(cells) == len(names)
-    assert cells[:5] == ["dt", "4 (1 failed)", "1.00 [0.44, 1.00]", "0.33", "4"]
+    assert cells[:5] == ["dt", "4 (1 failed)", "1.00 [0.44, 1.00]", "0.33", "4 (2)"]
     assert cells[5] == "n/a"  # these hand-made trials counted no wall contacts
     assert cells[11:15] == ["0.20", "1.00", "3.00", "n/a"]  # no correction counted
 

@@ -331,6 +331,16 @@ def test_the_output_files_hold_the_issues_figures(
     } <= set(trials[0])
     for row, outcome in zip(trials, every_planner.outcomes, strict=True):
         assert float(row["min_distance_m"]) == outcome.min_distance_m  # written bit for bit
+    contacts = list(csv.DictReader((out / "contacts.csv").open()))
+    assert contacts, "the tiny scenario's straight robot should touch somebody"
+    for row, outcome in zip(trials, every_planner.outcomes, strict=True):
+        mine = [
+            c for c in contacts if (c["planner"], int(c["seed"])) == (row["planner"], outcome.seed)
+        ]
+        assert len(mine) == outcome.collisions == int(row["collisions"])
+        moving = sum(c["robot_moving"] == "true" for c in mine)
+        assert moving == outcome.collisions_while_moving == int(row["collisions_while_moving"])
+        assert {c["mover"] for c in mine} <= {"robot", "person", "both", "neither"}
     table = (out / "table.md").read_text().splitlines()
     assert sum(line.startswith("| ") for line in table) == 1 + len(KNOWN_PLANNERS)
     for name in ("interference_free.png", "min_distance.png", "decision_time.png"):

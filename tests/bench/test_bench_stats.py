@@ -7,7 +7,12 @@ import math
 import pytest
 from scipy.stats import binomtest
 
-from interpnav.bench.stats import TrialOutcome, summarize_planner, wilson_interval
+from interpnav.bench.stats import (
+    TrialOutcome,
+    paired_difference,
+    summarize_planner,
+    wilson_interval,
+)
 from interpnav.types import InterpnavError
 
 # Newcombe (1998), Statistics in Medicine 17:857-872, Table I, method 3 (Wilson score).
@@ -174,3 +179,43 @@ def test_correction_validity_is_pooled_over_the_corrections_of_every_trial() -> 
     assert none.correction_validity_ci95_low is None
     # Trials that did not count them (older outcomes): None, not 0.
     assert summarize_planner("straight", [outcome("straight", 0)]).applied_corrections is None
+
+
+def test_paired_difference_matches_the_published_example() -> None:
+    # Fagerland, Lydersen and Laake (2014), the airway hyper-responsiveness example: 21
+    # paired trials, 1 both, 1 only the first, 7 only the second, 12 neither. They give the
+    # difference -0.286, Newcombe's hybrid score interval (-0.502, -0.036) and the exact
+    # McNemar p = 0.070 (2 * 9/256).
+    result = paired_difference(1, 1, 7, 12)
+    assert result.difference == pytest.approx(-6 / 21)
+    assert (result.ci95_low, result.ci95_high) == pytest.approx((-0.502, -0.036), abs=5e-4)
+    assert result.mcnemar_p == pytest.approx(2 * 9 / 256)
+    assert result.verdict == "below"
+
+
+def test_paired_difference_is_antisymmetric_and_near_wald_for_many_trials() -> None:
+    forward = paired_difference(700, 120, 60, 120)
+    backward = paired_difference(700, 60, 120, 120)
+    assert backward.difference == -forward.difference
+    assert (backward.ci95_low, backward.ci95_high) == pytest.approx(
+        (-forward.ci95_high, -forward.ci95_low)
+    )
+    # The Wald interval of a paired difference: (b - c)/n +- z sqrt(b + c - (b - c)^2/n)/n.
+    n, b, c = 1000, 120, 60
+    half = 1.959964 * math.sqrt(b + c - (b - c) ** 2 / n) / n
+    assert forward.ci95_low == pytest.approx(0.06 - half, abs=2e-3)
+    assert forward.ci95_high == pytest.approx(0.06 + half, abs=2e-3)
+    assert forward.verdict == "above"
+    assert forward.mcnemar_p == pytest.approx(binomtest(60, 180, 0.5).pvalue, rel=1e-9)
+
+
+def test_paired_difference_without_discordant_trials_is_not_a_point() -> None:
+    same = paired_difference(90, 0, 0, 10)
+    assert same.difference == 0.0 and same.mcnemar_p == 1.0 and same.verdict == "within"
+    assert same.ci95_low < 0.0 < same.ci95_high
+    # Ten wins out of ten discordant trials: above, however small n is.
+    assert paired_difference(40, 10, 0, 50).verdict == "above"
+    with pytest.raises(InterpnavError, match="at least one trial"):
+        paired_difference(0, 0, 0, 0)
+    with pytest.raises(InterpnavError, match="counts >= 0"):
+        paired_difference(1, -1, 0, 0)

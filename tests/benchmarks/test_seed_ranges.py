@@ -56,6 +56,12 @@ def test_ranges_are_pooled_and_paired(tmp_path: Path, capsys: pytest.CaptureFixt
     (pair,) = result["pairs"]
     assert pair["planners"] == ["cv-mpc", "dt-rh"] and pair["trials"] == 3
     assert pair["only_first_clear"] == 1 and pair["only_second_clear"] == 2
+    assert pair["both_clear"] == 0 and pair["neither_clear"] == 0
+    assert pair["difference"] == pytest.approx(-1 / 3)
+    low, high = pair["difference_ci95"]
+    assert low < -1 / 3 < high and pair["first_vs_second"] == "within"
+    assert pair["mcnemar_p"] == pytest.approx(1.0)  # 1 against 2 discordant trials
+    assert "success_rate" not in dt_rh  # these tables have no success column
     assert "| crowd | dt-rh | 0..1: 1/2 (1), 10..11: 2/2 (0) | 0.750" in capsys.readouterr().out
 
 
@@ -85,3 +91,25 @@ def test_a_seed_twice_in_one_directory_and_gaps_in_a_range_are_named(tmp_path: P
     seed_ranges.main([str(gappy), "--out", str(out)])
     (entry,) = json.loads(out.read_text())["planners"]
     assert entry["ranges"][0]["seeds"] == "0..2+7+9..10"
+
+
+def test_new_columns_are_pooled_and_a_clear_winner_is_above(tmp_path: Path) -> None:
+    header = HEADER.rstrip("\n") + ",success,collisions_while_moving,wall_collisions\n"
+    rows = []
+    for seed in range(40):
+        # dt-rh clear on every seed; orca clear on the even seeds below 20 only.
+        rows.append(f"corner,dt-rh,{seed},{seed},ok,,true,0,true,0,0\n")
+        clear = seed < 20 and seed % 2 == 0
+        rows.append(f"corner,orca,{seed},{seed},ok,,{str(clear).lower()},1,false,1,2\n")
+    directory = tmp_path / "maps"
+    directory.mkdir()
+    (directory / "trials.csv").write_text(header + "".join(rows))
+    out = tmp_path / "ranges.json"
+    assert seed_ranges.main([str(directory), "--out", str(out)]) == 0
+    result = json.loads(out.read_text())
+    orca = next(p for p in result["planners"] if p["planner"] == "orca")
+    assert orca["success_rate"] == 0.0 and orca["collisions_while_moving"] == 40
+    assert orca["wall_collisions"] == 80
+    (pair,) = result["pairs"]
+    assert pair["planners"] == ["dt-rh", "orca"] and pair["only_first_clear"] == 30
+    assert pair["first_vs_second"] == "above" and pair["difference_ci95"][0] > 0.5

@@ -9,9 +9,12 @@ import pytest
 from _episodes import NAN, episode
 
 from interpnav.metrics import (
+    MOVING_SPEED_MPS,
+    ContactEvent,
     collision_count,
     collision_counts,
     collision_free,
+    contact_events,
     contact_radii,
     min_time_to_collision,
     min_time_to_collision_per_human,
@@ -125,3 +128,48 @@ def test_min_time_to_collision_without_a_collision_course_is_inf() -> None:
     assert min_time_to_collision(episode(np.zeros((2, 2))), **RADII) == math.inf
     r = episode(np.zeros((2, 2)), np.tile([0.5, 0.0], (2, 1, 1)))  # overlapping, standing
     assert min_time_to_collision(r, **RADII) == 0.0
+
+
+def test_contact_events_say_who_moved_into_whom() -> None:
+    # Row 1: the robot drives at 1 m/s along +x into person 10, who stands 0.6 m ahead.
+    # Row 2: person 20 walks at 1.2 m/s along -y into the robot, which has stopped.
+    # Row 3: person 30 passes sideways, grazing the standing robot (no closing speed).
+    robot = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [1.0, 0.0]])
+    robot_velocity = np.array([[1.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    humans = np.full((4, 3, 2), NAN)
+    humans[:, 0] = [[3.0, 0.0], [1.6, 0.0], [3.0, 0.0], [3.0, 0.0]]
+    humans[:, 1] = [[1.0, 5.0], [1.0, 3.0], [1.0, 0.6], [1.0, 5.0]]
+    humans[:, 2] = [[5.0, 5.0], [5.0, 5.0], [5.0, 5.0], [1.6, 0.0]]
+    human_velocity = np.zeros((4, 3, 2))
+    human_velocity[:, 1] = [0.0, -1.2]
+    human_velocity[:, 2] = [0.0, 1.0]
+    r = episode(
+        robot,
+        humans,
+        robot_velocity=robot_velocity,
+        human_velocity=human_velocity,
+        human_ids=[10, 20, 30],
+    )
+    events = contact_events(r, **RADII)
+    assert [(e.row, e.person_id, e.mover, e.robot_moving) for e in events] == [
+        (1, 10, "robot", True),
+        (2, 20, "person", False),
+        (3, 30, "neither", False),
+    ]
+    assert events[0].robot_closing_mps == pytest.approx(1.0)
+    assert events[0].person_closing_mps == pytest.approx(0.0)
+    assert events[1].person_closing_mps == pytest.approx(1.2)
+    assert events[1].person_speed_mps == pytest.approx(1.2)
+    assert events[2].distance_m == pytest.approx(0.6)
+    assert len(events) == collision_count(r, **RADII)
+    assert events[1].to_dict()["mover"] == "person"
+
+
+def test_a_robot_at_the_moving_threshold_counts_as_standing() -> None:
+    def event(robot_speed: float, robot_closing: float, person_closing: float) -> ContactEvent:
+        return ContactEvent(0.0, 0, 1, 0.6, robot_speed, 1.0, robot_closing, person_closing)
+
+    assert not event(MOVING_SPEED_MPS, MOVING_SPEED_MPS, 1.0).robot_moving
+    assert event(MOVING_SPEED_MPS + 1e-9, 0.0, 1.0).robot_moving
+    assert event(0.5, 0.5, 0.5).mover == "both"
+    assert event(0.5, MOVING_SPEED_MPS, 0.5).mover == "person"

@@ -10,6 +10,7 @@ on. ``write_benchmark`` writes::
     summary.csv     one row per planner (the same figures)
     table.md        the figures as a Markdown table
     trials.csv      one row per (planner, trial): status, error and every per-trial metric
+    contacts.csv    one row per contact event: the trial, the speeds, who moved into whom
     interference_free.png, min_distance.png, decision_time.png
 
 What is done once per worker process (memos keyed by dataset path and scenario): loading the
@@ -63,6 +64,7 @@ from interpnav.viz.bench_figures import plot_bench_figures
 
 __all__ = [
     "ACCEPTED_PLANNERS",
+    "CONTACT_COLUMNS",
     "DEFAULT_PLANNERS",
     "KNOWN_PLANNERS",
     "BenchError",
@@ -70,6 +72,7 @@ __all__ = [
     "BenchSpec",
     "TrainingData",
     "TrialTask",
+    "contact_rows",
     "parse_planners",
     "run_benchmark",
     "run_trial",
@@ -294,6 +297,8 @@ def run_trial(task: TrialTask) -> TrialOutcome:
         failsafe_steps=int(metrics.failsafe_steps),
         collision_free=metrics.collision_free,
         collisions=metrics.collisions,
+        collisions_while_moving=metrics.collisions_while_moving,
+        contacts=tuple(metrics.contacts or ()),
         wall_collisions=metrics.wall_collisions,
         max_obstacle_overlap_m=metrics.max_obstacle_overlap_m,
         intimate_time_share=metrics.intimate_time_share,
@@ -562,10 +567,51 @@ def _csv_value(value: Any) -> str:
     return str(value)
 
 
-def _write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+#: The columns of ``contacts.csv``: the trial, then :meth:`interpnav.metrics.ContactEvent.to_dict`.
+CONTACT_COLUMNS = (
+    "scenario",
+    "planner",
+    "seed",
+    "time_s",
+    "row",
+    "person_id",
+    "distance_m",
+    "robot_speed_mps",
+    "person_speed_mps",
+    "robot_closing_mps",
+    "person_closing_mps",
+    "mover",
+    "robot_moving",
+)
+
+
+def contact_rows(outcomes: Sequence[TrialOutcome]) -> list[dict[str, Any]]:
+    """One ``contacts.csv`` row per contact event of the ok trials, in trial order.
+
+    Parameters
+    ----------
+    outcomes : sequence of TrialOutcome
+        The benchmark's trials.
+
+    Returns
+    -------
+    list of dict
+        Keyed by :data:`CONTACT_COLUMNS`.
+    """
+    rows: list[dict[str, Any]] = []
+    for outcome in outcomes:
+        for event in outcome.contacts:
+            trial = {"scenario": outcome.scenario, "planner": outcome.planner}
+            rows.append({**trial, "seed": outcome.seed, **event})
+    return [{column: row[column] for column in CONTACT_COLUMNS} for row in rows]
+
+
+def _write_csv(
+    path: Path, rows: Sequence[dict[str, Any]], columns: Sequence[str] | None = None
+) -> None:
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle, lineterminator="\n")
-        writer.writerow(list(rows[0]))
+        writer.writerow(list(rows[0]) if columns is None else list(columns))
         for row in rows:
             writer.writerow([_csv_value(v) for v in row.values()])
 
@@ -578,7 +624,9 @@ def markdown_table(result: BenchResult) -> str:
     """The per-planner figures as a Markdown table (one row per planner).
 
     Besides the interference figures: ``collision-free`` (share of trials without a contact
-    event), ``collisions`` (contact events over all trials), ``wall contacts`` (the robot's
+    event), ``collisions (while moving)`` (contact events over all trials, and in brackets
+    those that began while the robot moved faster than
+    :data:`interpnav.metrics.MOVING_SPEED_MPS`), ``wall contacts`` (the robot's
     obstacle contacts over all trials, 0 in open space), and three comfort columns: the
     mean share of time somebody is in the personal zone (1.2 m from the robot's edge), the
     mean minimum time to collision (s, over the trials with one) and the mean jerk (m/s^3).
@@ -587,7 +635,8 @@ def markdown_table(result: BenchResult) -> str:
     95% Wilson interval and the number of corrections (n/a: none applied).
     """
     header = (
-        "| planner | trials | interference-free (95% CI) | collision-free | collisions | "
+        "| planner | trials | interference-free (95% CI) | collision-free | "
+        "collisions (while moving) | "
         "wall contacts | "
         "mean min distance (m) | success | mean time to goal (s) | mean max path deviation (m) "
         "| mean interference events | time in personal zone | min TTC (s) | jerk (m/s^3) | "
@@ -609,6 +658,8 @@ def markdown_table(result: BenchResult) -> str:
             f"{_fmt(s.decision_ms_max, 1)}"
         )
         collisions = "n/a" if s.collisions is None else str(s.collisions)
+        if s.collisions is not None and s.collisions_while_moving is not None:
+            collisions += f" ({s.collisions_while_moving})"
         walls = "n/a" if s.wall_collisions is None else str(s.wall_collisions)
         validity = (
             "n/a"
@@ -628,7 +679,8 @@ def markdown_table(result: BenchResult) -> str:
 
 
 def write_benchmark(result: BenchResult, out_dir: str | Path, *, figures: bool = True) -> Path:
-    """Write ``summary.json``, ``summary.csv``, ``table.md``, ``trials.csv`` and the figures.
+    """Write ``summary.json``, ``summary.csv``, ``table.md``, ``trials.csv``, ``contacts.csv``
+    and the figures.
 
     Parameters
     ----------
@@ -679,6 +731,7 @@ def write_benchmark(result: BenchResult, out_dir: str | Path, *, figures: bool =
         + markdown_table(result)
     )
     _write_csv(out / "trials.csv", [o.row() for o in result.outcomes])
+    _write_csv(out / "contacts.csv", contact_rows(result.outcomes), CONTACT_COLUMNS)
     if figures:
         plot_bench_figures(
             result.summaries,

@@ -22,8 +22,10 @@ from interpnav.types import InterpnavError
 
 __all__ = [
     "TIMING_COLUMNS",
+    "PairedDifference",
     "PlannerSummary",
     "TrialOutcome",
+    "paired_difference",
     "summarize_planner",
     "wilson_interval",
 ]
@@ -72,6 +74,110 @@ def wilson_interval(successes: int, trials: int, confidence: float = 0.95) -> tu
 
 
 @dataclass(frozen=True)
+class PairedDifference:
+    """Two planners' success rates on the same trials, and how far apart they are.
+
+    Attributes
+    ----------
+    trials : int
+        Trials both ran, n.
+    both, only_first, only_second, neither : int
+        The paired table: trials both kept clear, only the first, only the second, neither.
+    difference : float
+        ``(only_first - only_second) / n``, the first's rate minus the second's.
+    ci95_low, ci95_high : float
+        Newcombe's (1998, method 10) score interval of the difference, at 95%.
+    mcnemar_p : float
+        Two-sided exact McNemar p-value (a binomial test of ``only_first`` out of the
+        discordant trials at 1/2); 1.0 when no trial is discordant.
+    """
+
+    trials: int
+    both: int
+    only_first: int
+    only_second: int
+    neither: int
+    difference: float
+    ci95_low: float
+    ci95_high: float
+    mcnemar_p: float
+
+    @property
+    def verdict(self) -> Literal["above", "below", "within"]:
+        """``above`` when the whole interval is above 0 (the first beyond the second),
+        ``below`` when it is below 0, else ``within`` (the issues' "not below" is "not
+        below"; "above" is "above")."""
+        if self.ci95_low > 0.0:
+            return "above"
+        return "below" if self.ci95_high < 0.0 else "within"
+
+
+def paired_difference(
+    both: int, only_first: int, only_second: int, neither: int, confidence: float = 0.95
+) -> PairedDifference:
+    """The difference of two success rates on paired trials, its interval and McNemar's test.
+
+    The interval is Newcombe's hybrid score interval for paired proportions (Newcombe 1998,
+    *Statistics in Medicine* 17:2635, method 10): each rate's Wilson interval, combined with the
+    correlation ``phi`` of the paired table. Unlike the Wald interval it stays inside [-1, 1]
+    and does not collapse to a point when one planner wins or loses every discordant trial.
+
+    Parameters
+    ----------
+    both, only_first, only_second, neither : int
+        The paired 2 x 2 table, counts >= 0 that add up to at least 1.
+    confidence : float
+        Two-sided level of the interval, in (0, 1).
+
+    Returns
+    -------
+    PairedDifference
+        The table, the difference, its interval and the exact McNemar p-value.
+
+    Raises
+    ------
+    InterpnavError
+        For a negative count or no trials.
+    """
+    counts = (both, only_first, only_second, neither)
+    if any(isinstance(c, bool) or int(c) != c or c < 0 for c in counts):
+        raise InterpnavError(f"a paired table needs counts >= 0, got {counts}")
+    a, b, c, d = (int(v) for v in counts)
+    n = a + b + c + d
+    if n == 0:
+        raise InterpnavError("a paired table needs at least one trial")
+    p1, p2 = (a + b) / n, (a + c) / n
+    low1, high1 = wilson_interval(a + b, n, confidence)
+    low2, high2 = wilson_interval(a + c, n, confidence)
+    margins = (a + b) * (c + d) * (a + c) * (b + d)
+    phi = (a * d - b * c) / math.sqrt(margins) if margins > 0 else 0.0
+    below = math.sqrt(
+        max(0.0, (p1 - low1) ** 2 - 2 * phi * (p1 - low1) * (high2 - p2) + (high2 - p2) ** 2)
+    )
+    above = math.sqrt(
+        max(0.0, (high1 - p1) ** 2 - 2 * phi * (high1 - p1) * (p2 - low2) + (p2 - low2) ** 2)
+    )
+    difference = (b - c) / n
+    discordant = b + c
+    if discordant == 0:
+        p_value = 1.0
+    else:
+        tail = sum(math.comb(discordant, k) for k in range(min(b, c) + 1)) / 2.0**discordant
+        p_value = min(1.0, 2.0 * tail)
+    return PairedDifference(
+        trials=n,
+        both=a,
+        only_first=b,
+        only_second=c,
+        neither=d,
+        difference=difference,
+        ci95_low=max(-1.0, difference - below),
+        ci95_high=min(1.0, difference + above),
+        mcnemar_p=p_value,
+    )
+
+
+@dataclass(frozen=True)
 class TrialOutcome:
     """What one trial (one planner, one seed) gave.
 
@@ -113,11 +219,17 @@ class TrialOutcome:
         No contact event (centre distance below robot radius + person radius) in the episode.
     collisions : int or None
         Number of contact events, each entry into contact counted once per person.
+    collisions_while_moving : int or None
+        Of the contact events, those that began while the robot moved faster than
+        :data:`interpnav.metrics.MOVING_SPEED_MPS`.
     wall_collisions : int or None
         Number of times the robot came into contact with an obstacle (0 in open space).
     max_obstacle_overlap_m : float or None
         The deepest any person's disc overlapped an obstacle in the episode, m (0 in open
         space).
+    contacts : tuple of dict
+        Every contact event of the trial (:meth:`interpnav.metrics.ContactEvent.to_dict`),
+        written to ``contacts.csv``, not to ``trials.csv``.
     intimate_time_share, personal_time_share, social_time_share : float or None
         Share of the episode's rows with somebody within 0.45, 1.2, 3.6 m of the robot's body
         edge, in [0, 1].
@@ -158,6 +270,7 @@ class TrialOutcome:
     failsafe_steps: int | None = None
     collision_free: bool | None = None
     collisions: int | None = None
+    collisions_while_moving: int | None = None
     wall_collisions: int | None = None
     max_obstacle_overlap_m: float | None = None
     intimate_time_share: float | None = None
@@ -169,6 +282,7 @@ class TrialOutcome:
     applied_corrections: int | None = None
     valid_corrections: int | None = None
     correction_validity: float | None = None
+    contacts: tuple[dict[str, Any], ...] = field(default=(), repr=False)
     decision_ms: tuple[float, ...] = field(default=(), repr=False)
     wall_s: float = 0.0
 
@@ -186,6 +300,7 @@ class TrialOutcome:
             "interference_events": self.interference_events,
             "collision_free": self.collision_free,
             "collisions": self.collisions,
+            "collisions_while_moving": self.collisions_while_moving,
             "wall_collisions": self.wall_collisions,
             "max_obstacle_overlap_m": self.max_obstacle_overlap_m,
             "min_distance_m": self.min_distance_m,
@@ -255,6 +370,9 @@ class PlannerSummary:
         Its 95% Wilson interval.
     collisions : int or None
         Total number of contact events over the ok trials.
+    collisions_while_moving : int or None
+        Of them, those that began while the robot moved faster than
+        :data:`interpnav.metrics.MOVING_SPEED_MPS`.
     wall_collisions : int or None
         Total number of the robot's obstacle contacts over the ok trials.
     max_obstacle_overlap_m : float or None
@@ -299,6 +417,7 @@ class PlannerSummary:
     collision_free_rate_ci95_low: float | None = None
     collision_free_rate_ci95_high: float | None = None
     collisions: int | None = None
+    collisions_while_moving: int | None = None
     wall_collisions: int | None = None
     max_obstacle_overlap_m: float | None = None
     mean_intimate_time_share: float | None = None
@@ -331,6 +450,7 @@ class PlannerSummary:
             "collision_free_rate_ci95_low": self.collision_free_rate_ci95_low,
             "collision_free_rate_ci95_high": self.collision_free_rate_ci95_high,
             "collisions": self.collisions,
+            "collisions_while_moving": self.collisions_while_moving,
             "wall_collisions": self.wall_collisions,
             "max_obstacle_overlap_m": self.max_obstacle_overlap_m,
             "mean_intimate_time_share": self.mean_intimate_time_share,
@@ -391,6 +511,7 @@ def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> Planner
         collision_rate = untouched / len(contact)
         collision_low, collision_high = wilson_interval(untouched, len(contact))
     counted = [o.collisions for o in ok if o.collisions is not None]
+    moving = [o.collisions_while_moving for o in ok if o.collisions_while_moving is not None]
     walls = [o.wall_collisions for o in ok if o.wall_collisions is not None]
     overlaps = [o.max_obstacle_overlap_m for o in ok if o.max_obstacle_overlap_m is not None]
     judged = [o for o in ok if o.applied_corrections is not None]
@@ -422,6 +543,7 @@ def summarize_planner(planner: str, outcomes: Sequence[TrialOutcome]) -> Planner
         collision_free_rate_ci95_low=collision_low,
         collision_free_rate_ci95_high=collision_high,
         collisions=sum(counted) if counted else None,
+        collisions_while_moving=sum(moving) if moving else None,
         wall_collisions=sum(walls) if walls else None,
         max_obstacle_overlap_m=max(overlaps) if overlaps else None,
         mean_intimate_time_share=_mean([o.intimate_time_share for o in ok]),

@@ -295,6 +295,12 @@ class RunMetrics:
     max_obstacle_overlap_m : float or None
         The deepest any person's disc reached into an obstacle over the episode, m
         (:func:`interpnav.metrics.max_obstacle_overlap`); 0 in open space.
+    collisions_while_moving : int or None
+        Contact events that began while the robot moved faster than
+        :data:`interpnav.metrics.MOVING_SPEED_MPS`.
+    contacts : list of dict or None
+        Every contact event (:meth:`interpnav.metrics.ContactEvent.to_dict`): time, person,
+        speeds, closing speeds and ``mover``, who moved into whom.
     sensor : str
         The profile of the robot's people sensor (``ideal``, ``lidar``, ``rgbd``).
     tracking : dict or None
@@ -345,6 +351,8 @@ class RunMetrics:
     correction_horizon_s: float | None = None
     wall_collisions: int | None = None
     max_obstacle_overlap_m: float | None = None
+    collisions_while_moving: int | None = None
+    contacts: list[dict[str, Any]] | None = None
     sensor: str = "ideal"
     tracking: dict[str, Any] | None = None
 

@@ -8,10 +8,13 @@ from interpnav.metrics.comfort import (
     zone_time_shares,
 )
 from interpnav.metrics.contact import (
+    MOVING_SPEED_MPS,
+    ContactEvent,
     centre_distances,
     collision_count,
     collision_counts,
     collision_free,
+    contact_events,
     contact_radii,
     min_time_to_collision,
     min_time_to_collision_per_human,
@@ -49,9 +52,11 @@ from interpnav.metrics.walls import (
 )
 
 __all__ = [
+    "MOVING_SPEED_MPS",
     "PROXEMIC_ZONES_M",
     "WALL_CONTACT_TOLERANCE_M",
     "AppliedCorrection",
+    "ContactEvent",
     "CorrectionOutcome",
     "CorrectionValidity",
     "EpisodeMetrics",
@@ -60,6 +65,7 @@ __all__ = [
     "collision_count",
     "collision_counts",
     "collision_free",
+    "contact_events",
     "contact_radii",
     "correction_outcomes",
     "correction_validity",

@@ -11,6 +11,8 @@ record does not hold them (the metrics part may not read the configuration).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -18,10 +20,13 @@ from numpy.typing import ArrayLike
 from interpnav.types import EpisodeRecord, FloatArray, InterpnavError
 
 __all__ = [
+    "MOVING_SPEED_MPS",
+    "ContactEvent",
     "centre_distances",
     "collision_count",
     "collision_counts",
     "collision_free",
+    "contact_events",
     "contact_radii",
     "min_time_to_collision",
     "min_time_to_collision_per_human",
@@ -110,6 +115,125 @@ def collision_counts(
     before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])
     entries = (inside & ~before).sum(axis=0)
     return {int(h): int(n) for h, n in zip(record.human_ids, entries, strict=True)}
+
+
+#: Issue 31's line between a robot that moves and one that stands, m/s: a robot slower than
+#: this cannot keep a walker who reacts only inside ``delta_th`` from touching it.
+MOVING_SPEED_MPS = 0.05
+
+#: Who closed the gap at the start of a contact (see :class:`ContactEvent`).
+Mover = Literal["robot", "person", "both", "neither"]
+
+
+@dataclass(frozen=True)
+class ContactEvent:
+    """The start of one contact between the robot and a person, and who moved into whom.
+
+    The speeds are those recorded at the contact's first row (the motion that closed the gap
+    over the step before it). A closing speed is the component of a body's velocity along the
+    line of centres, towards the other body: positive when it moves into the other.
+
+    Attributes
+    ----------
+    time_s : float
+        Time of the first row in contact, s.
+    row : int
+        That row's index.
+    person_id : int
+        The person touched.
+    distance_m : float
+        Centre distance at that row, m (below the sum of the radii).
+    robot_speed_mps, person_speed_mps : float
+        Speeds of the two bodies, m/s.
+    robot_closing_mps, person_closing_mps : float
+        Their closing speeds along the line of centres, m/s.
+    """
+
+    time_s: float
+    row: int
+    person_id: int
+    distance_m: float
+    robot_speed_mps: float
+    person_speed_mps: float
+    robot_closing_mps: float
+    person_closing_mps: float
+
+    @property
+    def robot_moving(self) -> bool:
+        """The robot was faster than :data:`MOVING_SPEED_MPS`."""
+        return self.robot_speed_mps > MOVING_SPEED_MPS
+
+    @property
+    def mover(self) -> Mover:
+        """Who moved into whom: the body (or bodies) closing faster than
+        :data:`MOVING_SPEED_MPS`; ``neither`` for a graze at a standstill or sideways."""
+        robot = self.robot_closing_mps > MOVING_SPEED_MPS
+        person = self.person_closing_mps > MOVING_SPEED_MPS
+        if robot and person:
+            return "both"
+        return "robot" if robot else "person" if person else "neither"
+
+    def to_dict(self) -> dict[str, float | int | str | bool]:
+        """JSON-ready form, with :attr:`mover` and :attr:`robot_moving`."""
+        return {
+            "time_s": self.time_s,
+            "row": self.row,
+            "person_id": self.person_id,
+            "distance_m": self.distance_m,
+            "robot_speed_mps": self.robot_speed_mps,
+            "person_speed_mps": self.person_speed_mps,
+            "robot_closing_mps": self.robot_closing_mps,
+            "person_closing_mps": self.person_closing_mps,
+            "mover": self.mover,
+            "robot_moving": self.robot_moving,
+        }
+
+
+def contact_events(
+    record: EpisodeRecord, *, robot_radius_m: float, human_radius_m: float | ArrayLike
+) -> tuple[ContactEvent, ...]:
+    """Every contact event of the episode (those :func:`collision_counts` counts), in time order.
+
+    Parameters
+    ----------
+    record : EpisodeRecord
+        The episode: positions (T, 2), (T, H, 2) and velocities of the robot and the people.
+    robot_radius_m : float
+        Robot body radius, m.
+    human_radius_m : float or array of shape (H,)
+        Person body radius (one for all, or one per person), m.
+
+    Returns
+    -------
+    tuple of ContactEvent
+        One per entry into contact, ordered by row, then by person column.
+    """
+    radii = contact_radii(record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m)
+    distance = centre_distances(record)
+    with np.errstate(invalid="ignore"):
+        inside = ~np.isnan(distance) & (distance < radii[None, :])
+    before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])
+    events: list[ContactEvent] = []
+    for row, column in zip(*np.nonzero(inside & ~before), strict=True):
+        offset = record.human_position[row, column] - record.robot_position[row]
+        norm = float(np.hypot(offset[0], offset[1]))
+        # Coincident centres have no line between them: nobody's closing speed is defined.
+        towards = offset / norm if norm > 0.0 else np.zeros(2)
+        robot_velocity = record.robot_velocity[row]
+        person_velocity = np.nan_to_num(record.human_velocity[row, column])
+        events.append(
+            ContactEvent(
+                time_s=float(record.times[row]),
+                row=int(row),
+                person_id=int(record.human_ids[column]),
+                distance_m=norm,
+                robot_speed_mps=float(np.hypot(*robot_velocity)),
+                person_speed_mps=float(np.hypot(*person_velocity)),
+                robot_closing_mps=float(robot_velocity @ towards),
+                person_closing_mps=float(-(person_velocity @ towards)),
+            )
+        )
+    return tuple(events)
 
 
 def collision_count(

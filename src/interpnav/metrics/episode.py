@@ -16,7 +16,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from interpnav.metrics.comfort import mean_jerk, path_irregularity, zone_time_shares
-from interpnav.metrics.contact import centre_distances, collision_counts, min_time_to_collision
+from interpnav.metrics.contact import (
+    ContactEvent,
+    centre_distances,
+    collision_counts,
+    contact_events,
+    min_time_to_collision,
+)
 from interpnav.metrics.walls import ObstacleQueries, max_obstacle_overlap, wall_collision_count
 from interpnav.types import EpisodeRecord, InterferenceEvent, InterpnavError
 
@@ -177,6 +183,12 @@ class EpisodeMetrics:
     max_obstacle_overlap_m : float
         The deepest any person's disc reached into an obstacle over the episode's steps, m
         (:func:`~interpnav.metrics.max_obstacle_overlap`); 0 in open space.
+    contacts : tuple of ContactEvent or None
+        Every contact event, with the speeds and who moved into whom
+        (:func:`~interpnav.metrics.contact_events`).
+    collisions_while_moving : int or None
+        Of them, those that began while the robot moved faster than
+        :data:`~interpnav.metrics.MOVING_SPEED_MPS`.
     """
 
     interference_count: int
@@ -200,6 +212,8 @@ class EpisodeMetrics:
     mean_jerk_mps3: float
     wall_collisions: int = 0
     max_obstacle_overlap_m: float = 0.0
+    contacts: tuple[ContactEvent, ...] | None = None
+    collisions_while_moving: int | None = None
 
 
 def episode_metrics(
@@ -236,10 +250,14 @@ def episode_metrics(
         The episode's numbers.
     """
     counts: dict[int, int] | None = None
+    contacts: tuple[ContactEvent, ...] | None = None
     ttc: float | None = None
     zones: dict[str, float | None] = dict.fromkeys(("intimate", "personal", "social"))
     if robot_radius_m is not None and human_radius_m is not None:
         counts = collision_counts(
+            record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m
+        )
+        contacts = contact_events(
             record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m
         )
         ttc = min_time_to_collision(
@@ -277,4 +295,8 @@ def episode_metrics(
         mean_jerk_mps3=mean_jerk(record),
         wall_collisions=wall_collisions,
         max_obstacle_overlap_m=overlap_m,
+        contacts=contacts,
+        collisions_while_moving=(
+            None if contacts is None else sum(event.robot_moving for event in contacts)
+        ),
     )

@@ -478,6 +478,10 @@ def episode_fields(metrics: EpisodeMetrics) -> dict[str, Any]:
         "mean_jerk_mps3": _defined(metrics.mean_jerk_mps3),
         "wall_collisions": metrics.wall_collisions,
         "max_obstacle_overlap_m": metrics.max_obstacle_overlap_m,
+        "collisions_while_moving": metrics.collisions_while_moving,
+        "contacts": (
+            None if metrics.contacts is None else [event.to_dict() for event in metrics.contacts]
+        ),
     }
 
 
