@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosbags.typesys.store import Typestore
 
@@ -238,11 +238,17 @@ def write_bag(
     *,
     storage: str = "mcap",
     topics: Sequence[tuple[str, str]] = (),
+    version: int = 8,
+    compression: str = "none",
 ) -> Path:
     """A bag of ``messages`` as (topic, type, log time ns, message); ``topics`` adds
-    connections without messages."""
+    connections without messages; ``compression`` is rosbag2's zstd mode: ``none``,
+    ``file`` or ``message``."""
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-    with Writer(path, version=8, storage_plugin=plugin) as writer:
+    writer = Writer(path, version=9 if version == 9 else 8, storage_plugin=plugin)
+    if compression != "none":
+        writer.set_compression(CompressionMode[compression.upper()], CompressionFormat.ZSTD)
+    with writer:
         connections: dict[str, Any] = {}
         for topic, msgtype in topics:
             connections[topic] = writer.add_connection(topic, msgtype, typestore=store)

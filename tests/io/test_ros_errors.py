@@ -57,6 +57,20 @@ def test_not_a_bag(tmp_path: Path) -> None:
     assert _one_line(error).startswith(f"{fake}: not a rosbag2 bag (")
 
 
+def test_a_bag_directory_without_its_metadata_points_at_its_mcap_file(tmp_path: Path) -> None:
+    store = rb.typestore()
+    stamps = [START_NS + k * 100_000_000 for k in range(3)]
+    bag = rb.write_bag(tmp_path / "bag", store, _robot_and_people(store, stamps))
+    (bag / "metadata.yaml").unlink()
+    (mcap,) = bag.glob("*.mcap")
+    with pytest.raises(BagError) as error:
+        read_bag(bag)
+    assert _one_line(error) == (
+        f"{bag}: not a rosbag2 bag (no metadata.yaml in it; give the MCAP file itself, e.g. {mcap})"
+    )
+    assert len(read_bag(mcap).robot) == 3
+
+
 def test_a_bag_without_the_topic_names_the_topics_it_has(tmp_path: Path) -> None:
     store = rb.typestore()
     bag = rb.write_bag(tmp_path / "bag", store, _robot_and_people(store, [START_NS]))

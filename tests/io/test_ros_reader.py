@@ -84,6 +84,35 @@ def test_a_foreign_bag_reads_back_its_values(tmp_path: Path, storage: str) -> No
     np.testing.assert_array_equal(alone.people[5][1][1].position, twelve.position)
 
 
+@pytest.mark.parametrize(
+    ("storage", "version", "compression"),
+    [("mcap", 9, "none"), ("mcap", 8, "file"), ("sqlite3", 9, "message"), ("sqlite3", 8, "file")],
+)
+def test_compressed_and_newer_bags_read_as_the_plain_one(
+    tmp_path: Path, storage: str, version: int, compression: str
+) -> None:
+    # Jazzy writes version 9; `ros2 bag record --compression-mode` zstd-compresses each
+    # message or the whole file: the reader must see the same streams.
+    store = rb.typestore()
+    plain = read_bag(rb.write_bag(tmp_path / "plain", store, _scene(store)), **TOPICS)
+    other = rb.write_bag(
+        tmp_path / "other",
+        store,
+        _scene(store),
+        storage=storage,
+        version=version,
+        compression=compression,
+    )
+    streams = read_bag(other, **TOPICS)
+    assert [t for t, _ in streams.people] == [t for t, _ in plain.people]
+    for (_, mine), (_, theirs) in zip(streams.people, plain.people, strict=True):
+        assert [h.human_id for h in mine] == [h.human_id for h in theirs]
+        for a, b in zip(mine, theirs, strict=True):
+            np.testing.assert_array_equal(a.position, b.position)
+            np.testing.assert_array_equal(a.velocity, b.velocity)
+    np.testing.assert_array_equal(streams.robot[-1][1].position, plain.robot[-1][1].position)
+
+
 def test_the_default_topics_and_a_bag_without_goal(tmp_path: Path) -> None:
     store = rb.typestore()
     messages = [

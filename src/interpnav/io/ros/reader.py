@@ -244,7 +244,10 @@ def read_bag(
         reader = rosbag2.Reader(bag)
         reader.open()
     except FileNotFoundError:
-        raise BagError(f"{bag}: not a rosbag2 bag (no metadata.yaml in it)") from None
+        files = sorted(bag.glob("*.mcap")) if bag.is_dir() else []
+        # A directory copied without its metadata.yaml still holds a readable MCAP file.
+        hint = f"; give the MCAP file itself, e.g. {files[0]}" if files else ""
+        raise BagError(f"{bag}: not a rosbag2 bag (no metadata.yaml in it{hint})") from None
     except Exception as error:  # rosbags, apsw and the MCAP parser raise several kinds
         raise BagError(f"{bag}: not a rosbag2 bag ({_first_line(error)})") from None
     try:
