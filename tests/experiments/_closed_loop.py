@@ -14,9 +14,10 @@ import functools
 import os
 import tempfile
 from collections.abc import Iterator
+from dataclasses import replace
 from pathlib import Path
 
-from interpnav.config import DatasetConfig, LibraryConfig
+from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig
 from interpnav.io import Dataset, create, load
 from interpnav.library.builtin import builtin_library, library_path
 from interpnav.library.generator import build_dataset
@@ -54,9 +55,12 @@ def built_in_dataset(delta_th_m: float) -> Dataset:
 
 
 @functools.cache
-def small_library_path() -> Path:
-    """A small library (two encounters per grid command, delta_th 1.5 m)."""
-    config = LibraryConfig(dataset=DatasetConfig(runs_per_command=2, encounter_duration_s=12.0))
+def small_library_path(delta_th_m: float = 1.5) -> Path:
+    """A small library (two encounters per grid command, ``delta_th`` 1.5 m or as given)."""
+    config = LibraryConfig(
+        dataset=DatasetConfig(runs_per_command=2, encounter_duration_s=12.0),
+        world=replace(WorldConfig(), delta_th_m=delta_th_m),
+    )
     samples, metadata = build_dataset(config, seed=0, jobs=1, progress=False)
     path = Path(tempfile.mkdtemp(prefix="interpnav-small-")) / "small-library"
     create(path, samples, metadata)

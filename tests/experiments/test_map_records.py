@@ -11,7 +11,13 @@ from _closed_loop import small_library_path
 
 from interpnav.geometry import Map
 from interpnav.io.run_dir import DECISIONS_FILE, read_run, write_run
-from interpnav.runner import make_planner, nearest_obstacle_record, run_episode, scenario_dataset
+from interpnav.runner import (
+    episode_route,
+    make_planner,
+    nearest_obstacle_record,
+    run_episode,
+    scenario_dataset,
+)
 from interpnav.scenarios import load_scenario
 from interpnav.terminal import render_decision
 
@@ -96,3 +102,25 @@ def test_open_space_records_have_no_obstacle_key() -> None:
         Map([[[1.0, -1.0], [2.0, -1.0], [2.0, 1.0], [1.0, 1.0]]]), [0.0, 0.0]
     )
     assert near == {"nearest_obstacle": {"obstacle": 0, "distance_m": 1.0}}
+
+
+def test_a_decisions_lane_in_a_map_is_its_offset_from_the_route() -> None:
+    # In `corner` the start-goal line cuts through the inner wall: a lane measured from it
+    # would not be the lane the planner chose. The record's lane is the route's offset.
+    scenario = load_scenario("corner")
+    dataset = scenario_dataset(scenario, small_library_path(scenario.delta_th_m))
+    record = run_episode(scenario, make_planner("dt-rh", scenario, dataset), seed=0)
+    route = episode_route(scenario)
+    assert route is not None and not route.is_straight
+    robot_queries = [d for d in record.decisions if d["query"] == "robot"]
+    assert len(robot_queries) > 10
+    line = record.episode.robot_goal - np.asarray(scenario.config.scenario.robot_start)
+    normal = np.array([-line[1], line[0]]) / np.hypot(*line)
+    off_the_line = 0
+    for decision in robot_queries:
+        position = record.episode.robot_position[decision["step"]]
+        lane = decision["query_state"]["lane"]
+        assert lane == pytest.approx(float(route.lateral_offset_m(position)[0]), abs=1e-12)
+        from_line = float((position - scenario.config.scenario.robot_start) @ normal)
+        off_the_line += abs(from_line - lane) > 0.5
+    assert off_the_line > 0  # past the bend the two measures part

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, Final, Literal
 import numpy as np
 
 from interpnav.config import DatasetConfig
-from interpnav.geometry import Map
+from interpnav.geometry import Map, Route
 from interpnav.io import Dataset, append, load
 from interpnav.io.run_dir import (
     PlannerTrace,
@@ -80,6 +80,7 @@ __all__ = [
     "EpisodeStart",
     "LearningMode",
     "decision_record",
+    "episode_route",
     "make_planner",
     "planner_context",
     "planner_correction",
@@ -191,6 +192,29 @@ class DatasetTraining:
         return self._global_tree
 
 
+def episode_route(scenario: Scenario) -> Route | None:
+    """The robot's route through the scenario's map, the one its planners follow.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scene.
+
+    Returns
+    -------
+    Route or None
+        The shortest path on the map inflated by the robot's radius and
+        :data:`ROUTE_MARGIN_M` (by the radius alone through a passage narrower than that);
+        None in open space, where the route is the start-goal line.
+    """
+    if scenario.map.is_empty:
+        return None
+    try:
+        return scenario.robot_route(ROUTE_MARGIN_M)
+    except ScenarioError:  # a passage narrower than the margin: the tightest route
+        return scenario.robot_route(0.0)
+
+
 def planner_context(
     scenario: Scenario,
     training: TrainingSource = NO_TRAINING,
@@ -218,12 +242,7 @@ def planner_context(
     """
     config = scenario.config
     obstacles = scenario.map
-    route = None
-    if not obstacles.is_empty:
-        try:
-            route = scenario.robot_route(ROUTE_MARGIN_M)
-        except ScenarioError:  # a passage narrower than the margin: the tightest route
-            route = scenario.robot_route(0.0)
+    route = episode_route(scenario)
     return PlannerContext(
         robot=config.robot,
         planner=config.planner,
@@ -338,19 +357,29 @@ def start_episode(scenario: Scenario, seed: int) -> EpisodeStart:
 # ------------------------------------------------------------------------------ records
 
 
-def _query_state(output: PlannerOutput, robot: RobotState, frame: LaneFrame) -> dict[str, float]:
-    """The state the monitor was asked with (the ghost's or the robot's)."""
+def _query_state(
+    output: PlannerOutput, robot: RobotState, frame: LaneFrame, route: Route | None
+) -> dict[str, float]:
+    """The state the monitor was asked with (the ghost's or the robot's); in a map the lane is
+    the offset from the route, as the planners measure it."""
     decision = output.decision
     assert decision is not None
     if output.query_is_ghost and output.ghost_position is not None:
-        # The ghost drives along the frame at its speed, in its lane (the current command).
+        # The ghost drives along the frame (the route) at its speed, in its lane (the
+        # current command).
         speed, lane = decision.current_command
         x, y = (float(v) for v in output.ghost_position)
-        heading = frame.angle
+        if route is None:
+            heading = frame.angle
+        else:
+            heading = float(route.heading_at(route.project(output.ghost_position)[0])[0])
     else:
         x, y = (float(v) for v in robot.position)
         speed, heading = robot.speed, robot.motion_heading
-        lane = float(frame.to_frame(robot.position)[1])
+        if route is None:
+            lane = float(frame.to_frame(robot.position)[1])
+        else:
+            lane = float(route.lateral_offset_m(robot.position)[0])
     return {"x": x, "y": y, "heading": heading, "speed": speed, "lane": lane}
 
 
@@ -396,6 +425,7 @@ def decision_record(
     learned: dict[str, Any] | None = None,
     *,
     decision_json: dict[str, Any] | None = None,
+    route: Route | None = None,
 ) -> dict[str, Any]:
     """The JSON record of one decision (one line of ``decisions.jsonl``).
 
@@ -417,6 +447,9 @@ def decision_record(
         counts) and ``chosen_option`` (the same for the chosen what-if option's predictions).
     decision_json : dict or None
         ``output.decision.to_dict()`` when the caller made it already (made here otherwise).
+    route : Route or None
+        The robot's route through a map: the recorded lane is then the offset from it, as
+        the planners measure it (None: open space, the offset from ``frame``'s line).
 
     Returns
     -------
@@ -442,7 +475,7 @@ def decision_record(
         "step": step,
         "time_s": time_s,
         "query": "ghost" if output.query_is_ghost else "robot",
-        "query_state": _query_state(output, robot, frame),
+        "query_state": _query_state(output, robot, frame, route),
         "mode": output.mode,
         "decision_ms": output.decision_ms,
         "decision": decision.to_dict() if decision_json is None else decision_json,
@@ -570,6 +603,9 @@ class DecisionStepper:
     obstacles : Map or None
         The map: each record then names the nearest obstacle and its distance (None or an
         empty map: open space, records without that key).
+    route : Route or None
+        The robot's route through the map (:func:`episode_route`): the records' lanes are
+        offsets from it. None in open space.
     """
 
     def __init__(
@@ -580,10 +616,12 @@ class DecisionStepper:
         make_records: bool = True,
         keep_records: bool = True,
         obstacles: Map | None = None,
+        route: Route | None = None,
     ) -> None:
         self.planner = planner
         self.frame = frame
         self.obstacles = obstacles
+        self.route = route
         self.make_records = make_records or keep_records
         self.keep_records = keep_records
         self.learned_before = len(planner.learned) if isinstance(planner, LearningPlanner) else 0
@@ -630,6 +668,7 @@ class DecisionStepper:
                     self.frame,
                     learned_record,
                     decision_json=decision_json,
+                    route=self.route,
                 )
                 if self.obstacles is not None:
                     record.update(
@@ -740,6 +779,7 @@ def run_episode(
         make_records=record_decisions or on_decision is not None,
         keep_records=record_decisions,
         obstacles=world.obstacles,
+        route=episode_route(scenario),
     )
     pending: list[SampleBatch] = []
     samples_added = 0
