@@ -142,6 +142,45 @@ def test_no_non_interfering_leaf_explores_then_fails_safe() -> None:
     assert decision.action == "failsafe" and "every grid command" in decision.reason
 
 
+def test_a_blocked_lane_passes_the_correction_to_the_next_leaf() -> None:
+    # The worked example's best leaf {lane > 0.5} leads to lane 1; with the lanes above
+    # 0.5 m blocked (a wall on the left), the next leaf {lane <= 0.5, v_r <= 0.4} is taken.
+    monitor = InterferenceMonitor(delta=50.0, min_local_size=10, random_state=0)
+    monitor.fit(worked_samples())
+    asked: list[float] = []
+
+    def wall_on_the_left(lane_m: float) -> str:
+        asked.append(lane_m)
+        return "blocked: obstacle 3 1.0 m ahead" if lane_m > 0.5 else ""
+
+    decision = monitor.decide(ROBOT, [HUMAN], lane_blocked=wall_on_the_left)
+    assert decision.action == "correct" and decision.command == (0.2, 0.0)
+    assert decision.correction is not None and decision.correction.chosen is not None
+    assert decision.correction.chosen.rule.render() == "{lane <= 0.5, v_r <= 0.4}"
+    assert asked == [1.0, 0.0]
+    assert decision.reason.endswith("(passed over: lane 1 m blocked: obstacle 3 1.0 m ahead)")
+    # Every lane free: the same decision as without the check.
+    free = monitor.decide(ROBOT, [HUMAN], lane_blocked=lambda lane_m: "")
+    assert free.command == monitor.decide(ROBOT, [HUMAN]).command == (0.6, 1.0)
+
+
+def test_exploration_tries_only_free_lanes() -> None:
+    samples = worked_samples()
+    all_interfering = SampleBatch.from_attributes(
+        samples.attributes, np.ones(len(samples), dtype=bool)
+    )
+    grid = TrainingGrid(velocities=(0.2, 0.6, 1.0), lanes=(0.0, 1.0, 2.0))
+    monitor = InterferenceMonitor(delta=50.0, min_local_size=10, random_state=3)
+    monitor.fit(all_interfering, grid)
+    picks = {
+        monitor.decide(ROBOT, [HUMAN], lane_blocked=lambda lane_m: "x" * (lane_m > 1.5)).command
+        for _ in range(30)
+    }
+    assert picks == {(1.0, 0.0), (1.0, 1.0)}
+    everything_blocked = monitor.decide(ROBOT, [HUMAN], lane_blocked=lambda lane_m: "wall")
+    assert everything_blocked.action == "failsafe"
+
+
 def test_zero_humans_and_humans_out_of_range_are_nominal() -> None:
     monitor = InterferenceMonitor(delta=50.0, min_local_size=10).fit(worked_samples())
     assert monitor.decide(ROBOT, []).action == "nominal"

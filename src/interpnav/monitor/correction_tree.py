@@ -100,6 +100,7 @@ def correction_from_rows(
     grid: TrainingGrid,
     current: tuple[float, float],
     compiled: bool = True,
+    allowed: Callable[[tuple[float, float]], bool] | None = None,
 ) -> Correction:
     """The correction tree fitted on pooled rows and its ranked non-interfering leaves.
 
@@ -122,6 +123,9 @@ def correction_from_rows(
         The command now followed, (m/s, m).
     compiled : bool
         Sum the humans' weights with the compiled helper when the compiled path is on.
+    allowed : callable or None
+        Whether a leaf's target ``(speed m/s, lane m)`` may be taken (e.g. its lane is free of
+        obstacles); the chosen leaf is the best allowed one. None: every target is.
 
     Returns
     -------
@@ -170,7 +174,10 @@ def correction_from_rows(
     ]
     ranked = rank_candidates([c for c, _ in scored])
     without_target = [c for c, _ in scored if c.target is None]
-    chosen = ranked[0] if ranked else None
+    takeable = [
+        c for c in ranked if allowed is None or (c.target is not None and allowed(c.target))
+    ]
+    chosen = takeable[0] if takeable else None
     chosen_path: tuple[int, ...] = ()
     if chosen is not None:
         chosen_path = tuple(next(p for c, p in scored if c is chosen))
@@ -203,12 +210,13 @@ def tree_choice(
     exploration: bool,
     rng: np.random.Generator,
     failsafe: tuple[float, float],
+    allowed: Callable[[tuple[float, float]], bool] | None = None,
 ) -> tuple[Action, tuple[float, float], str]:
     """The action, command and reason the correction tree leads to.
 
     The chosen leaf's grid command; with none, and ``exploration``, a grid command drawn from
-    ``rng`` among those absent from the pooled ``(v_r, lane)`` rows ``pooled_x``; with none
-    left, the fail-safe ``(speed m/s, lane m)``.
+    ``rng`` among those absent from the pooled ``(v_r, lane)`` rows ``pooled_x`` (and, given
+    ``allowed``, among those it allows); with none left, the fail-safe ``(speed m/s, lane m)``.
     """
     chosen = correction.chosen
     if chosen is not None and chosen.target is not None:
@@ -219,6 +227,8 @@ def tree_choice(
             f"{chosen.score:.3g})",
         )
     unexplored = unexplored_commands(pooled_x, grid)
+    if allowed is not None:
+        unexplored = [c for c in unexplored if allowed(c)]
     if exploration and unexplored:
         pick = unexplored[int(rng.integers(len(unexplored)))]
         return (

@@ -14,7 +14,7 @@ state of its own but the buffers the kernel grows trees into.
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from sklearn.tree import DecisionTreeClassifier
 
@@ -176,9 +176,11 @@ class LocalTrees:
         *,
         criterion: Criterion,
         grid: TrainingGrid,
+        allowed: Callable[[tuple[float, float]], bool] | None = None,
     ) -> tuple[Correction, FloatArray]:
         """The correction tree over the pooled correction sets ``sets`` (one per prediction),
-        and the ``(v_r, lane)`` rows it was fitted on.
+        and the ``(v_r, lane)`` rows it was fitted on; ``allowed`` says which leaf targets may
+        be chosen (:func:`~interpnav.monitor.correction_tree.correction_from_rows`).
 
         With ``min_samples_leaf == 1`` the tree is fitted on the merged ``(v_r, lane, label)``
         rows (:meth:`pooled_cells`); a leaf-size limit counts samples, so then the pooled
@@ -197,5 +199,6 @@ class LocalTrees:
             grid=grid,
             current=current,
             compiled=self.compiled,
+            allowed=allowed,
         )
         return correction, rows[0]

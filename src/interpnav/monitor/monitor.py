@@ -23,7 +23,7 @@ to scikit-learn's; where it begins and ends: ``docs/architecture.md``, "The comp
 from __future__ import annotations
 
 import time as _time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import ClassVar, Literal, Self
 
 import numpy as np
@@ -459,6 +459,7 @@ class InterferenceMonitor:
         *,
         frame: LaneFrame | None = None,
         current_command: tuple[float, float] | None = None,
+        lane_blocked: Callable[[float], str] | None = None,
     ) -> Decision:
         """Predict, explain and, if needed, correct at one instant.
 
@@ -472,6 +473,11 @@ class InterferenceMonitor:
             The start-goal frame; the world frame by default.
         current_command : tuple of (float, float), optional
             The command now followed, (m/s, m); by default the robot's speed and lane.
+        lane_blocked : callable, optional
+            Why a lane line (m, in ``frame``) may not be taken, "" when it may: the tree
+            correction then takes its best leaf whose lane is free, explores only free lanes,
+            and its reason names the lanes it passed over. The monitor knows no map; the
+            planner that does gives this (None: every lane is free).
 
         Returns
         -------
@@ -540,8 +546,29 @@ class InterferenceMonitor:
             )
             action, command, reason = whatif_choice(options, failsafe)
         else:
+            passed_over: dict[float, str] = {}
+            allowed: Callable[[tuple[float, float]], bool] | None = None
+            if lane_blocked is not None:
+                is_blocked = lane_blocked
+
+                def free(target: tuple[float, float]) -> bool:
+                    line = target[1]
+                    if self.query == "command":  # a leaf's lane is a displacement
+                        line = lane_line_of(target[1], lateral, self.grid_.lanes)
+                    why = is_blocked(line)
+                    if why:
+                        passed_over.setdefault(line, why)
+                    return not why
+
+                allowed = free
+
             correction, pooled = self.trees_.correction(
-                predictions, correction_sets, asked, criterion=self.criterion, grid=self.grid_
+                predictions,
+                correction_sets,
+                asked,
+                criterion=self.criterion,
+                grid=self.grid_,
+                allowed=allowed,
             )
             action, command, reason = tree_choice(
                 correction,
@@ -550,7 +577,11 @@ class InterferenceMonitor:
                 exploration=self.exploration,
                 rng=self._rng_,
                 failsafe=failsafe,
+                allowed=allowed,
             )
+            if passed_over:
+                lanes = "; ".join(f"lane {line:g} m {why}" for line, why in passed_over.items())
+                reason = f"{reason} (passed over: {lanes})"
             if self.query == "command" and action != "failsafe":
                 # The leaf's lane is a displacement: the line it leads to is the command.
                 command = (command[0], lane_line_of(command[1], lateral, self.grid_.lanes))

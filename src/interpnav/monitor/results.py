@@ -145,7 +145,8 @@ class Correction:
     candidates : tuple of CandidateLeaf
         Every non-interfering leaf, best first; leaves without a grid command last.
     chosen : CandidateLeaf or None
-        The best candidate with a grid command, if any.
+        The best candidate with a grid command the planner may take (one whose lane is free
+        of obstacles, in a map), if any.
     decision_path : tuple of int
         Root-to-leaf node ids of the chosen leaf (empty when none).
     tree : DecisionTreeClassifier or None

@@ -28,9 +28,10 @@ same way, and the ghost only carries the correction's speed and lane for the pur
 
 from __future__ import annotations
 
+import functools
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Protocol
 
@@ -347,6 +348,22 @@ class MonitoredPlanner(LearningPlanner):
         )
         return not check.any_interfering, check
 
+    def _ask(
+        self,
+        query: RobotState,
+        humans: tuple[TrackedHuman, ...],
+        frame: LaneFrame,
+        lane_blocked: Callable[[float], str] | None,
+    ) -> Decision:
+        """The monitor's decision for ``query``; the lane check only where there is one."""
+        assert self.monitor is not None
+        if lane_blocked is None:
+            return self.monitor.decide(query, humans, frame=frame, current_command=self._target)
+        assert isinstance(self.monitor, InterferenceMonitor)
+        return self.monitor.decide(
+            query, humans, frame=frame, current_command=self._target, lane_blocked=lane_blocked
+        )
+
     def _decide(self, observation: Observation) -> tuple[Decision, Decision | None, bool]:
         """Ask the monitor and act on its answer; returns (decision, return check, ghost query)."""
         assert self.monitor is not None
@@ -354,26 +371,33 @@ class MonitoredPlanner(LearningPlanner):
         query_is_ghost = self._ghost is not None and self.ghost_query
         query = self._ghost_state(self._ghost) if query_is_ghost and self._ghost else robot
         frame = self._lane_frame(robot.position)
-        decision = self.monitor.decide(
-            query, observation.humans, frame=frame, current_command=self._target
+        # In a map the tree correction takes only lanes free of obstacles (its next-best leaf
+        # when the best one's lane is blocked); in open space every lane is free. The what-if
+        # and global-tree searches choose without the map, and are checked after.
+        checks_lanes = isinstance(self.monitor, InterferenceMonitor) and (
+            self.monitor.correction == "tree"
         )
+        blocked = (
+            functools.partial(self.lane_blocked, robot)
+            if self.world_map is not None and checks_lanes
+            else None
+        )
+        decision = self._ask(query, observation.humans, frame, blocked)
         if query_is_ghost and decision.action == "failsafe":
             # The ghost's situation has no answer; the robot's own state may still have one,
             # and failing safe on the ghost's word alone would drop a correction that the
             # robot's state supports (and flap between the two every step).
             query_is_ghost = False
-            decision = self.monitor.decide(
-                robot, observation.humans, frame=frame, current_command=self._target
-            )
+            decision = self._ask(robot, observation.humans, frame, blocked)
         final = self._in_final_approach(robot)
         if decision.action in ("correct", "explore") and decision.command is not None:
-            blocked = self.lane_blocked(robot, decision.command[1])
-            if blocked:
-                # Only free lanes are taken: the robot keeps what it was doing, and says why.
+            why = self.lane_blocked(robot, decision.command[1])
+            if why:
+                # The what-if correction chooses without the map: a blocked lane is not taken,
+                # the robot keeps what it was doing, and says why.
                 decision = replace(
                     decision,
-                    reason=f"{decision.reason}; lane {decision.command[1]:g} m not taken "
-                    f"({blocked})",
+                    reason=f"{decision.reason}; lane {decision.command[1]:g} m not taken ({why})",
                 )
                 if decision.any_interfering:
                     self._clear_since = None
