@@ -37,7 +37,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -46,7 +46,7 @@ from interpnav.bench.stats import (
     TrialOutcome,
     summarize_planner,
 )
-from interpnav.config import SENSOR_PROFILES
+from interpnav.config import SENSOR_PROFILES, SensorConfig
 from interpnav.monitor.global_tree import GlobalTreeMonitor
 from interpnav.planners.registry import (
     PlannerEntry,
@@ -60,6 +60,9 @@ from interpnav.scenarios import Scenario
 from interpnav.scenarios.ethucy import resolve_scenario
 from interpnav.types import InterpnavError, SampleBatch
 from interpnav.viz.bench_figures import plot_bench_figures
+
+if TYPE_CHECKING:
+    from interpnav.io.run_dir import RunRecord
 
 __all__ = [
     "ACCEPTED_PLANNERS",
@@ -118,7 +121,7 @@ def parse_planners(text: str, known: Sequence[str] = ACCEPTED_PLANNERS) -> tuple
 
 
 @functools.lru_cache(maxsize=8)
-def _scenario(name_or_path: str, sensor: str | None = None) -> Scenario:
+def _scenario(name_or_path: str, sensor: str | SensorConfig | None = None) -> Scenario:
     # Also the eth-ucy family's "eth-ucy:<scene>" form, so workers rebuild recorded scenes.
     scenario = resolve_scenario(name_or_path)
     return scenario if sensor is None else scenario.with_sensor(sensor)
@@ -210,8 +213,10 @@ class TrialTask:
     extra : tuple of PlannerEntry
         Entries beside the registry's (tests inject planners here; their factories must
         pickle to run in other processes).
-    sensor : str or None
-        The sensor profile the trial runs under (None: the scenario's).
+    sensor : str, SensorConfig or None
+        The sensor the trial runs under: a profile name or a whole configuration (a profile
+        with some fields changed, :func:`~interpnav.config.sensor_profile`); None: the
+        scenario's.
     """
 
     scenario: str
@@ -220,7 +225,7 @@ class TrialTask:
     seed: int
     dataset: str
     extra: tuple[PlannerEntry, ...] = ()
-    sensor: str | None = None
+    sensor: str | SensorConfig | None = None
 
 
 def _entry(name: str, extra: Sequence[PlannerEntry] = ()) -> PlannerEntry:
@@ -239,13 +244,19 @@ def _one_line(error: BaseException) -> str:
     return f"{type(error).__name__}: {text}" if text else type(error).__name__
 
 
-def run_trial(task: TrialTask) -> TrialOutcome:
+def run_trial(
+    task: TrialTask, *, on_record: Callable[[RunRecord, Scenario], None] | None = None
+) -> TrialOutcome:
     """Run one trial; an exception becomes a failed outcome with its error, never a raise.
 
     Parameters
     ----------
     task : TrialTask
         What to run.
+    on_record : callable, optional
+        Given the trial's run record and scenario (as run, its sensor applied) before the
+        outcome is made, for figures the outcome does not hold; an exception it raises fails
+        the trial like any other.
 
     Returns
     -------
@@ -261,6 +272,8 @@ def run_trial(task: TrialTask) -> TrialOutcome:
         entry = _entry(task.planner, task.extra)
         planner = entry.build(planner_context(scenario, data, seed=task.seed))
         record = run_episode(scenario, planner, seed=task.seed, record_decisions=False)
+        if on_record is not None:
+            on_record(record, scenario)
     except Exception as error:  # a failing trial is data: record it, the benchmark goes on
         return TrialOutcome(
             scenario=task.scenario,
@@ -329,9 +342,10 @@ class BenchSpec:
         Planner names, in table order.
     dataset : str or None
         Dataset directory; None: the built-in default dataset (built on first use).
-    sensor : str or None
-        A sensor profile replacing the scenario's ``[sensor]`` (``--sensor``,
-        :meth:`~interpnav.scenarios.Scenario.with_sensor`); None: the scenario's own.
+    sensor : str, SensorConfig or None
+        A sensor profile (``--sensor``) or a whole configuration replacing the scenario's
+        ``[sensor]`` (:meth:`~interpnav.scenarios.Scenario.with_sensor`); None: the
+        scenario's own.
     """
 
     scenario: str
@@ -339,18 +353,23 @@ class BenchSpec:
     seed: int = 0
     planners: tuple[str, ...] = DEFAULT_PLANNERS
     dataset: str | None = None
-    sensor: str | None = None
+    sensor: str | SensorConfig | None = None
 
     def check(self, known: Sequence[str] = ACCEPTED_PLANNERS) -> None:
-        """Raise :class:`BenchError` for no trials, a negative seed or an unknown planner."""
+        """Raise :class:`BenchError` for no trials, a negative seed, an unknown planner, a bad
+        sensor."""
         if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
             raise BenchError(f"--trials must be a positive integer, got {self.trials}")
         if self.seed < 0:
             raise BenchError(f"--seed must be non-negative, got {self.seed}")
         parse_planners(",".join(self.planners) or " ", known)
-        if self.sensor is not None and self.sensor not in SENSOR_PROFILES:
+        if isinstance(self.sensor, str) and self.sensor not in SENSOR_PROFILES:
             raise BenchError(
                 f"--sensor must be one of {list(SENSOR_PROFILES)}, got {self.sensor!r}"
+            )
+        if not isinstance(self.sensor, str | SensorConfig | None):
+            raise BenchError(
+                f"sensor must be a profile name or a SensorConfig, got {type(self.sensor).__name__}"
             )
 
     def tasks(self, dataset: str, extra: tuple[PlannerEntry, ...] = ()) -> list[TrialTask]:
