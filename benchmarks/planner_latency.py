@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/planner_latency.py [--quick] [--seeds 900 901 ...]
                                          [--scenarios crowd crowd-dense]
+                                         [--sensor lidar] [--out FILE]
 
 Issue 17 bounds the decision latency of the default planner ``dt-rh`` at p95 <= 20 ms for ten
 people on the default library (``interpnav.library.builtin.builtin_library(1.5)``). This
@@ -39,7 +40,15 @@ because the machine is shared and noisy. As ``interpnav run`` does, the objects 
 setup are frozen out of the cyclic garbage collector during an episode. Everything runs on one
 core (BLAS/OpenMP/numba threads set to 1 before numpy is imported).
 
-Writes ``benchmarks/results/planner_latency.json`` and prints a table.
+With ``--sensor NAME`` (a profile of :func:`interpnav.config.sensor_profile`) every scenario
+runs under that sensor (:meth:`~interpnav.scenarios.Scenario.with_sensor`, as ``interpnav run
+--sensor NAME``): the planners decide on the tracks of the sensor's detections, and "people in
+range" counts those tracks. Issue 32 asks for dt-rh's p95 <= 20 ms under ``lidar`` on ``crowd``::
+
+    python benchmarks/planner_latency.py --scenarios crowd --sensor lidar
+
+Writes ``benchmarks/results/planner_latency.json`` (``planner_latency-NAME.json`` under
+``--sensor NAME``; ``--out FILE`` elsewhere) and prints a table.
 """
 
 from __future__ import annotations
@@ -63,6 +72,7 @@ from typing import Any, ParamSpec, TypeVar
 import numpy as np
 
 import interpnav.planners.receding as receding
+from interpnav.config import SENSOR_PROFILES
 from interpnav.library.builtin import builtin_library
 from interpnav.metrics import episode_metrics
 from interpnav.planners.base import Planner, PlannerOutput
@@ -447,9 +457,19 @@ def ratio(a: float | int | None, b: float | int | None) -> float | None:
     return None if a is None or not b else float(a) / float(b)
 
 
-def measure(name: str, seeds: tuple[int, ...]) -> dict[str, Any]:
-    """Closed loop, replay and stages on one scenario's seeds: its part of the results."""
+def scenario_for(name: str, sensor: str | None = None) -> Scenario:
+    """The scenario ``name`` as measured: under the profile ``sensor``, or its own (None)."""
     scenario = load_scenario(name)
+    return scenario if sensor is None else scenario.with_sensor(sensor)
+
+
+def measure(name: str, seeds: tuple[int, ...], sensor: str | None = None) -> dict[str, Any]:
+    """Closed loop, replay and stages on one scenario's seeds: its part of the results.
+
+    ``sensor``: a profile the scenario runs under (None: its own ``[sensor]``, and the part
+    of the results is as before the option existed).
+    """
+    scenario = scenario_for(name, sensor)
     library = builtin_library(scenario.delta_th_m)
     training = DatasetTraining(library, scenario)
     out: dict[str, Any] = {
@@ -461,6 +481,8 @@ def measure(name: str, seeds: tuple[int, ...]) -> dict[str, Any]:
             "delta_th_m": library.metadata.delta_th_m,
         },
     }
+    if sensor is not None:
+        out["sensor"] = scenario.sensor.profile
     warm_up(scenario, training, seeds[0])
 
     episodes = []
@@ -545,7 +567,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scenarios", nargs="+", help=f"scenarios (default {' '.join(DEFAULT_SCENARIOS)})"
     )
+    parser.add_argument(
+        "--sensor", help=f"run under this sensor profile ({', '.join(SENSOR_PROFILES)})"
+    )
+    parser.add_argument("--out", type=Path, help="the JSON file to write")
     args = parser.parse_args(argv)
+    if args.sensor is not None and args.sensor not in SENSOR_PROFILES:
+        print(
+            f"planner_latency: error: --sensor must be one of {list(SENSOR_PROFILES)}, "
+            f"got {args.sensor!r}",
+            file=sys.stderr,
+        )
+        return 2
     seeds = tuple(args.seeds) if args.seeds else QUICK_SEEDS if args.quick else DEFAULT_SEEDS
     scenarios = tuple(args.scenarios) if args.scenarios else DEFAULT_SCENARIOS
     started_all = time.perf_counter()
@@ -554,6 +587,10 @@ def main(argv: list[str] | None = None) -> int:
         command += " --seeds " + " ".join(str(s) for s in seeds)
     if args.scenarios:
         command += " --scenarios " + " ".join(scenarios)
+    if args.sensor is not None:
+        command += f" --sensor {args.sensor}"
+    if args.out is not None:
+        command += f" --out {args.out}"
     results: dict[str, Any] = {
         "command": command,
         "machine": _common.machine_info(),
@@ -564,16 +601,25 @@ def main(argv: list[str] | None = None) -> int:
         "crowded_people": CROWDED_PEOPLE,
         "scenarios": {},
     }
+    if args.sensor is not None:
+        results["sensor"] = args.sensor
     for name in scenarios:
-        results["scenarios"][name] = measure(name, seeds)
+        results["scenarios"][name] = measure(name, seeds, args.sensor)
     results["machine"]["load_average_at_end"] = os.getloadavg()
     results["elapsed_s"] = time.perf_counter() - started_all
     for name, part in results["scenarios"].items():
         print()
-        print(f"## {name} ({part['people']} people, seeds {part['seeds']})")
+        under = f", sensor {part['sensor']}" if "sensor" in part else ""
+        print(f"## {name} ({part['people']} people, seeds {part['seeds']}{under})")
         print()
         print(table(part))
-    _common.write_results(RESULTS, results)
+    if args.out is not None:
+        path = args.out
+    elif args.sensor is not None:
+        path = RESULTS.with_name(f"{RESULTS.stem}-{args.sensor}.json")
+    else:
+        path = RESULTS
+    _common.write_results(path, results)
     return 0
 
 
