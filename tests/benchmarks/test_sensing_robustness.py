@@ -134,11 +134,12 @@ def _scenario_file(path: Path, fields: str) -> str:
     return str(path)
 
 
+@pytest.mark.parametrize("planner", ["orca", pytest.param("dt-rh", marks=pytest.mark.slow)])
 def test_a_point_is_the_lidar_scenario_file_with_its_field_and_lidar_its_own_value(
-    tmp_path: Path,
+    tmp_path: Path, planner: str
 ) -> None:
     seed = 3
-    argv = ["--planners", "orca", "--trials", "1", "--seed", str(seed), "--no-figure"]
+    argv = ["--planners", planner, "--trials", "1", "--seed", str(seed), "--no-figure"]
     result = _run(tmp_path / "out", *argv, "--sigmas", "0,0.05", "--probabilities", "1")
     noise_free, own, certain = ([p["per_trial"][0]] for p in result["points"])
     cases = [
@@ -154,7 +155,7 @@ def test_a_point_is_the_lidar_scenario_file_with_its_field_and_lidar_its_own_val
         (own, "crowd", "lidar"),  # lidar's own sigma is `--sensor lidar`
     ]
     for (entry,), scenario, sensor in cases:
-        task = TrialTask(scenario, "orca", 0, seed, "", sensor=sensor)
+        task = TrialTask(scenario, planner, 0, seed, result["dataset"], sensor=sensor)
         assert robustness.trial_entry(robustness.run_point_trial(0, task)) == entry
     assert noise_free != own != certain
 
