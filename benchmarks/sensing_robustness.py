@@ -229,15 +229,15 @@ def run_point_trial(point: int, task: TrialTask) -> PointTrial:
     )
 
 
-def run_trials(jobs: list[tuple[int, TrialTask]], n_jobs: int) -> Iterator[PointTrial]:
+def run_trials(work: list[tuple[int, TrialTask]], n_jobs: int) -> Iterator[PointTrial]:
     """Every ``(point, task)`` through :func:`run_point_trial`, in order; ``n_jobs`` processes."""
     if n_jobs == 1:
-        yield from (run_point_trial(point, task) for point, task in jobs)
+        yield from (run_point_trial(point, task) for point, task in work)
         return
     from joblib import Parallel, delayed
 
     parallel = Parallel(n_jobs=n_jobs, return_as="generator", batch_size=1)
-    yield from parallel(delayed(run_point_trial)(point, task) for point, task in jobs)
+    yield from parallel(delayed(run_point_trial)(point, task) for point, task in work)
 
 
 # ------------------------------------------------------------------------------ summaries
@@ -565,7 +565,7 @@ def run(args: argparse.Namespace, command: str) -> dict[str, Any]:
         built = scenario_dataset(scenario, args.dataset, on_rebuild=lambda why: print(why))
         dataset = os.fspath(Path(built.path).resolve())
 
-    jobs = [
+    work = [
         (
             k,
             TrialTask(
@@ -586,7 +586,7 @@ def run(args: argparse.Namespace, command: str) -> dict[str, Any]:
     }
     per_point = len(planners) * trials
     finished = 0
-    for trial in run_trials(jobs, args.jobs):
+    for trial in run_trials(work, args.jobs):
         done[(trial.point, trial.outcome.planner)].append(trial)
         finished += 1
         if finished % per_point == 0:
@@ -599,6 +599,13 @@ def run(args: argparse.Namespace, command: str) -> dict[str, Any]:
                 figures.append(f"{name} {clear}/{trials} clear, {contacts} contacts")
             print(f"{point.sweep} = {point.value:g}: {'; '.join(figures)}", flush=True)
 
+    failed = [t.outcome for trials_ in done.values() for t in trials_ if t.outcome.status != "ok"]
+    if failed:
+        print(
+            f"{SCRIPT}: warning: {len(failed)} trial(s) failed, e.g. {failed[0].planner} seed "
+            f"{failed[0].seed}: {failed[0].error} (counted in 'failed', left out of the rates)",
+            file=sys.stderr,
+        )
     results: dict[str, Any] = {
         "command": command,
         "machine": _common.machine_info(),
