@@ -55,12 +55,10 @@ import numpy as np
 from interpnav.bench import BenchError, TrialTask, parse_planners, run_trial
 from interpnav.bench.stats import TrialOutcome, wilson_interval
 from interpnav.config import SENSOR_PROFILES, ConfigError, SensorConfig, sensor_profile
-from interpnav.io.run_dir import RunRecord
-from interpnav.metrics import centre_distances, contact_radii
+from interpnav.metrics import MOVING_SPEED_MPS
 from interpnav.planners.registry import planner_entry
-from interpnav.scenarios import Scenario
 from interpnav.scenarios.ethucy import resolve_scenario
-from interpnav.types import EpisodeRecord, InterpnavError
+from interpnav.types import InterpnavError
 
 SCRIPT = "sensing_robustness"
 RESULTS = Path(__file__).resolve().parent / "results" / "sensing-robustness"
@@ -76,8 +74,6 @@ DEFAULT_TRIALS = 50
 QUICK_SIGMAS_M = (0.0,)
 QUICK_PROBABILITIES = (0.5,)
 QUICK_TRIALS = 2
-#: A contact that begins while the robot is faster than this counts as driven into, m/s.
-MOVING_SPEED_MPS = 0.05
 #: The two sweeps: their key in the JSON, and the axis label of their panel.
 SWEEP_LABELS = {
     "noise_sigma_m": "position noise sigma (m)",
@@ -147,47 +143,6 @@ def sweep_points(
     ]
 
 
-# ------------------------------------------------------------------------------ contacts
-
-
-def contacts_while_moving(
-    episode: EpisodeRecord,
-    *,
-    robot_radius_m: float,
-    human_radius_m: float,
-    min_speed_mps: float = MOVING_SPEED_MPS,
-) -> int:
-    """Contact events that began while the robot moved faster than ``min_speed_mps``.
-
-    A contact event begins at a row where a person's centre distance falls below the two
-    radii and was not below them at the row before (the rising edge of
-    :func:`interpnav.metrics.collision_counts`); it counts here when the robot's speed at that
-    row (its velocity over the step that ended there) exceeds ``min_speed_mps``.
-
-    Parameters
-    ----------
-    episode : EpisodeRecord
-        The episode: robot velocities (T, 2), m/s, and positions of robot and people, m.
-    robot_radius_m, human_radius_m : float
-        Body radii, m.
-    min_speed_mps : float
-        Speed above which the robot counts as moving, m/s.
-
-    Returns
-    -------
-    int
-        The number of such events, ``<=`` the episode's contact events.
-    """
-    radii = contact_radii(episode, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m)
-    distance = centre_distances(episode)
-    with np.errstate(invalid="ignore"):
-        inside = ~np.isnan(distance) & (distance < radii[None, :])
-    before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])
-    entries = inside & ~before  # (T, H)
-    speed = np.hypot(episode.robot_velocity[:, 0], episode.robot_velocity[:, 1])
-    return int(entries[speed > min_speed_mps].sum())
-
-
 @dataclass(frozen=True)
 class PointTrial:
     """One trial of one point: the harness's outcome and the contacts while moving.
@@ -199,7 +154,9 @@ class PointTrial:
     outcome : TrialOutcome
         What :func:`interpnav.bench.run_trial` gave.
     contacts_while_moving : int or None
-        See :func:`contacts_while_moving`; None for a failed trial.
+        Contact events that began while the robot moved faster than
+        :data:`interpnav.metrics.MOVING_SPEED_MPS` (the trial's
+        ``collisions_while_moving``); None for a failed trial.
     """
 
     point: int
@@ -208,24 +165,10 @@ class PointTrial:
 
 
 def run_point_trial(point: int, task: TrialTask) -> PointTrial:
-    """Run one trial through the harness; count its contacts while moving from its record."""
-    moving: list[int] = []
-
-    def count(record: RunRecord, scenario: Scenario) -> None:
-        config = scenario.config
-        moving.append(
-            contacts_while_moving(
-                record.episode,
-                robot_radius_m=config.robot.radius_m,
-                human_radius_m=config.humans.radius_m,
-            )
-        )
-
-    outcome = run_trial(task, on_record=count)
+    """Run one trial through the harness."""
+    outcome = run_trial(task)
     return PointTrial(
-        point=point,
-        outcome=outcome,
-        contacts_while_moving=moving[0] if outcome.status == "ok" and moving else None,
+        point=point, outcome=outcome, contacts_while_moving=outcome.collisions_while_moving
     )
 
 

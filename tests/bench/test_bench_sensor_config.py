@@ -7,11 +7,10 @@ from pathlib import Path
 
 import pytest
 
-from interpnav.bench import BenchError, BenchSpec, TrialTask, run_benchmark, run_trial
+from interpnav.bench import BenchError, BenchSpec, run_benchmark
 from interpnav.bench.stats import TrialOutcome
 from interpnav.config import sensor_profile
-from interpnav.io.run_dir import RunRecord
-from interpnav.scenarios import Scenario, load_scenario
+from interpnav.scenarios import load_scenario
 
 
 def _untimed(outcome: TrialOutcome) -> TrialOutcome:
@@ -32,27 +31,6 @@ def test_a_sensor_configuration_runs_as_the_scenario_file_with_that_table(
     assert [_untimed(o) for o in given.outcomes] == [_untimed(o) for o in from_file.outcomes]
     lidar = run_benchmark(replace(spec, sensor="lidar"), progress=False)
     assert [_untimed(o) for o in lidar.outcomes] != [_untimed(o) for o in given.outcomes]
-
-
-def test_the_record_hook_sees_the_scenario_as_run_and_a_raising_hook_fails_the_trial(
-    tiny_scenario: str,
-) -> None:
-    rgbd = sensor_profile("rgbd", fov_deg=120.0)
-    seen: list[tuple[int, float]] = []
-
-    def hook(record: RunRecord, scenario: Scenario) -> None:
-        seen.append((record.episode.times.shape[0], scenario.sensor.fov_deg))
-
-    task = TrialTask(tiny_scenario, "orca", 0, 4, "", sensor=rgbd)
-    outcome = run_trial(task, on_record=hook)
-    assert outcome.status == "ok" and seen and seen[0][1] == 120.0
-    assert _untimed(outcome) == _untimed(run_trial(task))
-
-    def boom(record: RunRecord, scenario: Scenario) -> None:
-        raise ValueError("no figure for this record")
-
-    failed = run_trial(task, on_record=boom)
-    assert failed.status == "failed" and failed.error == "ValueError: no figure for this record"
 
 
 def test_a_sensor_that_is_neither_a_profile_nor_a_configuration_is_a_bench_error() -> None:

@@ -7,15 +7,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
 from interpnav.bench import TrialTask
 from interpnav.bench.stats import wilson_interval
 from interpnav.config import sensor_profile
-from interpnav.metrics import collision_count
 from interpnav.scenarios import load_scenario
-from interpnav.types import EpisodeRecord
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _scripts import load_script
@@ -24,44 +21,6 @@ robustness = load_script("sensing_robustness")
 
 #: Fast planners: the harness plumbing is what is tested, not a planner.
 FAST = "cv-mpc,orca"
-
-
-def _episode(robot_speed_mps: list[float], distance_m: list[list[float]]) -> EpisodeRecord:
-    """The robot on the x axis moving at the given speeds; person h at distance[t][h] above."""
-    rows = len(robot_speed_mps)
-    people = np.array([[[0.0, d] for d in row] for row in distance_m])
-    return EpisodeRecord(
-        dt_s=0.1,
-        delta_th_m=1.5,
-        times=np.arange(rows) * 0.1,
-        robot_position=np.zeros((rows, 2)),
-        robot_heading=np.zeros(rows),
-        robot_velocity=np.array([[v, 0.0] for v in robot_speed_mps]),
-        human_ids=np.arange(people.shape[1]),
-        human_position=people,
-        human_velocity=np.zeros_like(people),
-        intended_position=np.full_like(people, np.nan),
-        events=(),
-        robot_goal=np.array([10.0, 0.0]),
-        reached_goal=False,
-        terminated=False,
-        truncated=True,
-    )
-
-
-def test_a_contact_counts_as_moving_when_the_robot_was_fast_as_it_began() -> None:
-    # Contact below 0.3 + 0.35 = 0.65 m. Person 0 enters at row 1 (robot at 0.5 m/s) and stays;
-    # person 1 enters at row 2 (robot at 0.05 m/s: not faster), leaves, re-enters at row 4
-    # (0.2 m/s).
-    episode = _episode(
-        [0.0, 0.5, 0.05, 0.0, 0.2],
-        [[1.0, 1.0], [0.6, 1.0], [0.6, 0.5], [0.6, 0.9], [0.6, 0.5]],
-    )
-    radii = {"robot_radius_m": 0.3, "human_radius_m": 0.35}
-    assert collision_count(episode, **radii) == 3
-    assert robustness.contacts_while_moving(episode, **radii) == 2
-    assert robustness.contacts_while_moving(episode, **radii, min_speed_mps=0.3) == 1
-    assert robustness.contacts_while_moving(episode, **radii, min_speed_mps=0.0) == 3
 
 
 def test_a_point_changes_one_quantity_of_the_lidar_profile() -> None:

@@ -63,7 +63,7 @@ from interpnav.types import InterpnavError, SampleBatch
 from interpnav.viz.bench_figures import plot_bench_figures
 
 if TYPE_CHECKING:
-    from interpnav.io.run_dir import RunRecord
+    pass
 
 __all__ = [
     "ACCEPTED_PLANNERS",
@@ -247,19 +247,13 @@ def _one_line(error: BaseException) -> str:
     return f"{type(error).__name__}: {text}" if text else type(error).__name__
 
 
-def run_trial(
-    task: TrialTask, *, on_record: Callable[[RunRecord, Scenario], None] | None = None
-) -> TrialOutcome:
+def run_trial(task: TrialTask) -> TrialOutcome:
     """Run one trial; an exception becomes a failed outcome with its error, never a raise.
 
     Parameters
     ----------
     task : TrialTask
         What to run.
-    on_record : callable, optional
-        Given the trial's run record and scenario (as run, its sensor applied) before the
-        outcome is made, for figures the outcome does not hold; an exception it raises fails
-        the trial like any other.
 
     Returns
     -------
@@ -275,8 +269,6 @@ def run_trial(
         entry = _entry(task.planner, task.extra)
         planner = entry.build(planner_context(scenario, data, seed=task.seed))
         record = run_episode(scenario, planner, seed=task.seed, record_decisions=False)
-        if on_record is not None:
-            on_record(record, scenario)
     except Exception as error:  # a failing trial is data: record it, the benchmark goes on
         return TrialOutcome(
             scenario=task.scenario,
