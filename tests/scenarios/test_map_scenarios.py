@@ -74,6 +74,15 @@ def test_the_scenarios_have_the_shapes_issue_31_asks_for() -> None:
         f.max() for f in faces if f.max() < 0
     )
     assert 3.5 <= width_m <= 4.0
+    # Both corridors are closed at their ends: from inside, no straight way leads out along
+    # them (a robot backing away once left the corridor round an open end).
+    for closed in (corridor, load_scenario("doorway")):
+        bounds = closed.map.bounds
+        assert bounds is not None
+        for end_x in (bounds[0] - 1.0, bounds[2] + 1.0):
+            lines = np.array([[end_x, y] for y in np.linspace(-1.8, 1.8, 7)])
+            starts = np.tile([5.0, 0.0], (len(lines), 1))
+            assert np.all(closed.map.segment_distance_m(starts, lines) == 0.0)
     # People both ways: slower than the robot's 0.6 m/s going its way, faster ones, and others
     # coming toward it.
     people = corridor.build(0).humans
@@ -88,7 +97,7 @@ def test_the_scenarios_have_the_shapes_issue_31_asks_for() -> None:
     doorway = load_scenario("doorway")
     crossers = [h for h in doorway.build(0).humans if h.start[1] * h.goal[1] < 0]
     assert crossers and all(abs(h.start[1]) > 2.1 for h in crossers)
-    assert len(doorway.map) == 6  # two walls of three pieces: two doors each side
+    assert len(doorway.map) == 8  # two walls of three pieces (two doors each side), two ends
 
     # Corner: the straight line runs through the inner wall, the route goes round the corner.
     corner = load_scenario("corner")
