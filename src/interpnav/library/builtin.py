@@ -14,7 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Final
 
-from interpnav.config import LibraryConfig, WorldConfig, replace
+from interpnav.config import LibraryConfig, SensorConfig, WorldConfig, replace
 from interpnav.io import Dataset, default_cache_dir, load_or_create
 from interpnav.io.dataset import SCHEMA_VERSION, DatasetMetadata
 from interpnav.library.generator import build_dataset, generator_recipe, library_kind_of
@@ -36,6 +36,8 @@ __all__ = [
     "map_library_config",
     "map_library_path",
     "map_site",
+    "tracked_library",
+    "tracked_library_path",
 ]
 
 #: Seed of the built-in libraries.
@@ -266,6 +268,69 @@ def map_library(
         map_library_path(scenarios),
         lambda: build_map_dataset(scenarios, seed=LIBRARY_SEED, jobs=jobs),
         expect_delta_th_m=config.world.delta_th_m,
+        expect_grid=config.dataset.grid,
+        on_rebuild=on_rebuild,
+    )
+
+
+# -------------------------------------------------------------------------- tracked libraries
+
+
+def tracked_library_path(delta_th_m: float, sensor: SensorConfig) -> Path:
+    """Where the built-in library seen through ``sensor`` is cached.
+
+    ``<cache>/datasets/library-<profile>-dth<delta_th>-<digest>-v<schema>``, the digest that of
+    the generator's configuration, the whole sensor configuration (its tracker included), the
+    seed and :data:`LIBRARY_REVISION`.
+    """
+    recipe = {
+        "revision": LIBRARY_REVISION,
+        "seed": LIBRARY_SEED,
+        "config": generator_recipe(builtin_library_config(delta_th_m)),
+        "sensor": asdict(sensor),
+    }
+    digest = hashlib.sha256(json.dumps(recipe, sort_keys=True).encode()).hexdigest()[:12]
+    return (
+        default_cache_dir()
+        / "datasets"
+        / f"library-{sensor.profile}-dth{delta_th_m:g}-{digest}-v{SCHEMA_VERSION}"
+    )
+
+
+def tracked_library(
+    delta_th_m: float,
+    sensor: SensorConfig,
+    *,
+    on_rebuild: Callable[[str], None] | None = None,
+) -> Dataset:
+    """The built-in library's encounters seen through ``sensor``: from the cache, or generated.
+
+    The same encounters as :func:`builtin_library`'s (the same seed and configuration), their
+    samples the tracks the planner would be given under ``sensor``, each labelled by the true
+    person it follows (:func:`interpnav.library.generator.run_encounter`).
+
+    Parameters
+    ----------
+    delta_th_m : float
+        The interference threshold the labels are computed with, m.
+    sensor : SensorConfig
+        A non-ideal sensor (``lidar``, ``rgbd`` or a variant).
+    on_rebuild : callable, optional
+        Told in one line why the cache is being (re)built.
+
+    Raises
+    ------
+    InterpnavError
+        ``sensor`` is ideal (the built-in library is that one).
+    """
+    if sensor.is_ideal:
+        raise InterpnavError("an ideal sensor sees the true people: use builtin_library")
+    config = builtin_library_config(delta_th_m)
+    jobs = _jobs()
+    return load_or_create(
+        tracked_library_path(delta_th_m, sensor),
+        lambda: build_dataset(config, seed=LIBRARY_SEED, jobs=jobs, sensor=sensor),
+        expect_delta_th_m=delta_th_m,
         expect_grid=config.dataset.grid,
         on_rebuild=on_rebuild,
     )

@@ -37,6 +37,7 @@ from interpnav.config import (
     LibraryConfig,
     PlannerConfig,
     RobotConfig,
+    SensorConfig,
     WorldConfig,
     replace,
 )
@@ -53,6 +54,7 @@ from interpnav.types import (
     InterpnavError,
     LaneFrame,
     LibraryKind,
+    Observation,
     SampleBatch,
 )
 
@@ -77,6 +79,9 @@ _WINDOW_ATTEMPTS = 100
 #: The robot's goal lies this far beyond where it can get in an encounter, so it never
 #: arrives (an arrival would end the encounter early), m.
 _GOAL_MARGIN_M = 50.0
+#: A track follows the true person it is matched to within this distance, m (the MOT
+#: metrics' association threshold, :data:`interpnav.metrics.tracking.MOT_THRESHOLD_M`).
+TRACK_MATCH_M = 0.5
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,8 +235,12 @@ def _encounter_world(
     config: DatasetConfig,
     world_config: WorldConfig,
     human_config: HumanConfig,
+    sensor: SensorConfig | None = None,
 ) -> World:
-    """The reset world of one library encounter: the robot on its lane at its speed."""
+    """The reset world of one library encounter: the robot on its lane at its speed.
+
+    ``sensor``: the robot's people sensor (None: the ideal one, today's path).
+    """
     world_config = replace(world_config, time_limit_s=config.encounter_duration_s)
     travel_m = plan.robot_speed_mps * config.encounter_duration_s + _GOAL_MARGIN_M
     world = World(
@@ -246,9 +255,36 @@ def _encounter_world(
         shadow=False,
         record=True,
         tracking_noise_m=config.tracking_noise_m,
+        sensor=None if sensor is None or sensor.is_ideal else sensor,
     )
     world.reset(seed=plan.world_seed)
     return world
+
+
+def _people_behind_tracks(world: World, observation: Observation) -> dict[int, int]:
+    """Which person (world column) each reported track follows now: ``{track_id: column}``.
+
+    The confirmed tracks in range, extrapolated to now, matched one to one to the true people
+    in range (:func:`scipy.optimize.linear_sum_assignment` on the distance, pairs farther
+    than :data:`TRACK_MATCH_M` forbidden: the MOT metrics' threshold). A track matched to
+    nobody (a false positive, or one that has drifted off) follows no one.
+    """
+    from scipy.optimize import linear_sum_assignment
+
+    truth_ids, truth_position, track_ids, track_position = world.perception.scoring_frame(
+        observation.time, observation.robot
+    )
+    if not len(truth_ids) or not len(track_ids):
+        return {}
+    gap = track_position[:, None, :] - truth_position[None, :, :]
+    distance = np.hypot(gap[..., 0], gap[..., 1])
+    rows, cols = linear_sum_assignment(np.where(distance <= TRACK_MATCH_M, distance, 1e9))
+    column_of = {int(h): i for i, h in enumerate(world.human_ids)}
+    return {
+        int(track_ids[r]): column_of[int(truth_ids[c])]
+        for r, c in zip(rows.tolist(), cols.tolist(), strict=True)
+        if distance[r, c] <= TRACK_MATCH_M
+    }
 
 
 def run_encounter(
@@ -258,6 +294,7 @@ def run_encounter(
     human_config: HumanConfig,
     *,
     generator_seed: int,
+    sensor: SensorConfig | None = None,
 ) -> SampleBatch:
     """Simulate one encounter and return its labelled samples.
 
@@ -271,10 +308,17 @@ def run_encounter(
         ``delta_th``, sensing range and ``dt``; the social forces.
     generator_seed : int
         Recorded as every sample's provenance.
+    sensor : SensorConfig or None
+        The robot's people sensor; None or an ideal one: the true people (today's library).
+        Another (``lidar``, ``rgbd``): the samples' attributes are the tracks the planner would
+        be given (positions and velocities as the tracker estimates them), each labelled by
+        the true person it follows (:func:`_people_behind_tracks`; a track that follows nobody
+        gives no sample), so that the trees learn what a tracked observation leads to.
     """
     dt = world_config.dt_s
     frame = plan.frame
-    world = _encounter_world(plan, config, world_config, human_config)
+    world = _encounter_world(plan, config, world_config, human_config, sensor)
+    tracked = sensor is not None and not sensor.is_ideal
     command = Command(speed=plan.robot_speed_mps)
     every = max(1, round(config.decision_dt_s / dt))
     # Raw states per sample; the attributes are computed for all of them at once at the end.
@@ -288,9 +332,16 @@ def run_encounter(
         if step % every == 0:
             observation = world.observe()
             robot = observation.robot
+            behind = _people_behind_tracks(world, observation) if tracked else None
             for h in observation.humans:
+                if behind is None:
+                    column = human_column[h.human_id]
+                elif h.human_id in behind:
+                    column = behind[h.human_id]
+                else:
+                    continue
                 steps.append(step)
-                columns.append(human_column[h.human_id])
+                columns.append(column)
                 robot_rows.append((robot.position, robot.velocity, robot.motion_heading))
                 human_rows.append((h.position, h.velocity))
         if world.terminated or world.truncated:
@@ -621,6 +672,7 @@ def _run_chunk(
     generator_seed: int,
     robot_config: RobotConfig = RobotConfig(),
     planner_config: PlannerConfig = PlannerConfig(),
+    sensor: SensorConfig | None = None,
 ) -> SampleBatch:
     if config.counterfactual:
         return SampleBatch.concatenate(
@@ -639,7 +691,9 @@ def _run_chunk(
         )
     return SampleBatch.concatenate(
         [
-            run_encounter(p, config, world_config, human_config, generator_seed=generator_seed)
+            run_encounter(
+                p, config, world_config, human_config, generator_seed=generator_seed, sensor=sensor
+            )
             for p in plans
         ]
     )
@@ -662,6 +716,7 @@ def generate_library(
     recordings: Sequence[Recording] = (),
     robot_config: RobotConfig = RobotConfig(),
     planner_config: PlannerConfig = PlannerConfig(),
+    sensor: SensorConfig | None = None,
 ) -> SampleBatch:
     """Generate the labelled trajectory library.
 
@@ -686,6 +741,9 @@ def generate_library(
         (:func:`plan_recorded_encounters`).
     robot_config, planner_config : configs
         Kinematics and look-ahead of the counterfactual branches (``config.counterfactual``).
+    sensor : SensorConfig or None
+        The paper library's observations through this sensor and its tracker instead of the
+        true people (:func:`run_encounter`); None: the true ones.
 
     Returns
     -------
@@ -694,6 +752,11 @@ def generate_library(
         the encounters are those of the paper's library with the same seed, forked
         (:func:`run_counterfactual_encounter`); their fork seeds are drawn after the plans.
     """
+    if sensor is not None and not sensor.is_ideal and (config.counterfactual or recordings):
+        raise InterpnavError(
+            "a library through a sensor is generated for the paper's library of simulated "
+            "walkers only (not the counterfactual one, not recorded people)"
+        )
     rng = np.random.default_rng(seed)
     plans = (
         plan_recorded_encounters(config, recordings, rng)
@@ -724,6 +787,7 @@ def generate_library(
                         seed,
                         robot_config,
                         planner_config,
+                        sensor,
                     )
                 )
                 if bar is not None:
@@ -733,7 +797,14 @@ def generate_library(
 
             results = Parallel(n_jobs=jobs, return_as="generator")(
                 delayed(_run_chunk)(
-                    chunk, config, world_config, human_config, seed, robot_config, planner_config
+                    chunk,
+                    config,
+                    world_config,
+                    human_config,
+                    seed,
+                    robot_config,
+                    planner_config,
+                    sensor,
                 )
                 for chunk in chunks
             )
@@ -799,6 +870,7 @@ def build_dataset(
     jobs: int = 1,
     progress: bool | None = None,
     humans_from: Sequence[str | os.PathLike[str]] = (),
+    sensor: SensorConfig | None = None,
 ) -> tuple[SampleBatch, DatasetMetadata]:
     """Generate the library and the metadata that goes with it in the dataset store.
 
@@ -814,6 +886,9 @@ def build_dataset(
         Progress bar; ``None``: only on a terminal.
     humans_from : sequence of path
         ETH/UCY recordings whose people replace the simulated walkers.
+    sensor : SensorConfig or None
+        Observations through this sensor and its tracker (:func:`run_encounter`); recorded
+        in the metadata's generator configuration when it is not the ideal one.
 
     Returns
     -------
@@ -832,10 +907,13 @@ def build_dataset(
         recordings=recordings,
         robot_config=config.robot,
         planner_config=config.planner,
+        sensor=sensor,
     )
     generator_config: dict[str, object] = generator_recipe(config)
     if recordings:
         generator_config["humans_from"] = [Path(p).name for p in humans_from]
+    if sensor is not None and not sensor.is_ideal:
+        generator_config["sensor"] = asdict(sensor)
     metadata = DatasetMetadata(
         delta_th_m=config.world.delta_th_m,
         velocities_mps=config.dataset.velocities_mps,
