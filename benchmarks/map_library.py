@@ -93,7 +93,7 @@ def union_library(first: Path, second: Path, name: str) -> Path:
     return create(path, samples, metadata, overwrite=True).path
 
 
-def library_for(label: str, scenario: str, scenarios: list[str]) -> Path:
+def library_for(label: str, scenario: str) -> Path:
     """The dataset of library ``label`` for ``scenario`` (generated into the cache once)."""
     own = load_scenario(scenario)
     if label == "builtin":
@@ -102,8 +102,8 @@ def library_for(label: str, scenario: str, scenarios: list[str]) -> Path:
         return map_library([own], on_rebuild=print).path
     if label == "union":
         return union_library(
-            library_for("builtin", scenario, scenarios),
-            library_for("map", scenario, scenarios),
+            library_for("builtin", scenario),
+            library_for("map", scenario),
             f"{scenario}-dth{own.delta_th_m:g}",
         )
     if label == "others":
@@ -157,13 +157,22 @@ def paired(base: list[dict[str, str]], other: list[dict[str, str]]) -> dict[str,
 
 
 def run_or_reuse(
-    scenario: str, label: str, dataset: Path, args: argparse.Namespace
+    scenario: str,
+    label: str,
+    dataset: Path,
+    args: argparse.Namespace,
+    sensor: str | None = None,
+    script: str = "map_library.py",
 ) -> list[dict[str, str]]:
-    """The trials of ``scenario`` on library ``label``: run, or read back with ``--reuse``."""
+    """The trials of ``scenario`` on library ``label``: run, or read back with ``--reuse``.
+
+    ``args`` gives ``out``, ``seed``, ``trials``, ``jobs`` and ``reuse``; ``sensor`` replaces
+    the scenario's (``--sensor``).
+    """
     out = args.out / f"{scenario}-{label}"
     seeds = {str(args.seed + i) for i in range(args.trials)}
     if args.reuse and (out / "trials.csv").is_file():
-        rows = _common.read_trials(out, NEEDED, "map_library.py")
+        rows = _common.read_trials(out, NEEDED, script)
         if {r["seed"] for r in rows} == seeds:
             print(f"{scenario} on the {label} library: reused {out / 'trials.csv'}", flush=True)
             return rows
@@ -173,14 +182,15 @@ def run_or_reuse(
         seed=args.seed,
         planners=("dt-rh",),
         dataset=str(dataset),
+        sensor=sensor,
     )
     result = run_benchmark(spec, jobs=args.jobs, progress=False)
     write_benchmark(result, out, figures=False)
     print(f"{scenario} on the {label} library: {out / 'table.md'}", flush=True)
-    rows = _common.read_trials(out, NEEDED, "map_library.py")
+    rows = _common.read_trials(out, NEEDED, script)
     failed = [r["seed"] for r in rows if r["status"] != "ok"]
     if failed:
-        raise SystemExit(f"map_library.py: {out}: trials failed on seeds {failed}")
+        raise SystemExit(f"{script}: {out}: trials failed on seeds {failed}")
     return rows
 
 
@@ -234,7 +244,7 @@ def main() -> None:
         trials[scenario] = {}
         datasets[scenario] = {}
         for label in args.libraries:
-            dataset = library_for(label, scenario, args.scenarios)
+            dataset = library_for(label, scenario)
             datasets[scenario][label] = dataset.name
             trials[scenario][label] = run_or_reuse(scenario, label, dataset, args)
     rows: list[dict[str, Any]] = []
