@@ -465,6 +465,23 @@ class TreeRecedingParams(RecedingParams):
         Local trees grown per decision at most (the latency bound: ~0.3 ms each).
     label_horizon_s : float or None
         Horizon of the Case 2 labels, s; ``None``: the rest of the encounter.
+    passive_safety : bool or None
+        Speed that respects what the robot cannot see
+        (:mod:`interpnav.planners.passive_safety`): a candidate faster than the robot could
+        stop from before a person stepping out of unseen space reaches it is dropped. ``None``:
+        on under a sensor that is not ideal (``lidar``, ``rgbd``), off under ``ideal`` (which
+        sees everything); ``true``/``false`` force it (under ``ideal`` nothing is hidden).
+    passive_memory_s : float
+        Seen-free space is remembered at most this long, s (2.5 s: at 1.5 m/s unseen space
+        grows 3.75 m by then, beyond the 3.5 m within which anything hidden can limit the top
+        speed; SPENCER keeps an occluded track 1-2.5 s, 20-50 cycles at 20 Hz).
+    passive_cone_deg : float or None
+        Hidden places within this angle of the direction of motion limit the speed, deg (a
+        retreat looks behind). ``None``: half the sensor's field of view, at most 90 (the
+        lidar's half plane ahead of the motion; the RGB-D camera's 29 deg, since its flanks
+        are never seen and a robot that answered for them would never start).
+    hidden_speed_mps : float
+        Speed of a person stepping out of unseen space, m/s.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
 spot_turn_retreat
         As for :class:`RecedingParams`.
@@ -474,6 +491,10 @@ spot_turn_retreat
     judge_after_s: float = 2.0
     max_questions: int = 40
     label_horizon_s: float | None = None
+    passive_safety: bool | None = None
+    passive_memory_s: float = 2.5
+    passive_cone_deg: float | None = None
+    hidden_speed_mps: float = 1.5
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -481,6 +502,13 @@ spot_turn_retreat
             raise ConfigError(f"dt-rh judge must be 'trees+cv' or 'trees', got {self.judge!r}")
         if self.max_questions < 1:
             raise ConfigError(f"dt-rh max_questions must be >= 1, got {self.max_questions}")
+        _non_negative("dt-rh", passive_memory_s=self.passive_memory_s)
+        if self.passive_cone_deg is not None and not 0.0 < self.passive_cone_deg <= 180.0:
+            raise ConfigError(
+                f"dt-rh passive_cone_deg must be in (0, 180], got {self.passive_cone_deg}"
+            )
+        if not (math.isfinite(self.hidden_speed_mps) and self.hidden_speed_mps > 0.0):
+            raise ConfigError(f"dt-rh hidden_speed_mps must be > 0, got {self.hidden_speed_mps}")
 
 
 @dataclass(frozen=True)

@@ -260,6 +260,98 @@ class Command:
 
 
 @dataclass(frozen=True, eq=False)
+class Scan:
+    """What a range sensor saw at one instant: the free distance along evenly spread rays.
+
+    The simulated sensor's (:class:`interpnav.sim.sensor.Sensor`) ``sensor_msgs/LaserScan``:
+    each ray runs from the sensor's position until it meets a wall or a person's body
+    (tracked or not: a scan does not know who is a person), or reaches ``max_range_m``. What
+    lies beyond a ray's end, nearer than ``min_range_m`` or outside the field of view is
+    unseen.
+
+    Parameters
+    ----------
+    time_s : float
+        When it was taken (its stamp; it is delivered with the sensor's latency), s.
+    origin : array of shape (2,)
+        The sensor's position then, world frame, m.
+    heading_rad : float
+        The centre of the field of view then, rad, world frame.
+    fov_deg : float
+        Field of view, deg, in (0, 360].
+    min_range_m, max_range_m : float
+        Nothing nearer than ``min_range_m`` is seen; rays end at ``max_range_m`` at most, m
+        (``inf`` for a sensor without range).
+    ranges_m : array of shape (n,)
+        Free distance along ray ``k``, m; ray ``k`` points at ``angles_rad[k]``.
+    """
+
+    time_s: float
+    origin: FloatArray
+    heading_rad: float
+    fov_deg: float
+    min_range_m: float
+    max_range_m: float
+    ranges_m: FloatArray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "origin", _as_point(self.origin, "scan origin"))
+        ranges = np.asarray(self.ranges_m, dtype=np.float64).reshape(-1)
+        if ranges.size == 0 or bool(np.any(np.isnan(ranges))) or bool(np.any(ranges < 0.0)):
+            raise InterpnavError("scan ranges_m must be a non-empty array of distances >= 0")
+        if not 0.0 < self.fov_deg <= 360.0:
+            raise InterpnavError(f"scan fov_deg must be in (0, 360], got {self.fov_deg}")
+        object.__setattr__(self, "ranges_m", ranges)
+
+    @property
+    def step_rad(self) -> float:
+        """Angle between two neighbouring rays, rad."""
+        return math.radians(self.fov_deg) / self.ranges_m.size
+
+    @property
+    def angles_rad(self) -> FloatArray:
+        """Direction of every ray, world frame, rad, shape (n,): the field of view cut into
+        equal sectors, one ray through the middle of each."""
+        k = np.arange(self.ranges_m.size, dtype=np.float64)
+        start = self.heading_rad - math.radians(self.fov_deg) / 2.0
+        return np.asarray(start + (k + 0.5) * self.step_rad, dtype=np.float64)
+
+    def ray_of(self, points: FloatArray) -> tuple[IntArray, FloatArray, BoolArray]:
+        """The ray whose sector holds each point's bearing, the point's distance, and whether
+        it is in the field of view.
+
+        Parameters
+        ----------
+        points : array of shape (..., 2)
+            World positions, m.
+
+        Returns
+        -------
+        ray : int array of shape (...)
+            Index of the ray (clipped into range outside the field of view).
+        distance_m : array of shape (...)
+            Distance of each point from :attr:`origin`, m.
+        in_fov : bool array of shape (...)
+            The bearing lies within the field of view.
+        """
+        offset = np.asarray(points, dtype=np.float64) - self.origin
+        distance = np.hypot(offset[..., 0], offset[..., 1])
+        bearing = np.arctan2(offset[..., 1], offset[..., 0])
+        half = math.radians(self.fov_deg) / 2.0
+        along = (bearing - self.heading_rad + half) % (2.0 * math.pi)  # in [0, 2 pi)
+        in_fov = along <= 2.0 * half if self.fov_deg < 360.0 else np.ones(along.shape, np.bool_)
+        ray = np.clip((along / self.step_rad).astype(np.int64), 0, self.ranges_m.size - 1)
+        return ray, np.asarray(distance, dtype=np.float64), np.asarray(in_fov, dtype=np.bool_)
+
+    def seen_free(self, points: FloatArray) -> BoolArray:
+        """Which points the scan saw free, shape (...): in view, at or beyond the minimum
+        range and short of their ray's end."""
+        ray, distance, in_fov = self.ray_of(points)
+        seen = in_fov & (distance >= self.min_range_m) & (distance < self.ranges_m[ray])
+        return np.asarray(seen, dtype=np.bool_)
+
+
+@dataclass(frozen=True, eq=False)
 class Observation:
     """What the robot knows at one control step.
 
@@ -279,6 +371,11 @@ class Observation:
         (a non-ideal sensor, :meth:`interpnav.sim.World.detected_ids`). Only the oracles read
         it; ``None`` when ``humans`` are the people themselves (the ideal sensor) or nobody
         knows (a real robot).
+    scan : Scan or None
+        The newest range scan delivered at this step (:class:`Scan`), which the robot's own
+        sensor gives beside its detections: what it sees free, for a planner that limits its
+        speed by what it cannot see (:mod:`interpnav.planners.passive_safety`). ``None``
+        under the ideal sensor (it sees everything) and at steps when none is delivered.
     """
 
     time: float
@@ -287,6 +384,7 @@ class Observation:
     start: FloatArray
     goal: FloatArray
     detected_ids: tuple[int, ...] | None = None
+    scan: Scan | None = None
 
     @property
     def lane_frame(self) -> LaneFrame:

@@ -302,6 +302,11 @@ class Decision:
         One sentence saying why this action.
     timings_ms : dict of str to float
         Wall time of each stage (neighbourhood, local_trees, correction, total), ms.
+    passive_safety : dict or None
+        The speed limit from what the robot cannot see, when it dropped candidates
+        (:meth:`interpnav.planners.passive_safety.PassiveSafety.explain`: ``limit_mps``,
+        ``distance_m``, ``point``, ``occluder``, ``dropped``, ``candidates``); None otherwise
+        (and then absent from :meth:`to_dict`, so that records without it stay as they were).
     """
 
     action: Action
@@ -313,6 +318,7 @@ class Decision:
     reactive_avoidance: bool
     reason: str
     timings_ms: dict[str, float]
+    passive_safety: dict[str, Any] | None = None
 
     @property
     def any_interfering(self) -> bool:
@@ -344,7 +350,7 @@ class Decision:
             "reactive_avoidance": self.reactive_avoidance,
             "reason": self.reason,
             "timings_ms": dict(self.timings_ms),
-        }
+        } | ({} if self.passive_safety is None else {"passive_safety": dict(self.passive_safety)})
 
 
 def prediction_of(

@@ -45,6 +45,14 @@ than the robot is now, when it already is): :class:`~interpnav.planners.rollout.
 ranks them after every free candidate, and the decision names the obstacle
 and the time ("blocked: obstacle 2 at 3.1 s"). Along a bent ``route`` the candidates' lanes,
 the rollouts, the lane following and the ``lane`` attribute are offsets of the route.
+
+Under a sensor that does not see everything, ``dt-rh`` also keeps a speed that respects what
+the robot cannot see (:mod:`~interpnav.planners.passive_safety`, ``passive_safety``): a
+candidate faster than the robot could stop from before a person stepping out of unseen space
+reaches it is dropped -- ranked after every candidate that is slow enough, so never chosen
+while one is (a stop always is) -- rather than clipped, because a clipped command would be one
+the trees and the clearance check never judged. The decision says the limit and what hides
+the space it comes from ("speed held at 0.47 m/s: obstacle 2 hides space 2.4 m ahead ...").
 """
 
 from __future__ import annotations
@@ -57,10 +65,12 @@ from typing import Literal
 import numpy as np
 
 from interpnav.config import (
+    HumanConfig,
     MonitorConfig,
     PlannerConfig,
     RecedingParams,
     RobotConfig,
+    SensorConfig,
     TreeRecedingParams,
     WorldConfig,
 )
@@ -69,6 +79,7 @@ from interpnav.monitor import Decision, InterferenceMonitor, Prediction, WhatIfO
 from interpnav.monitor.attributes import attributes_batch
 from interpnav.monitor.queries import command_rows, query_mode_of
 from interpnav.planners.base import Mode, PlannerOutput
+from interpnav.planners.passive_safety import PassiveSafety, SpeedLimits
 from interpnav.planners.pursuit import RobotModelName, follow_lane
 from interpnav.planners.rollout import (
     CandidateScores,
@@ -93,6 +104,7 @@ from interpnav.planners.rollout import (
 from interpnav.planners.steering import VelocitySteering
 from interpnav.planners.validation import LearningPlanner, OnlineValidator
 from interpnav.types import (
+    BoolArray,
     Command,
     FloatArray,
     IntArray,
@@ -442,8 +454,9 @@ class RolloutPlanner:
         """Re-plan every ``decision_every_steps`` control steps, then follow the command."""
         decision: Decision | None = None
         decision_ms: float | None = None
+        started = time.perf_counter()
+        self._sense(observation)
         if self._steps_done % self.config.decision_every_steps == 0:
-            started = time.perf_counter()
             self._command, decision = self.choose(observation)
             decision_ms = (time.perf_counter() - started) * 1e3
             self._last_decision = decision
@@ -468,6 +481,9 @@ class RolloutPlanner:
             decision_ms=decision_ms,
             learned=self._learned_now(observation, decision),
         )
+
+    def _sense(self, observation: Observation) -> None:
+        """Take in what the sensor gives at every step, decision or not (nothing here)."""
 
     def _evasion(self, observation: Observation) -> tuple[Command, str] | None:
         """The safety layer: away from anyone closer than ``evade_within_m``, at nominal speed.
@@ -539,6 +555,12 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         are asked about the situation the command leads to (the robot where the rollout puts
         it, in the lane); "counterfactual", about the robot's real geometry now with the
         command (see the module's docstring; retreats by the clearance check alone).
+    sensor : SensorConfig
+        The robot's sensor: with ``params.passive_safety`` None, the passive-safety limit is
+        on exactly when it is not ideal (the ideal sensor sees everything, so nothing is
+        hidden under it whatever the switch).
+    human_radius_m : float
+        A person's radius, m (the passive-safety limit).
     planner_config, robot, delta_th_m, dt_s, goal_tolerance_m, world_map, route
         As for :class:`RolloutPlanner`.
     """
@@ -564,6 +586,8 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         goal_tolerance_m: float = WorldConfig.goal_tolerance_m,
         world_map: Map | None = None,
         route: Route | None = None,
+        sensor: SensorConfig = SensorConfig(),
+        human_radius_m: float = HumanConfig.radius_m,
     ) -> None:
         super().__init__(
             candidates=candidates,
@@ -592,10 +616,30 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         #: Per person of the last decision: was its prediction made from the robot's own state
         #: (a candidate in the current lane, judged now)? Only those feed Case 2.
         self._judged_now: list[bool] = []
+        wanted = params.passive_safety if params.passive_safety is not None else True
+        #: The speed limit from what the robot cannot see; None when off.
+        self.passive: PassiveSafety | None = (
+            PassiveSafety(
+                robot_radius_m=robot.radius_m,
+                human_radius_m=human_radius_m,
+                decel_mps2=robot.max_accel_mps2,
+                period_s=planner_config.decision_every_steps * dt_s,
+                memory_s=params.passive_memory_s,
+                hidden_speed_mps=params.hidden_speed_mps,
+                cone_deg=params.passive_cone_deg
+                if params.passive_cone_deg is not None
+                else min(90.0, sensor.fov_deg / 2.0),
+                world_map=self.world_map,
+            )
+            if wanted and not sensor.is_ideal
+            else None
+        )
 
     def reset(self, observation: Observation, rng: np.random.Generator) -> None:
         """Fit a fresh monitor (seeded from ``rng``) and start with the nominal command."""
         super().reset(observation, rng)
+        if self.passive is not None:
+            self.passive.reset()
         data = SampleBatch.concatenate([self.samples, self.learned])
         self.monitor = InterferenceMonitor.from_config(
             self.monitor_config,
@@ -612,6 +656,44 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             if self.learning
             else None
         )
+
+    def _sense(self, observation: Observation) -> None:
+        """The visibility memory takes in the step's scan (with passive safety on)."""
+        if self.passive is not None:
+            self.passive.observe(observation)
+
+    def motion_directions(self, observation: Observation, paths: Rollouts) -> FloatArray:
+        """Each candidate's direction of motion, world frame, rad, shape (n,).
+
+        Where its rollout is after a second (the turn into its lane included); a candidate
+        that has not moved 5 cm by then (a stop, or a retreat still turning round on the
+        spot) drives along its lane line: forward, or back for a retreat.
+        """
+        m = min(paths.positions.shape[1], max(1, round(1.0 / self.dt_s))) - 1
+        start = self._frame.to_frame(observation.robot.position)
+        moved = paths.positions[:, m] - start[None, :]
+        angle = np.arctan2(moved[:, 1], moved[:, 0]) + self._frame.angle
+        lane_angle = self.lane_frame_now(observation).angle
+        along = lane_angle + np.where(self.commands[:, 0] < 0.0, math.pi, 0.0)
+        return np.asarray(
+            np.where(np.hypot(moved[:, 0], moved[:, 1]) >= 0.05, angle, along), dtype=np.float64
+        )
+
+    def passive_check(
+        self, observation: Observation, evaluation: Evaluation
+    ) -> tuple[BoolArray, SpeedLimits] | None:
+        """Which candidates the passive-safety limit lets through, and the limits (None: off).
+
+        A candidate passes when its speed is at most the limit along its direction of motion;
+        a stop always passes (at rest, a contact is the other's).
+        """
+        if self.passive is None:
+            return None
+        directions = self.motion_directions(observation, evaluation.held)
+        limits = self.passive.limits(observation.time, observation.robot.position, directions)
+        speed = np.abs(self.commands[:, 0])
+        ok = (speed <= np.maximum(limits.limit_mps, 0.0) + 1e-9) | (speed == 0.0)
+        return np.asarray(ok, dtype=np.bool_), limits
 
     def _learned_now(self, observation: Observation, decision: Decision | None) -> SampleBatch:
         if self._validator is None:
@@ -728,6 +810,25 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         started = time.perf_counter()
         # Judged by the trees alone, the candidates are asked in progress order only.
         evaluation = self.evaluate(observation, by_clearance=self.params.judge == "trees+cv")
+        passive = self.passive_check(observation, evaluation)
+        passive_text = ""
+        passive_record: dict[str, object] | None = None
+        if passive is not None:
+            ok, limits = passive
+            order = evaluation.order
+            dropped = int(np.count_nonzero(~ok))
+            if dropped:
+                # The candidate the robot would have taken: the best one dropped for its speed
+                # if it came first, else the best one dropped (whose limit holds the speed).
+                wanted = int(order[~ok[order]][0])
+                assert self.passive is not None
+                passive_text, passive_record = self.passive.explain(
+                    limits, wanted, observation, dropped=dropped, total=len(ok)
+                )
+                # Too fast ranks after every candidate slow enough, in the ranking's order.
+                evaluation = replace(
+                    evaluation, order=np.concatenate([order[ok[order]], order[~ok[order]]])
+                )
         order = evaluation.order
         worst = evaluation.worst_clearance_m
         per_person = evaluation.clearance_by_person_m
@@ -751,6 +852,22 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
                 required_clearance_m=required if self.params.judge == "trees+cv" else None,
                 nearest_human_id=ids[nearest] if nearest is not None else None,
             )
+            if passive is not None and not passive[0][candidate]:
+                # Too fast ranks after every candidate slow enough: all the rest are too.
+                limit = float(passive[1].limit_mps[candidate])
+                options.append(
+                    WhatIfOption(
+                        command=command,
+                        admissible=False,
+                        cost=float(rank),
+                        predictions=(),
+                        note=f"passive safety: {abs(command[0]):g} m/s is faster than the "
+                        f"{max(limit, 0.0):.2f} m/s the robot can stop from before a person "
+                        "stepping out of unseen space reaches it",
+                        **check,  # type: ignore[arg-type]
+                    )
+                )
+                break
             blocked = evaluation.blocked(candidate)
             if blocked:
                 # Blocked candidates rank after every free one: all the rest are blocked too.
@@ -838,6 +955,8 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             if self.params.judge == "trees+cv"
             else ""
         ) + evaluation.blocked_summary()
+        if passive_text:
+            checked += f"; {passive_text}"
         if chosen is not None:
             reason = (
                 "the best candidate (safety, progress, least change) that every person's local "
@@ -868,6 +987,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
                 reactive_avoidance=False,
                 reason=reason + checked,
                 timings_ms=timings,
+                passive_safety=passive_record,
             )
         # Safety fallback: nothing is clear; the safest candidate by clearance.
         if self.params.judge == "trees+cv":
@@ -912,4 +1032,5 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             reactive_avoidance=False,
             reason=reason + checked,
             timings_ms=timings,
+            passive_safety=passive_record,
         )

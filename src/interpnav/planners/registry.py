@@ -42,6 +42,7 @@ from interpnav.config import (
     PlannerTables,
     RecedingParams,
     RobotConfig,
+    SensorConfig,
     TreeRecedingParams,
     WorldConfig,
     replace,
@@ -211,6 +212,9 @@ class PlannerContext:
     planner_params : PlannerTables
         The scenario's ``[planners.NAME]`` tables: the parameters of the planners named there
         replace their defaults (:meth:`PlannerEntry.build`); empty: every planner's defaults.
+    sensor : SensorConfig
+        The robot's people sensor (``dt-rh`` limits its speed by what it cannot see when the
+        sensor is not ideal).
     """
 
     robot: RobotConfig = field(default_factory=RobotConfig)
@@ -226,6 +230,7 @@ class PlannerContext:
     map: Map = field(default_factory=Map)
     route: Route | None = None
     planner_params: PlannerTables = field(default_factory=PlannerTables)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
 
     @property
     def delta_th_m(self) -> float:
@@ -667,6 +672,8 @@ class RolloutFactory:
             sensing_range_m=context.world.sensing_range_m,
             learning=context.learning,
             library_kind=_checked_kind(context.library_kind),
+            sensor=context.sensor,
+            human_radius_m=context.humans.radius_m,
             **common,  # type: ignore[arg-type]
         )
 

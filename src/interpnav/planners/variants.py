@@ -195,6 +195,17 @@ VARIANTS: dict[str, Variant] = {
         "up to 80 tree questions per decision (not 40)",
         options={"max_questions": 80},
     ),
+    "dt-rh/passive-safety": Variant(
+        "dt-rh",
+        "the speed limit from what the robot cannot see on, whatever the sensor (under the "
+        "ideal sensor nothing is hidden)",
+        options={"passive_safety": True},
+    ),
+    "dt-rh/no-passive-safety": Variant(
+        "dt-rh",
+        "no speed limit from what the robot cannot see, whatever the sensor",
+        options={"passive_safety": False},
+    ),
     "dt-rh/margin0": Variant(
         "dt-rh",
         "no clearance demanded beyond delta_th (not 0.2 m)",

@@ -238,6 +238,7 @@ def planner_context(
         map=obstacles,
         route=route,
         planner_params=config.planners,
+        sensor=scenario.sensor,
     )
 
 

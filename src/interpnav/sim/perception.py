@@ -33,6 +33,7 @@ from interpnav.types import (
     IntArray,
     InterpnavError,
     RobotState,
+    Scan,
     TrackedHuman,
 )
 
@@ -140,6 +141,13 @@ class Perception:
                 self.tracker.update(frame.time_s, frame.detections()[0])
         self.frames = frames
         return frames
+
+    def delivered_scan(self) -> Scan | None:
+        """The newest scan delivered at the last :meth:`update` (None: none, or ideal)."""
+        for frame in reversed(self.frames):
+            if frame.scan is not None:
+                return frame.scan
+        return None
 
     def detected_now(self) -> BoolArray:
         """Who the measurement taken at the last step detects, shape (H,) (delivered or not)."""

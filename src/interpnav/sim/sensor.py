@@ -21,6 +21,12 @@ reports, per :class:`~interpnav.config.SensorConfig`:
   space it does not see), so that the survivors are uniform in the visible area.
 * **Latency.** A measurement taken at t is delivered at the first step whose time is at or
   after ``t + latency_s`` (within 1e-9 s), stamped t.
+* **Scan.** Beside its detections every measurement of a sensor that is not ideal carries a
+  :class:`~interpnav.types.Scan`: one ray every ``SCAN_STEP_DEG`` across the field of view,
+  each ending at the first wall or person's body it meets (with occlusion on; every body,
+  detected or not, as a scanner's beams stop at them) or at ``max_range_m``. It says what the
+  robot sees free, for the planners that limit their speed by what it cannot see
+  (:mod:`interpnav.planners.passive_safety`); it draws nothing.
 
 Every random draw comes from the generator passed in, and how many are drawn in a step
 depends on the configuration and the number of people of the scene only, never on what is
@@ -41,12 +47,15 @@ import numpy as np
 
 from interpnav.config import SensorConfig
 from interpnav.geometry import Map
-from interpnav.types import BoolArray, FloatArray, IntArray, InterpnavError, RobotState
+from interpnav.types import BoolArray, FloatArray, IntArray, InterpnavError, RobotState, Scan
 
-__all__ = ["N_RAYS", "Sensor", "SensorFrame"]
+__all__ = ["N_RAYS", "SCAN_STEP_DEG", "Sensor", "SensorFrame"]
 
 #: Rays sampling a person's angular width (odd, so that one aims at the centre).
 N_RAYS = 9
+#: Angle between two rays of a scan, deg (1 deg: 0.17 m apart at a lidar's 10 m, under half
+#: a person's width, so that no body falls between two rays within range).
+SCAN_STEP_DEG = 1.0
 #: Slack of the latency comparison, s: times are multiples of dt, computed, not accumulated.
 _TIME_SLACK_S = 1e-9
 
@@ -71,6 +80,8 @@ class SensorFrame:
         absent or out of range).
     false_positives : array of shape (k, 2)
         Positions of the false detections, m.
+    scan : Scan or None
+        What the sensor saw free when it took the measurement; None for the ideal sensor.
     """
 
     time_s: float
@@ -79,6 +90,7 @@ class SensorFrame:
     detected: BoolArray
     visible_fraction: FloatArray
     false_positives: FloatArray
+    scan: Scan | None = None
 
     def detections(self) -> tuple[FloatArray, IntArray]:
         """What a tracker may use: positions (n, 2), m, and, for scoring only, their sources.
@@ -176,6 +188,11 @@ class Sensor:
         self._draws_detection = config.detection_probability < 1.0 or (
             far is not None and far < 1.0
         )
+        n_rays = max(1, math.ceil(config.fov_deg / SCAN_STEP_DEG - 1e-9))
+        #: Ray directions of a scan relative to the heading, rad (the sectors' middles).
+        self._scan_offsets = math.radians(config.fov_deg) * (
+            (np.arange(n_rays, dtype=np.float64) + 0.5) / n_rays - 0.5
+        )
 
     def reset(self) -> None:
         """Forget the measurements not yet delivered."""
@@ -242,6 +259,57 @@ class Sensor:
             counted &= ~hidden
         fraction[:] = counted.mean(axis=1)
         return fraction
+
+    def scan(
+        self,
+        time_s: float,
+        origin: FloatArray,
+        heading_rad: float,
+        position: FloatArray,
+        present: BoolArray,
+    ) -> Scan:
+        """What the sensor sees free from ``origin``: the distance along each ray to the first
+        wall or body, at most ``max_range_m`` (occlusion off: nothing stops a ray).
+
+        Parameters
+        ----------
+        time_s : float
+            The stamp, s.
+        origin : array of shape (2,)
+            The sensor's position, m.
+        heading_rad : float
+            The centre of the field of view, rad.
+        position : array of shape (H, 2)
+            The people's true centres, m (their bodies stop rays, detected or not).
+        present : bool array of shape (H,)
+            Who is in the scene.
+        """
+        config = self.config
+        angles = heading_rad + self._scan_offsets
+        ranges = np.full(angles.shape, float(config.max_range_m))
+        if config.occlusion:
+            if not self.obstacles.is_empty:
+                ranges = np.minimum(
+                    ranges,
+                    self.obstacles.ray_cast(origin, angles, config.max_range_m).distance_m[0],
+                )
+            if present.any():
+                unit = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+                offset = np.asarray(position, dtype=np.float64)[present] - origin
+                entry, hits = _ray_disc_entry(
+                    offset[None, :, :], unit[:, None, :], self.human_radius_m
+                )
+                body = np.where(hits, np.maximum(entry, 0.0), np.inf).min(axis=1)
+                ranges = np.minimum(ranges, body)
+        return Scan(
+            time_s=float(time_s),
+            origin=np.asarray(origin, dtype=np.float64),
+            heading_rad=float(heading_rad),
+            fov_deg=config.fov_deg,
+            min_range_m=config.min_range_m,
+            max_range_m=config.max_range_m,
+            ranges_m=ranges,
+        )
 
     def _false_positives(
         self,
@@ -334,6 +402,7 @@ class Sensor:
             detected=detected,
             visible_fraction=fraction,
             false_positives=false_positives,
+            scan=None if config.is_ideal else self.scan(time_s, origin, heading, position, present),
         )
         self.last_taken = frame
         if config.latency_s == 0.0:
@@ -352,6 +421,7 @@ class Sensor:
                     detected=taken.detected,
                     visible_fraction=taken.visible_fraction,
                     false_positives=taken.false_positives,
+                    scan=taken.scan,
                 )
             )
         return tuple(due)

@@ -502,6 +502,7 @@ class World:
         ids; under any other, the tracker's confirmed tracks whose estimate is within it,
         under track ids, with :attr:`~interpnav.types.Observation.detected_ids` the truth of
         :meth:`detected_ids` (for the oracles only).
+        and :attr:`~interpnav.types.Observation.scan` the scan delivered at this step.
         """
         robot = self.robot
         return Observation(
@@ -511,6 +512,7 @@ class World:
             start=self.robot_start,
             goal=self.robot_goal,
             detected_ids=None if self.sensor.is_ideal else self.detected_ids(),
+            scan=self._perception.delivered_scan(),
         )
 
     def episode(self) -> EpisodeRecord:
