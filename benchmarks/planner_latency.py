@@ -447,9 +447,13 @@ def ratio(a: float | int | None, b: float | int | None) -> float | None:
     return None if a is None or not b else float(a) / float(b)
 
 
-def measure(name: str, seeds: tuple[int, ...]) -> dict[str, Any]:
-    """Closed loop, replay and stages on one scenario's seeds: its part of the results."""
+def measure(name: str, seeds: tuple[int, ...], sensor: str = "ideal") -> dict[str, Any]:
+    """Closed loop, replay and stages on one scenario's seeds (under ``sensor``: under any but
+    ``ideal`` dt-rh's passive-safety limit and its visibility memory are timed too): its part
+    of the results."""
     scenario = load_scenario(name)
+    if sensor != "ideal":
+        scenario = scenario.with_sensor(sensor)
     library = builtin_library(scenario.delta_th_m)
     training = DatasetTraining(library, scenario)
     out: dict[str, Any] = {
@@ -545,6 +549,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--scenarios", nargs="+", help=f"scenarios (default {' '.join(DEFAULT_SCENARIOS)})"
     )
+    parser.add_argument(
+        "--sensor",
+        default="ideal",
+        help="the robot's sensor: ideal (default), lidar or rgbd; another than ideal writes "
+        "planner_latency-SENSOR.json",
+    )
     args = parser.parse_args(argv)
     seeds = tuple(args.seeds) if args.seeds else QUICK_SEEDS if args.quick else DEFAULT_SEEDS
     scenarios = tuple(args.scenarios) if args.scenarios else DEFAULT_SCENARIOS
@@ -554,6 +564,8 @@ def main(argv: list[str] | None = None) -> int:
         command += " --seeds " + " ".join(str(s) for s in seeds)
     if args.scenarios:
         command += " --scenarios " + " ".join(scenarios)
+    if args.sensor != "ideal":
+        command += f" --sensor {args.sensor}"
     results: dict[str, Any] = {
         "command": command,
         "machine": _common.machine_info(),
@@ -565,7 +577,7 @@ def main(argv: list[str] | None = None) -> int:
         "scenarios": {},
     }
     for name in scenarios:
-        results["scenarios"][name] = measure(name, seeds)
+        results["scenarios"][name] = measure(name, seeds, args.sensor)
     results["machine"]["load_average_at_end"] = os.getloadavg()
     results["elapsed_s"] = time.perf_counter() - started_all
     for name, part in results["scenarios"].items():
@@ -573,7 +585,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"## {name} ({part['people']} people, seeds {part['seeds']})")
         print()
         print(table(part))
-    _common.write_results(RESULTS, results)
+    where = (
+        RESULTS
+        if args.sensor == "ideal"
+        else RESULTS.with_name(f"planner_latency-{args.sensor}.json")
+    )
+    _common.write_results(where, results)
     return 0
 
 

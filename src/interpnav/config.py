@@ -477,9 +477,11 @@ class TreeRecedingParams(RecedingParams):
         speed; SPENCER keeps an occluded track 1-2.5 s, 20-50 cycles at 20 Hz).
     passive_cone_deg : float or None
         Hidden places within this angle of the direction of motion limit the speed, deg (a
-        retreat looks behind). ``None``: half the sensor's field of view, at most 90 (the
-        lidar's half plane ahead of the motion; the RGB-D camera's 29 deg, since its flanks
-        are never seen and a robot that answered for them would never start).
+        retreat looks behind). ``None``: by the sensor, at most 90 (the lidar's half plane
+        ahead of the motion) and 5 deg inside the field of view's edge (the RGB-D camera's
+        24 deg: its flanks are never seen, and a robot that answered for them, or for the
+        strip just inside the edge that the flanks reach within a person's radius and the
+        latency's walk, would never start).
     hidden_speed_mps : float
         Speed of a person stepping out of unseen space, m/s.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \

@@ -344,10 +344,16 @@ class Scan:
         return ray, np.asarray(distance, dtype=np.float64), np.asarray(in_fov, dtype=np.bool_)
 
     def seen_free(self, points: FloatArray) -> BoolArray:
-        """Which points the scan saw free, shape (...): in view, at or beyond the minimum
-        range and short of their ray's end."""
+        """Which points the scan saw free, shape (...): in view and short of their ray's end,
+        beyond the minimum range -- or nearer, where the ray itself reaches beyond it (a
+        camera that sees 2 m along a ray sees through what lies before it, even within its
+        minimum range; a body nearer than that range ends the ray there and nothing on it is
+        seen)."""
         ray, distance, in_fov = self.ray_of(points)
-        seen = in_fov & (distance >= self.min_range_m) & (distance < self.ranges_m[ray])
+        end = self.ranges_m[ray]
+        seen = (
+            in_fov & (distance < end) & ((distance >= self.min_range_m) | (end >= self.min_range_m))
+        )
         return np.asarray(seen, dtype=np.bool_)
 
 

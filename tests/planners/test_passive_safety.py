@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from interpnav.config import SensorConfig, TreeRecedingParams, sensor_profile
-from interpnav.geometry import Map
+from interpnav.geometry import Map, box_polygon
 from interpnav.io import load
 from interpnav.planners.passive_safety import (
     PassiveSafety,
@@ -143,11 +143,13 @@ def test_a_wall_corner_lowers_the_limit_as_the_robot_nears_it() -> None:
         safety.observe(observation)
         found = safety.limits(0.0, np.array([x, 1.0]), np.array([0.0]))
         limits.append(float(found.limit_mps[0]))
-        occluders.append(safety.occluder(found.point[0], observation))
-        # The hidden place is round the corner, beyond the inner wall's end at x = 8.1.
-        assert found.point[0][0] > 8.1 and found.point[0][1] > 1.9
+        if limits[-1] < 1.2:  # the robot's top speed: the limit binds
+            # The hidden place is round the corner, beyond the inner wall's end at x = 8.1.
+            assert found.point[0][0] > 8.1 and found.point[0][1] > 1.9
+            occluders.append(safety.occluder(found.point[0], observation))
     assert all(a > b for a, b in itertools.pairwise(limits)), limits
     assert limits[-1] < 0.7 < 1.2 < limits[0]
+    assert len(occluders) == 3
     assert all(o.kind == "obstacle" and o.ident == INNER_WALL for o in occluders)
 
 
@@ -158,7 +160,26 @@ def test_space_beyond_a_wall_the_robot_cannot_reach_does_not_count() -> None:
     safety = _safety(CORNER)
     safety.observe(_observation((2.0, -1.3), _scan(lidar, (2.0, -1.3), world_map=CORNER)))
     down = safety.limits(0.0, np.array([2.0, -1.3]), np.array([-math.pi / 2]))
-    assert float(down.distance_m[0]) > 2.0
+    assert float(down.limit_mps[0]) > 1.2  # the robot's top speed: no limit
+    # Straight through the wall, the outside is 0.9 m from the robot's centre.
+    assert float(down.distance_m[0]) > 3.0
+
+
+def test_space_behind_a_wall_counts_by_the_way_round_it() -> None:
+    # A thin wall 0.7 m to the robot's left, 4 m longer than the robot is from its end: what
+    # lies behind it is 1.25 m away in a straight line and over 4 m on foot.
+    wall = Map([box_polygon(-2.0, 1.5, 5.0, 1.7)])
+    lidar = sensor_profile("lidar")
+    safety = _safety(wall)
+    position = (1.0, 0.8)
+    safety.observe(_observation(position, _scan(lidar, position, world_map=wall)))
+    left = safety.limits(0.0, np.array(position), np.array([math.pi / 2]))
+    assert float(left.distance_m[0]) > 2.5  # straight through the wall: 0.6 m
+    # Near the wall's end the way round is short, and the limit binds.
+    end = (4.2, 0.8)
+    near = _safety(wall)
+    near.observe(_observation(end, _scan(lidar, end, world_map=wall)))
+    assert float(near.limits(0.0, np.array(end), np.array([math.pi / 2])).distance_m[0]) < 2.0
 
 
 def test_a_person_hides_the_space_behind_them_and_whoever_stands_there() -> None:
@@ -176,7 +197,7 @@ def test_a_person_hides_the_space_behind_them_and_whoever_stands_there() -> None
     observation = _observation((0.0, 0.0), scan, people=(front,))
     safety = _safety()
     safety.observe(observation)
-    places = safety.memory.hidden_places(0.0, np.zeros(2), safety.contact_m)
+    places, _ = safety.memory.hidden_places(0.0, np.zeros(2), safety.contact_m)
     assert np.min(np.hypot(*(places - np.array(behind)).T)) < 0.1
     ahead = safety.limits(0.0, np.zeros(2), np.array([0.0, math.pi]))
     assert float(ahead.limit_mps[0]) < 1.0  # the robot's top speed is 1.2 m/s
@@ -211,7 +232,7 @@ def test_the_blind_zone_counts_as_seen_until_walkers_could_have_filled_it() -> N
     point = np.array([1.2, 0.0])
 
     def hidden(time_s: float) -> bool:
-        places = memory.hidden_places(time_s, np.array([0.6, 0.0]), 0.65)
+        places, _ = memory.hidden_places(time_s, np.array([0.6, 0.0]), 0.65)
         return bool(np.any(np.hypot(*(places - point).T) < 0.075))
 
     assert not hidden(0.0) and not hidden(0.3)
@@ -224,7 +245,7 @@ def test_seen_free_space_is_forgotten_after_the_memory() -> None:
     memory.update(_scan(lidar, (0.0, 0.0)), np.zeros((0, 2)))
     near = np.array([1.0, 0.0])
     for time_s, expected in ((0.9, False), (1.1, True)):
-        places = memory.hidden_places(time_s, np.zeros(2), 0.65)
+        places, _ = memory.hidden_places(time_s, np.zeros(2), 0.65)
         assert bool(np.any(np.hypot(*(places - near).T) < 0.075)) is expected
 
 
@@ -283,6 +304,10 @@ def test_passive_safety_is_on_by_sensor_and_never_under_the_ideal_one() -> None:
     assert _dt_rh(ideal, passive_safety=True).passive is None  # nothing hidden
     assert _dt_rh(lidar).passive is not None and _dt_rh(rgbd).passive is not None
     assert _dt_rh(lidar, passive_safety=False).passive is None
+    # The cone by sensor: the half plane under the lidar, the camera's view less 5 deg.
+    assert _dt_rh(lidar).passive.cone_deg == 90.0  # type: ignore[union-attr]
+    assert _dt_rh(rgbd).passive.cone_deg == 24.0  # type: ignore[union-attr]
+    assert _dt_rh(rgbd, passive_cone_deg=40.0).passive.cone_deg == 40.0  # type: ignore[union-attr]
 
 
 def test_the_toml_key_and_the_ablation_rows() -> None:

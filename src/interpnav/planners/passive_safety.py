@@ -35,9 +35,12 @@ so seen-free space is remembered, and eaten from its edges at walking speed; a c
 clearance reaches 0 is unseen again. Remembering is capped at ``memory_s`` (the distance
 term is capped at ``v_h memory_s``). The zone inside an RGB-D camera's minimum range is
 therefore seen while the robot drives through what it saw ahead, until people could have
-walked in from the sides. Hidden places that a wall separates from the robot (another
-component of the free space a person's centre can occupy) do not count. Between scans only
-the growth applies; before the first scan everything is unseen.
+walked in from the sides. A hidden person walks round the walls: the distance to a hidden
+place is the longer of the straight one and a walk round the map's obstacles
+(:meth:`VisibilityMemory.walk_m`, both lower bounds), so that space behind a wall counts by
+the way round it, and not at all when no way leads to the robot. (The growth itself is
+straight, through walls: conservative.) Between scans only the growth applies; before the
+first scan everything is unseen.
 
 Every figure here comes from the scan, the map and the tracks the planner is given; nothing
 reads the truth. The ideal sensor delivers no scan (it sees everything): no limit.
@@ -76,6 +79,9 @@ CELL_M: Final[float] = 0.1
 #: speed (1.2 m/s at 1 m/s^2) needs d = 2.8 m, 3.5 m from its centre: whatever is hidden
 #: farther cannot lower it.
 GRID_HALF_WIDTH_M: Final[float] = 5.0
+#: Hidden places farther than this from the robot cannot lower the limit below its top speed
+#: (d = 2.8 m at 1.2 m/s, plus the contact distance), m: walks are followed this far.
+REACH_M: Final[float] = 4.0
 #: Bearing sectors in which the nearest hidden place is looked up (1 deg each: a cone's edge
 #: is off by at most a degree).
 N_SECTORS: Final[int] = 360
@@ -185,6 +191,22 @@ class SpeedLimits:
     point: FloatArray
 
 
+def _dilate(mask: BoolArray, *, diagonal: bool) -> BoolArray:
+    """``mask`` grown by one cell: to the 4 neighbours, and the diagonal ones with
+    ``diagonal`` (array shifts; a tenth of :func:`scipy.ndimage.binary_dilation`'s time)."""
+    out = mask.copy()
+    out[1:, :] |= mask[:-1, :]
+    out[:-1, :] |= mask[1:, :]
+    out[:, 1:] |= mask[:, :-1]
+    out[:, :-1] |= mask[:, 1:]
+    if diagonal:
+        out[1:, 1:] |= mask[:-1, :-1]
+        out[1:, :-1] |= mask[:-1, 1:]
+        out[:-1, 1:] |= mask[1:, :-1]
+        out[:-1, :-1] |= mask[1:, 1:]
+    return out
+
+
 class VisibilityMemory:
     """Where a person the robot does not see could stand: a robot-centred grid of clearances.
 
@@ -228,7 +250,9 @@ class VisibilityMemory:
         # Distance of each cell's centre from the outside of the grid (unknown, so hidden), m.
         edge = np.minimum(k + 0.5, self.n - k - 0.5) * self.cell_m
         self._to_edge = np.minimum(edge[:, None], edge[None, :])
-        self._raster: tuple[IntArray, BoolArray, IntArray] | None = None
+        self._raster: tuple[IntArray, BoolArray, BoolArray] | None = None
+        #: The last :meth:`walk_m` and what it was for (the grid's corner, the robot's cell).
+        self._walk: tuple[tuple[tuple[int, int], int, int], FloatArray] | None = None
         self.reset()
 
     def reset(self) -> None:
@@ -266,11 +290,12 @@ class VisibilityMemory:
             self._clearance = shifted
         self._corner = corner
 
-    def _map_cells(self, corner: tuple[int, int]) -> tuple[BoolArray, IntArray]:
-        """Walls (n, n) and the component of free space a person's centre fits in (n, n; 0:
-        none fits, -1: outside the rasterized map, free) of the grid at ``corner``."""
+    def _map_cells(self, corner: tuple[int, int]) -> tuple[BoolArray, BoolArray]:
+        """Walls (n, n) and where a walker's path may pass (n, n: a cell clear of the walls,
+        so that no path slips diagonally through a thin one) of the grid at ``corner``;
+        outside the rasterized map, free."""
         if self.world_map is None:
-            return np.zeros((self.n, self.n), np.bool_), np.full((self.n, self.n), -1, np.int64)
+            return np.zeros((self.n, self.n), np.bool_), np.ones((self.n, self.n), np.bool_)
         if self._raster is None:
             bounds = self.world_map.bounds
             assert bounds is not None
@@ -289,10 +314,9 @@ class VisibilityMemory:
             wall = np.concatenate(
                 [self.world_map.inside(chunk) >= 0 for chunk in np.array_split(points, 16)]
             ).reshape(size)
-            fits = ndimage.distance_transform_edt(~wall) * self.cell_m >= self.human_radius_m
-            labels, _ = ndimage.label(fits)
-            self._raster = (np.array(low, dtype=np.int64), wall, labels.astype(np.int64))
-        origin, wall, labels = self._raster
+            passable = ndimage.distance_transform_edt(~wall) * self.cell_m > self.cell_m
+            self._raster = (np.array(low, dtype=np.int64), wall, passable)
+        origin, wall, passable = self._raster
         ii = corner[0] + np.arange(self.n) - int(origin[0])
         jj = corner[1] + np.arange(self.n) - int(origin[1])
         inside = (
@@ -304,8 +328,40 @@ class VisibilityMemory:
         ci = np.clip(ii, 0, wall.shape[0] - 1)
         cj = np.clip(jj, 0, wall.shape[1] - 1)
         cell_wall = np.where(inside, wall[ci[:, None], cj[None, :]], False)
-        cell_label = np.where(inside, labels[ci[:, None], cj[None, :]], -1)
-        return np.asarray(cell_wall, np.bool_), np.asarray(cell_label, np.int64)
+        cell_passable = np.where(inside, passable[ci[:, None], cj[None, :]], True)
+        return np.asarray(cell_wall, np.bool_), np.asarray(cell_passable, np.bool_)
+
+    def walk_m(self, position: FloatArray, reach_m: float) -> FloatArray:
+        """How far a walker must go from each cell to ``position`` round the walls, a lower
+        bound, m, shape (n, n); ``inf`` beyond ``reach_m`` (or without a map: not needed).
+
+        A breadth-first walk over the passable cells, alternating 4- and 8-neighbour steps
+        (an octagon, within 8 % of the straight distance in open space, never above it).
+        """
+        out = np.full((self.n, self.n), np.inf)
+        if self.world_map is None or self._corner is None:
+            return out
+        _, passable = self._map_cells(self._corner)
+        i = math.floor(position[0] / self.cell_m) - self._corner[0]
+        j = math.floor(position[1] / self.cell_m) - self._corner[1]
+        if not (0 <= i < self.n and 0 <= j < self.n):
+            return out
+        key = (self._corner, i, j)
+        if self._walk is not None and self._walk[0] == key:
+            return self._walk[1]
+        reached = np.zeros((self.n, self.n), np.bool_)
+        reached[i, j] = True
+        passable = passable | reached
+        out[i, j] = 0.0
+        for step in range(1, math.ceil(reach_m / self.cell_m) + 1):
+            grown = _dilate(reached, diagonal=step % 2 == 0) & passable
+            new = grown & ~reached
+            if not new.any():
+                break
+            out[new] = step * self.cell_m
+            reached = grown
+        self._walk = (key, out)
+        return out
 
     # ------------------------------------------------------------------ taking a scan in
 
@@ -358,12 +414,23 @@ class VisibilityMemory:
 
     # ------------------------------------------------------------------ reading it
 
-    def hidden_places(self, time_s: float, position: FloatArray, reach_m: float) -> FloatArray:
-        """Where a hidden person's centre could be at ``time_s``, shape (m, 2), m.
+    def hidden_places(
+        self, time_s: float, position: FloatArray, reach_m: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """Where a hidden person's centre could be at ``time_s``, and their walk to
+        ``position``.
 
         Cells whose clearance, grown at walking speed since the last scan, has reached 0,
-        within the grid round ``position`` and not cut off from the cells within ``reach_m``
-        of it by a wall; before the first scan, every cell of a grid round ``position``.
+        within the grid round ``position``; before the first scan, every cell of a grid round
+        it.
+
+        Returns
+        -------
+        places : array of shape (m, 2)
+            Their centres, m.
+        walk_m : array of shape (m,)
+            Each one's walk to ``position`` round the walls (:meth:`walk_m`, up to
+            ``reach_m``; ``inf`` beyond, and without a map), m.
         """
         position = np.asarray(position, dtype=np.float64)
         if self._corner is None or self.stamp_s is None:
@@ -373,19 +440,13 @@ class VisibilityMemory:
                 math.floor(position[1] / self.cell_m) - half,
             )
             xs, ys = self._centres(corner)
-            return np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+            places = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+            return places, np.full(len(places), np.inf)
         grown = self.hidden_speed_mps * max(0.0, time_s - self.stamp_s)
-        hidden = self._clearance <= grown
+        i, j = np.nonzero(self._clearance <= grown)
         xs, ys = self._centres(self._corner)
-        if self.world_map is not None:
-            _, label = self._map_cells(self._corner)
-            near = (xs[:, None] - position[0]) ** 2 + (ys[None, :] - position[1]) ** 2 <= (
-                reach_m + self.cell_m
-            ) ** 2
-            reachable = np.unique(label[near & (label != 0)])
-            hidden &= np.isin(label, reachable) | (label == -1)
-        i, j = np.nonzero(hidden)
-        return np.stack([xs[i], ys[j]], axis=-1)
+        walk = self.walk_m(position, reach_m)[i, j] if len(i) else np.zeros(0)
+        return np.stack([xs[i], ys[j]], axis=-1), np.asarray(walk, dtype=np.float64)
 
 
 class PassiveSafety:
@@ -472,12 +533,18 @@ class PassiveSafety:
         """
         position = np.asarray(position, dtype=np.float64)
         directions = np.asarray(directions_rad, dtype=np.float64).reshape(-1)
-        places = self.memory.hidden_places(time_s, position, self.contact_m)
+        places, walk = self.memory.hidden_places(time_s, position, REACH_M)
         offset = places - position
-        rho = np.hypot(offset[:, 0], offset[:, 1])
+        straight = np.hypot(offset[:, 0], offset[:, 1])
         # Nearer than contact is a contact, not a person hiding.
-        keep = rho >= self.contact_m
-        places, offset, rho = places[keep], offset[keep], rho[keep]
+        keep = straight >= self.contact_m
+        places, offset = places[keep], offset[keep]
+        # A walker goes round the walls: the longer of the two distances (both lower bounds).
+        rho = np.where(
+            np.isfinite(walk[keep]), np.maximum(straight[keep], walk[keep]), straight[keep]
+        )
+        beyond = np.isinf(walk[keep]) & (self.world_map is not None)
+        rho = np.where(beyond, np.maximum(rho, REACH_M), rho)
         sector_d = np.full(N_SECTORS, np.inf)
         sector_point = np.full((N_SECTORS, 2), np.nan)
         if len(places):

@@ -519,6 +519,12 @@ class CvMpcPlanner(RolloutPlanner):
     name = "cv-mpc"
 
 
+def passive_cone_deg(sensor: SensorConfig) -> float:
+    """The passive-safety cone by sensor, deg: 90 (the half plane ahead of the motion), at
+    most 5 deg inside the field of view's edge (24 deg for the 58 deg RGB-D camera)."""
+    return max(1.0, min(90.0, sensor.fov_deg / 2.0 - 5.0))
+
+
 #: Candidates whose attribute rows are computed together, in the order they are asked.
 ROWS_PER_BATCH = 8
 
@@ -628,7 +634,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
                 hidden_speed_mps=params.hidden_speed_mps,
                 cone_deg=params.passive_cone_deg
                 if params.passive_cone_deg is not None
-                else min(90.0, sensor.fov_deg / 2.0),
+                else passive_cone_deg(sensor),
                 world_map=self.world_map,
             )
             if wanted and not sensor.is_ideal
