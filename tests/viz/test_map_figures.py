@@ -191,3 +191,22 @@ def test_the_scene_frame_paints_only_the_obstacle_grey() -> None:
     changed = np.any(walled != plain, axis=2)
     changed[top - 2 : bottom + 3, left - 2 : right + 3] = False
     assert not changed.any()
+
+
+def test_the_paths_figure_marks_the_hidden_space_that_held_the_speed(
+    map_run: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    scenario = tmp_path_factory.mktemp("scenario-lidar") / "short-corridor.toml"
+    scenario.write_text(SHORT_CORRIDOR)
+    out = tmp_path_factory.mktemp("lidar") / "short-corridor-0"
+    argv = ["run", str(scenario), "--dataset", str(small_library_path()), "--seed", "0"]
+    with redirect_stdout(io.StringIO()):
+        assert main([*argv, "--sensor", "lidar", "--no-figures", "--out", str(out)]) == 0
+    run = read_run_view(out)
+    recorded = [d.passive_safety for d in run.decisions if d.passive_safety is not None]
+    points = [r["point"] for r in recorded if r["point"] is not None]
+    assert points  # the first decision has seen nothing yet, at least
+    drawn = plot_paths(run, out / "paths.png")
+    np.testing.assert_array_equal(drawn.hidden_xy, np.array(points))
+    # Under the ideal sensor nothing is hidden and nothing is drawn.
+    assert plot_paths(read_run_view(map_run), out / "ideal.png").hidden_xy.shape == (0, 2)

@@ -88,6 +88,14 @@ class DecisionRecord(Generic[TreeT]):
         return f"nearest obstacle {int(near['obstacle'])}: {float(near['distance_m']):.2f} m"
 
     @property
+    def passive_safety(self) -> dict[str, Any] | None:
+        """The speed limit from what the robot could not see, when it dropped candidates
+        (``limit_mps``, ``distance_m``, ``point``, ``occluder``, ``dropped``, ``candidates``;
+        :meth:`interpnav.planners.passive_safety.PassiveSafety.explain`), else None."""
+        value = self.decision.get("passive_safety")
+        return dict(value) if value is not None else None
+
+    @property
     def predictions(self) -> list[dict[str, Any]]:
         """The per-human predictions under the decision's command (``Prediction.to_dict()``)."""
         return list(self.decision.get("predictions") or [])

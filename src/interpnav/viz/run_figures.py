@@ -12,7 +12,7 @@ import itertools
 import math
 import textwrap
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -108,6 +108,9 @@ class PathsFigure:
         Where the people predicted interfering were at that step, m.
     obstacles : tuple of arrays of shape (k_i, 2)
         The obstacles drawn, m (empty in open space).
+    hidden_xy : array of shape (m, 2)
+        The hidden places that held the robot's speed (``dt-rh``'s passive-safety limit), one
+        per decision that recorded one, m (empty when none did).
     """
 
     path: Path
@@ -121,6 +124,17 @@ class PathsFigure:
     prediction_point: FloatArray | None
     prediction_human_xy: FloatArray | None
     obstacles: tuple[FloatArray, ...] = ()
+    hidden_xy: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+
+
+def _hidden_places(run: RunView) -> FloatArray:
+    """The hidden place of every decision whose passive-safety limit dropped candidates."""
+    points = [
+        record.passive_safety["point"]
+        for record in run.decisions
+        if record.passive_safety is not None and record.passive_safety.get("point") is not None
+    ]
+    return np.array(points, dtype=np.float64).reshape(-1, 2)
 
 
 def _marker_rows(n_rows: int) -> tuple[IntArray, FloatArray]:
@@ -247,6 +261,19 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
         )
         axes.plot([], [], color=colour, marker="o", ms=5, lw=1.2, label=f"human {human_id}")
     axes.plot([], [], color="#505050", ls="--", lw=1.0, label="intended paths")
+    hidden = _hidden_places(run)
+    if len(hidden):
+        axes.scatter(
+            hidden[:, 0],
+            hidden[:, 1],
+            s=14,
+            marker="x",
+            c="#6a3d9a",
+            linewidths=0.8,
+            alpha=0.6,
+            zorder=5,
+            label="hidden space that held the speed",
+        )
     first = run.first_interfering_decision()
     point: FloatArray | None = None
     human_points: FloatArray | None = None
@@ -305,6 +332,7 @@ def plot_paths(run: RunView, path: str | Path, *, title: str = "") -> PathsFigur
         prediction_point=point,
         prediction_human_xy=human_points,
         obstacles=run.obstacles,
+        hidden_xy=hidden,
     )
 
 
