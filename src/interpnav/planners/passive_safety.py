@@ -581,6 +581,17 @@ class PassiveSafety:
         if scan is None:
             return Occluder("unseen", None, "nothing seen yet")
         point = np.asarray(point, dtype=np.float64)
+        if bool(scan.seen_free(point)):
+            # Seen free by the last scan, and hidden since (unseen space nearby has grown into
+            # it over the latency): what hides the nearest unseen place round it.
+            ring = np.linspace(0.0, 2.0 * math.pi, 16, endpoint=False)
+            for radius in (0.15, 0.3, 0.45, 0.6):
+                around = point + radius * np.stack([np.cos(ring), np.sin(ring)], axis=-1)
+                unseen = around[~scan.seen_free(around)]
+                if len(unseen):
+                    near = np.hypot(*(unseen - observation.robot.position).T)
+                    point = unseen[int(np.argmin(near))]
+                    break
         ray, rho, in_fov = scan.ray_of(point)
         k = int(ray)
         if not bool(in_fov):

@@ -669,21 +669,27 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             self.passive.observe(observation)
 
     def motion_directions(self, observation: Observation, paths: Rollouts) -> FloatArray:
-        """Each candidate's direction of motion, world frame, rad, shape (n,).
+        """Each candidate's direction of motion while it could still brake, world frame, rad,
+        shape (n,).
 
-        Where its rollout is after a second (the turn into its lane included); a candidate
-        that has not moved 5 cm by then (a stop, or a retreat still turning round on the
-        spot) drives along its lane line: forward, or back for a retreat.
+        A unicycle driving forward moves along its heading (the centre of its view): it turns
+        into a lane as it goes, looking where it turns, and the next decision judges the new
+        heading with a new scan; a unicycle's retreat (which brakes, turns round and drives
+        back) along its lane line backwards. An omnidirectional robot goes where its rollout
+        is after a second, along the lane line (backwards for a retreat) when that is not 5 cm
+        away.
         """
         m = min(paths.positions.shape[1], max(1, round(1.0 / self.dt_s))) - 1
         start = self._frame.to_frame(observation.robot.position)
         moved = paths.positions[:, m] - start[None, :]
         angle = np.arctan2(moved[:, 1], moved[:, 0]) + self._frame.angle
         lane_angle = self.lane_frame_now(observation).angle
-        along = lane_angle + np.where(self.commands[:, 0] < 0.0, math.pi, 0.0)
-        return np.asarray(
-            np.where(np.hypot(moved[:, 0], moved[:, 1]) >= 0.05, angle, along), dtype=np.float64
-        )
+        backwards = self.commands[:, 0] < 0.0
+        along = lane_angle + np.where(backwards, math.pi, 0.0)
+        direction = np.where(np.hypot(moved[:, 0], moved[:, 1]) >= 0.05, angle, along)
+        if self.robot_model == "unicycle":
+            direction = np.where(backwards, along, observation.robot.heading)
+        return np.asarray(direction, dtype=np.float64)
 
     def passive_check(
         self, observation: Observation, evaluation: Evaluation
