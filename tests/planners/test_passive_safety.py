@@ -126,6 +126,16 @@ def test_the_limit_is_the_closed_form_inverse_of_the_stopping_reach() -> None:
     assert float(slow) < 0.6 and float(late) < 0.6
     assert float(speed_limit_mps(0.1, decel_mps2=DECEL_MPS2, period_s=PERIOD_S)) < 0.0
     assert float(speed_limit_mps(math.inf, decel_mps2=DECEL_MPS2, period_s=PERIOD_S)) == math.inf
+    # Towards a place beside the motion the robot's own travel counts by the cosine: beside
+    # it, only the person's walk while the robot stops, v_h (tau + v / a) <= d.
+    for cos_angle in (0.0, 0.5, 1.0):
+        reach = stopping_reach_m(
+            speeds, decel_mps2=DECEL_MPS2, period_s=PERIOD_S, cos_angle=cos_angle
+        )
+        back = speed_limit_mps(reach, decel_mps2=DECEL_MPS2, period_s=PERIOD_S, cos_angle=cos_angle)
+        np.testing.assert_allclose(back, speeds, atol=1e-12)
+    beside = speed_limit_mps(1.29, decel_mps2=DECEL_MPS2, period_s=PERIOD_S, cos_angle=0.0)
+    assert float(beside) == pytest.approx(DECEL_MPS2 * (1.29 / 1.5 - PERIOD_S))
 
 
 # ---------------------------------------------------------------------- what is unseen

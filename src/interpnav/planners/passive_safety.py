@@ -18,9 +18,12 @@ walks meanwhile fits in ``d``::
 
 so ``v <= v_max(d) = a (sqrt(b^2 + 2 (d - v_h tau) / a) - b)`` with ``b = tau + v_h / a``
 (:func:`speed_limit_mps`; negative when ``d < v_h tau``: then not even a stop is safe in time,
-and the robot brakes). The robot's travel counts in full towards every hidden place within
-``cone_deg`` of the direction of motion (a retreat is judged towards what lies behind), so the
-limit is judged along the way the robot moves, not only ahead of its body.
+and the robot brakes). The limit is judged along the way the robot moves, not only ahead of
+its body: the hidden places within ``cone_deg`` of the direction of motion count (a retreat is
+judged by what lies behind it), and towards a place at an angle ``phi`` from the motion the
+robot's own travel counts by ``cos phi`` (``cos phi (tau v + v^2 / 2a) + v_h (tau + v / a) <=
+d``: a straight path comes no closer to the place than ``d`` less its travel times ``cos phi``,
+so the bound stays sound; straight ahead it is the closed form above).
 
 **What is unseen** (:class:`VisibilityMemory`). Every scan (:class:`~interpnav.types.Scan`: the
 sensor's rays, cut by walls and by bodies) marks the cells of a robot-centred grid (0.1 m,
@@ -95,12 +98,21 @@ def stopping_reach_m(
     decel_mps2: float,
     period_s: float,
     hidden_speed_mps: float = HIDDEN_SPEED_MPS,
+    cos_angle: FloatArray | float = 1.0,
 ) -> FloatArray:
-    """Distance the robot drives before it stands still plus what a hidden person walks
-    meanwhile, ``tau v + v^2 / (2 a) + v_h (tau + v / a)``, m (any shape)."""
+    """What the robot drives towards a hidden place before it stands still, plus what a
+    hidden person walks meanwhile, m (any shape)::
+
+        cos_angle (tau v + v^2 / (2 a)) + v_h (tau + v / a)
+
+    ``cos_angle`` is the cosine of the angle between the motion and the hidden place (1:
+    straight at it, the closed form of the module's docstring).
+    """
     v = np.abs(np.asarray(speed_mps, dtype=np.float64))
+    c = np.asarray(cos_angle, dtype=np.float64)
     return np.asarray(
-        period_s * v + v * v / (2.0 * decel_mps2) + hidden_speed_mps * (period_s + v / decel_mps2),
+        c * (period_s * v + v * v / (2.0 * decel_mps2))
+        + hidden_speed_mps * (period_s + v / decel_mps2),
         dtype=np.float64,
     )
 
@@ -111,6 +123,7 @@ def speed_limit_mps(
     decel_mps2: float,
     period_s: float,
     hidden_speed_mps: float = HIDDEN_SPEED_MPS,
+    cos_angle: FloatArray | float = 1.0,
 ) -> FloatArray:
     """The highest speed whose :func:`stopping_reach_m` fits in ``distance_m``, m/s.
 
@@ -125,12 +138,17 @@ def speed_limit_mps(
         ``tau``: how long the robot holds a command before it can brake, s (>= 0).
     hidden_speed_mps : float
         ``v_h``, m/s.
+    cos_angle : float or array
+        Cosine of the angle between the motion and the hidden place, in [0, 1] (broadcast
+        against ``distance_m``): the robot's own travel counts by it. A straight path that
+        far comes no closer to the place than ``d`` less its travel times the cosine, so
+        the limit stays sound; 1 is the closed form ``v_max(d)``.
 
     Returns
     -------
     array
-        ``v_max(d)``, m/s, same shape; negative where ``d < v_h tau`` (no speed is safe: brake),
-        ``inf`` where ``d`` is.
+        The limit, m/s; negative where ``d < v_h tau`` (no speed is safe: brake), ``inf``
+        where ``d`` is.
 
     Examples
     --------
@@ -142,10 +160,14 @@ def speed_limit_mps(
             f"speed_limit_mps needs decel_mps2 > 0 and period_s >= 0, got {decel_mps2}, {period_s}"
         )
     d = np.asarray(distance_m, dtype=np.float64)
-    b = period_s + hidden_speed_mps / decel_mps2
-    inner = np.maximum(b * b + 2.0 * (d - hidden_speed_mps * period_s) / decel_mps2, 0.0)
+    c = np.clip(np.asarray(cos_angle, dtype=np.float64), 0.0, 1.0)
+    # (c / 2a) v^2 + (c tau + v_h / a) v - (d - v_h tau) <= 0, its positive root written so
+    # that it stays exact as c -> 0 (where it is linear).
+    spare = d - hidden_speed_mps * period_s
+    b = c * period_s + hidden_speed_mps / decel_mps2
     with np.errstate(invalid="ignore"):
-        limit = decel_mps2 * (np.sqrt(inner) - b)
+        root = np.sqrt(np.maximum(b * b + 2.0 * c * spare / decel_mps2, 0.0))
+        limit = 2.0 * spare / (b + root)
     return np.asarray(np.where(np.isinf(d) & (d > 0), np.inf, limit), dtype=np.float64)
 
 
@@ -501,6 +523,9 @@ class PassiveSafety:
         half = math.floor(self.cone_deg / (360.0 / N_SECTORS) + 1e-9)
         #: For the direction of each sector, the sectors within the cone, (N_SECTORS, 2 half + 1).
         self._windows = (np.arange(N_SECTORS)[:, None] + np.arange(-half, half + 1)) % N_SECTORS
+        #: Cosine of the angle from a direction to the nearest edge of each sector of its cone.
+        nearest_deg = np.maximum(np.abs(np.arange(-half, half + 1)) - 1, 0) * (360.0 / N_SECTORS)
+        self._cosines = np.cos(np.radians(nearest_deg))
 
     @property
     def contact_m(self) -> float:
@@ -557,20 +582,25 @@ class PassiveSafety:
             best = order[first]
             sector_d[sector[best]] = rho[best] - self.contact_m
             sector_point[sector[best]] = places[best]
-        window = sector_d[self._windows]  # (N_SECTORS, cone)
-        pick = self._windows[np.arange(N_SECTORS), np.argmin(window, axis=1)]
         width = 2.0 * math.pi / N_SECTORS
         along = (np.floor(directions / width) % N_SECTORS).astype(np.int64)
-        limiting = pick[along]
-        distance = sector_d[limiting]
+        rows, back = np.unique(along, return_inverse=True)
+        window = self._windows[rows]  # (r, cone): the sectors within the cone of each
+        # The robot's travel counts by the cosine of the angle to each sector, taken at its
+        # nearest edge (the larger cosine, the stricter).
+        cosine = self._cosines[None, :]
+        per_sector = speed_limit_mps(
+            sector_d[window],
+            decel_mps2=self.decel_mps2,
+            period_s=self.period_s,
+            hidden_speed_mps=self.hidden_speed_mps,
+            cos_angle=cosine,
+        )
+        pick = np.argmin(per_sector, axis=1)
+        limiting = window[np.arange(len(rows)), pick][back]
         return SpeedLimits(
-            limit_mps=speed_limit_mps(
-                distance,
-                decel_mps2=self.decel_mps2,
-                period_s=self.period_s,
-                hidden_speed_mps=self.hidden_speed_mps,
-            ),
-            distance_m=distance,
+            limit_mps=per_sector[np.arange(len(rows)), pick][back],
+            distance_m=sector_d[limiting],
             point=sector_point[limiting],
         )
 
