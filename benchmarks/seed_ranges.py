@@ -17,7 +17,9 @@ interval wholly above 0, "not below" one that is not wholly below it. (The poole
 two planners run on different seeds are not paired: read the per-range counts or the pairs.)
 Where ``trials.csv`` has them (tables made since issue 31), the success rate, the contacts
 while the robot moved (``collisions_while_moving``) and the wall contacts are pooled too.
-Every trial must have status "ok": a failed one is an error, not left out.
+A directory run under a sensor other than ``ideal`` (its ``summary.json`` says which) is its
+own table: its scenario reads ``crowd (lidar)``. Every trial must have status "ok": a failed
+one is an error, not left out.
 
 Writes ``benchmarks/results/seed_ranges.json`` (or ``--out FILE``) and prints a Markdown table.
 """
@@ -54,6 +56,14 @@ def _runs(seeds: list[int]) -> str:
     return "+".join(f"{low}..{high}" if high > low else str(low) for low, high in runs)
 
 
+def _sensor(directory: Path) -> str:
+    """The sensor profile a bench directory ran under (its ``summary.json``; ideal without)."""
+    summary = directory / "summary.json"
+    if not summary.is_file():
+        return "ideal"
+    return str(json.loads(summary.read_text()).get("sensor", "ideal"))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("directories", nargs="+", type=Path, help="bench output directories")
@@ -67,7 +77,10 @@ def main(argv: list[str] | None = None) -> int:
     ranges: dict[tuple[str, str], list[tuple[str, int, int, int]]] = defaultdict(list)
     for directory in args.directories:
         by_key: dict[tuple[str, str], list[tuple[int, bool, int]]] = defaultdict(list)
+        sensor = _sensor(directory)
         for row in read_trials(directory, NEEDED, "seed_ranges"):
+            if sensor != "ideal":  # the same scenario under another sensor is another table
+                row = {**row, "scenario": f"{row['scenario']} ({sensor})"}
             if row["status"] != "ok":
                 raise SystemExit(
                     f"seed_ranges: {directory}: trial {row['seed']} of {row['planner']} failed"

@@ -113,3 +113,16 @@ def test_new_columns_are_pooled_and_a_clear_winner_is_above(tmp_path: Path) -> N
     (pair,) = result["pairs"]
     assert pair["planners"] == ["dt-rh", "orca"] and pair["only_first_clear"] == 30
     assert pair["first_vs_second"] == "above" and pair["difference_ci95"][0] > 0.5
+
+
+def test_a_sensor_makes_its_own_table(tmp_path: Path) -> None:
+    ideal = _bench(tmp_path / "ideal", [("dt-rh", 0, True, 0)])
+    lidar = _bench(tmp_path / "lidar", [("dt-rh", 0, False, 1)])
+    (lidar / "summary.json").write_text(json.dumps({"sensor": "lidar"}))
+    out = tmp_path / "ranges.json"
+    assert seed_ranges.main([str(ideal), str(lidar), "--out", str(out)]) == 0
+    tables = {
+        (p["scenario"], p["interference_free_rate"])
+        for p in json.loads(out.read_text())["planners"]
+    }
+    assert tables == {("crowd", 1.0), ("crowd (lidar)", 0.0)}
