@@ -484,11 +484,6 @@ class TreeRecedingParams(RecedingParams):
         latency's walk, would never start).
     hidden_speed_mps : float
         Speed of a person stepping out of unseen space, m/s.
-    seen_people_passive : bool or None
-        The same limit from the people the robot sees, each of whom may turn into it
-        (:class:`interpnav.planners.passive_safety.SeenPeopleLimit`). ``None``: on in a map,
-        where walls bend the walkers' paths and a constant-velocity prediction misses the turn
-        at a corner; off in open space.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
 spot_turn_retreat
         As for :class:`RecedingParams`.
@@ -502,7 +497,6 @@ spot_turn_retreat
     passive_memory_s: float = 2.5
     passive_cone_deg: float | None = None
     hidden_speed_mps: float = 1.5
-    seen_people_passive: bool | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()

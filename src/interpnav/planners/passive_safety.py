@@ -65,10 +65,8 @@ __all__ = [
     "CELL_M",
     "GRID_HALF_WIDTH_M",
     "HIDDEN_SPEED_MPS",
-    "SEEN_SPEED_MARGIN_MPS",
     "Occluder",
     "PassiveSafety",
-    "SeenPeopleLimit",
     "SpeedLimits",
     "VisibilityMemory",
     "speed_limit_mps",
@@ -78,10 +76,6 @@ __all__ = [
 #: Speed of a person stepping out of unseen space, m/s: a brisk walk (the crowd's walkers
 #: draw 0.9-1.4 m/s; Weidmann's free walking speed is 1.34 m/s).
 HIDDEN_SPEED_MPS: Final[float] = 1.5
-#: A seen person may speed up by this much while the robot brakes (a walker accelerates at
-#: about 1 m/s^2; the robot stops from its top speed in about 0.5 s at 1 m/s^2 plus a period),
-#: capped at :data:`HIDDEN_SPEED_MPS`, m/s.
-SEEN_SPEED_MARGIN_MPS: Final[float] = 0.5
 #: Side of a cell of the visibility grid, m.
 CELL_M: Final[float] = 0.1
 #: The grid reaches this far from the robot along each axis, m. The limit at the robot's top
@@ -711,125 +705,4 @@ class PassiveSafety:
             f"{held}: {hides} (a person stepping out at {self.hidden_speed_mps:g} m/s; "
             f"{dropped} of {total} candidates too fast)"
         )
-        return text, record
-
-
-class SeenPeopleLimit:
-    """The passive-safety limit from the people the robot sees: each may turn into it.
-
-    A constant-velocity prediction takes a walker round a corner straight on, into the wall,
-    while the walker turns towards the robot. Whatever the walker does next, a robot that can
-    stop before the walker could reach it is at rest if they touch: the same closed form as
-    for a hidden person (:func:`speed_limit_mps`), with ``d`` the centre distance to each
-    tracked person less the contact distance, the robot's travel counted by ``cos phi`` of the
-    angle between its motion and the person, people within 90 deg of the motion only, and the
-    person's speed their tracked one plus :data:`SEEN_SPEED_MARGIN_MPS` (at most
-    :data:`HIDDEN_SPEED_MPS`).
-
-    Parameters
-    ----------
-    robot_radius_m, human_radius_m : float
-        Body radii, m.
-    decel_mps2 : float
-        The robot's deceleration ``a``, m/s^2.
-    period_s : float
-        ``tau``, the decision period, s.
-    """
-
-    def __init__(
-        self, *, robot_radius_m: float, human_radius_m: float, decel_mps2: float, period_s: float
-    ) -> None:
-        self.contact_m = float(robot_radius_m) + float(human_radius_m)
-        self.decel_mps2 = float(decel_mps2)
-        self.period_s = float(period_s)
-
-    def limits(
-        self, position: FloatArray, directions_rad: FloatArray, observation: Observation
-    ) -> tuple[SpeedLimits, IntArray]:
-        """The limit along each direction of motion, and the person it comes from.
-
-        Parameters
-        ----------
-        position : array of shape (2,)
-            The robot's centre, m.
-        directions_rad : array of shape (n,)
-            Directions of motion, world frame, rad.
-        observation : Observation
-            Its tracks (positions m, velocities m/s).
-
-        Returns
-        -------
-        limits : SpeedLimits
-            Per direction; ``point`` is the limiting person's centre (NaN: nobody).
-        person : array of shape (n,), int64
-            The limiting person's track id, -1 for none.
-        """
-        directions = np.asarray(directions_rad, dtype=np.float64).reshape(-1)
-        n = directions.shape[0]
-        humans = observation.humans
-        if not humans:
-            none = np.full(n, np.inf)
-            return (
-                SpeedLimits(limit_mps=none, distance_m=none.copy(), point=np.full((n, 2), np.nan)),
-                np.full(n, -1, dtype=np.int64),
-            )
-        centres = np.array([h.position for h in humans], dtype=np.float64)
-        speeds = np.array([float(np.hypot(*h.velocity)) for h in humans])
-        walker = np.minimum(speeds + SEEN_SPEED_MARGIN_MPS, HIDDEN_SPEED_MPS)
-        offset = centres - np.asarray(position, dtype=np.float64)
-        free = np.hypot(offset[:, 0], offset[:, 1]) - self.contact_m
-        bearing = np.arctan2(offset[:, 1], offset[:, 0])
-        cosine = np.cos(directions[:, None] - bearing[None, :])  # (n, k)
-        with np.errstate(invalid="ignore"):
-            per_person = np.stack(
-                [
-                    speed_limit_mps(
-                        np.full(n, free[j]),
-                        decel_mps2=self.decel_mps2,
-                        period_s=self.period_s,
-                        hidden_speed_mps=float(walker[j]),
-                        cos_angle=cosine[:, j],
-                    )
-                    for j in range(len(humans))
-                ],
-                axis=1,
-            )
-        # Behind the motion (beyond 90 deg) a person cannot be driven into; already in
-        # contact, the contact is counted, not limited.
-        per_person = np.where((cosine >= 0.0) & (free[None, :] > 0.0), per_person, np.inf)
-        j = np.argmin(per_person, axis=1)
-        rows = np.arange(n)
-        limit = per_person[rows, j]
-        bound = np.isfinite(limit)
-        ids = np.array([int(h.human_id) for h in humans], dtype=np.int64)
-        return (
-            SpeedLimits(
-                limit_mps=np.asarray(limit, dtype=np.float64),
-                distance_m=np.where(bound, free[j], np.inf),
-                point=np.where(bound[:, None], centres[j], np.nan),
-            ),
-            np.where(bound, ids[j], -1),
-        )
-
-    @staticmethod
-    def explain(
-        limits: SpeedLimits, person: IntArray, k: int, *, dropped: int, total: int
-    ) -> tuple[str, dict[str, Any]]:
-        """The sentence and the record of the limit along direction ``k``."""
-        limit = float(limits.limit_mps[k])
-        held = "the robot brakes" if limit < 0.0 else f"speed held at {limit:.2f} m/s"
-        distance = float(limits.distance_m[k])
-        text = (
-            f"{held}: person {int(person[k])} {distance:.1f} m from contact could turn into the "
-            f"robot ({dropped} of {total} candidates too fast)"
-        )
-        record: dict[str, Any] = {
-            "limit_mps": limit,
-            "distance_m": distance,
-            "point": [float(v) for v in limits.point[k]],
-            "occluder": None,
-            "person": int(person[k]),
-            "dropped": dropped,
-            "candidates": total,
-        }
         return text, record

@@ -60,7 +60,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, replace
-from typing import Literal, NamedTuple
+from typing import Literal
 
 import numpy as np
 
@@ -79,7 +79,7 @@ from interpnav.monitor import Decision, InterferenceMonitor, Prediction, WhatIfO
 from interpnav.monitor.attributes import attributes_batch
 from interpnav.monitor.queries import command_rows, query_mode_of
 from interpnav.planners.base import Mode, PlannerOutput
-from interpnav.planners.passive_safety import PassiveSafety, SeenPeopleLimit, SpeedLimits
+from interpnav.planners.passive_safety import PassiveSafety, SpeedLimits
 from interpnav.planners.pursuit import RobotModelName, follow_lane
 from interpnav.planners.rollout import (
     CandidateScores,
@@ -519,28 +519,6 @@ class CvMpcPlanner(RolloutPlanner):
     name = "cv-mpc"
 
 
-class PassiveCheck(NamedTuple):
-    """The passive-safety limits of one decision's candidates.
-
-    Attributes
-    ----------
-    ok : bool array of shape (n,)
-        The candidate is slow enough (or a stop).
-    limits : SpeedLimits
-        The lower of the two limits along each candidate's motion.
-    hidden, seen : SpeedLimits or None
-        The limit from unseen space, and from the people seen (None: that one is off).
-    person : int array of shape (n,) or None
-        The person each seen limit comes from (-1: nobody).
-    """
-
-    ok: BoolArray
-    limits: SpeedLimits
-    hidden: SpeedLimits | None
-    seen: SpeedLimits | None
-    person: IntArray | None
-
-
 def passive_cone_deg(sensor: SensorConfig) -> float:
     """The passive-safety cone by sensor, deg: 90 (the half plane ahead of the motion), at
     most 5 deg inside the field of view's edge (24 deg for the 58 deg RGB-D camera)."""
@@ -662,18 +640,6 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             if wanted and not sensor.is_ideal
             else None
         )
-        seen = params.seen_people_passive
-        #: The limit from the people the robot sees; None when off.
-        self.seen_limit: SeenPeopleLimit | None = (
-            SeenPeopleLimit(
-                robot_radius_m=robot.radius_m,
-                human_radius_m=human_radius_m,
-                decel_mps2=robot.max_accel_mps2,
-                period_s=planner_config.decision_every_steps * dt_s,
-            )
-            if (seen if seen is not None else self.world_map is not None)
-            else None
-        )
 
     def reset(self, observation: Observation, rng: np.random.Generator) -> None:
         """Fit a fresh monitor (seeded from ``rng``) and start with the nominal command."""
@@ -727,75 +693,19 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
 
     def passive_check(
         self, observation: Observation, evaluation: Evaluation
-    ) -> PassiveCheck | None:
-        """Which candidates the passive-safety limits let through, and the limits (None: off).
+    ) -> tuple[BoolArray, SpeedLimits] | None:
+        """Which candidates the passive-safety limit lets through, and the limits (None: off).
 
-        A candidate passes when its speed is at most the limit along its direction of motion,
-        the lower of the one from unseen space and the one from the people seen; a stop always
-        passes (at rest, a contact is the other's).
+        A candidate passes when its speed is at most the limit along its direction of motion;
+        a stop always passes (at rest, a contact is the other's).
         """
-        if self.passive is None and self.seen_limit is None:
+        if self.passive is None:
             return None
         directions = self.motion_directions(observation, evaluation.held)
-        position = observation.robot.position
-        hidden = (
-            None
-            if self.passive is None
-            else self.passive.limits(observation.time, position, directions)
-        )
-        seen, person = (
-            (None, None)
-            if self.seen_limit is None
-            else self.seen_limit.limits(position, directions, observation)
-        )
-        if hidden is None:
-            assert seen is not None
-            limits = seen
-        elif seen is None:
-            limits = hidden
-        else:
-            by_seen = seen.limit_mps < hidden.limit_mps
-            limits = SpeedLimits(
-                limit_mps=np.where(by_seen, seen.limit_mps, hidden.limit_mps),
-                distance_m=np.where(by_seen, seen.distance_m, hidden.distance_m),
-                point=np.where(by_seen[:, None], seen.point, hidden.point),
-            )
+        limits = self.passive.limits(observation.time, observation.robot.position, directions)
         speed = np.abs(self.commands[:, 0])
         ok = (speed <= np.maximum(limits.limit_mps, 0.0) + 1e-9) | (speed == 0.0)
-        return PassiveCheck(np.asarray(ok, dtype=np.bool_), limits, hidden, seen, person)
-
-    def passive_explain(
-        self, check: PassiveCheck, k: int, observation: Observation, *, dropped: int
-    ) -> tuple[str, dict[str, object]]:
-        """The sentence and the record of the limit that holds candidate ``k``'s speed."""
-        total = len(check.ok)
-        seen_binds = check.seen is not None and (
-            check.hidden is None or check.seen.limit_mps[k] < check.hidden.limit_mps[k]
-        )
-        if seen_binds:
-            assert check.seen is not None and check.person is not None
-            return SeenPeopleLimit.explain(
-                check.seen, check.person, k, dropped=dropped, total=total
-            )
-        assert self.passive is not None and check.hidden is not None
-        return self.passive.explain(check.hidden, k, observation, dropped=dropped, total=total)
-
-    def passive_note(self, check: PassiveCheck, k: int) -> str:
-        """Why candidate ``k`` is too fast, for its option."""
-        limit = max(float(check.limits.limit_mps[k]), 0.0)
-        speed = abs(float(self.commands[k, 0]))
-        seen_binds = check.seen is not None and (
-            check.hidden is None or check.seen.limit_mps[k] < check.hidden.limit_mps[k]
-        )
-        if seen_binds:
-            assert check.person is not None
-            who = f"person {int(check.person[k])}, whom it sees, turning into it, reaches it"
-        else:
-            who = "a person stepping out of unseen space reaches it"
-        return (
-            f"passive safety: {speed:g} m/s is faster than the {limit:.2f} m/s the robot can "
-            f"stop from before {who}"
-        )
+        return np.asarray(ok, dtype=np.bool_), limits
 
     def _learned_now(self, observation: Observation, decision: Decision | None) -> SampleBatch:
         if self._validator is None:
@@ -916,15 +826,16 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         passive_text = ""
         passive_record: dict[str, object] | None = None
         if passive is not None:
-            ok = passive.ok
+            ok, limits = passive
             order = evaluation.order
             dropped = int(np.count_nonzero(~ok))
             if dropped:
                 # The candidate the robot would have taken: the best one dropped for its speed
                 # if it came first, else the best one dropped (whose limit holds the speed).
                 wanted = int(order[~ok[order]][0])
-                passive_text, passive_record = self.passive_explain(
-                    passive, wanted, observation, dropped=dropped
+                assert self.passive is not None
+                passive_text, passive_record = self.passive.explain(
+                    limits, wanted, observation, dropped=dropped, total=len(ok)
                 )
                 # Too fast ranks after every candidate slow enough, in the ranking's order.
                 evaluation = replace(
@@ -953,15 +864,18 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
                 required_clearance_m=required if self.params.judge == "trees+cv" else None,
                 nearest_human_id=ids[nearest] if nearest is not None else None,
             )
-            if passive is not None and not passive.ok[candidate]:
+            if passive is not None and not passive[0][candidate]:
                 # Too fast ranks after every candidate slow enough: all the rest are too.
+                limit = float(passive[1].limit_mps[candidate])
                 options.append(
                     WhatIfOption(
                         command=command,
                         admissible=False,
                         cost=float(rank),
                         predictions=(),
-                        note=self.passive_note(passive, candidate),
+                        note=f"passive safety: {abs(command[0]):g} m/s is faster than the "
+                        f"{max(limit, 0.0):.2f} m/s the robot can stop from before a person "
+                        "stepping out of unseen space reaches it",
                         **check,  # type: ignore[arg-type]
                     )
                 )

@@ -206,17 +206,6 @@ VARIANTS: dict[str, Variant] = {
         "no speed limit from what the robot cannot see, whatever the sensor",
         options={"passive_safety": False},
     ),
-    "dt-rh/seen-people-passive": Variant(
-        "dt-rh",
-        "the speed limit from the people the robot sees (each may turn into it) on, in open "
-        "space too",
-        options={"seen_people_passive": True},
-    ),
-    "dt-rh/no-seen-people-passive": Variant(
-        "dt-rh",
-        "no speed limit from the people the robot sees, in a map too",
-        options={"seen_people_passive": False},
-    ),
     "dt-rh/margin0": Variant(
         "dt-rh",
         "no clearance demanded beyond delta_th (not 0.2 m)",
