@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike
 
 from interpnav.types import EpisodeRecord, FloatArray, InterpnavError
@@ -81,6 +82,19 @@ def centre_distances(record: EpisodeRecord) -> FloatArray:
     return np.asarray(np.hypot(offset[..., 0], offset[..., 1]), dtype=np.float64)
 
 
+def _contact_onsets(
+    record: EpisodeRecord, robot_radius_m: float, human_radius_m: float | ArrayLike
+) -> npt.NDArray[np.bool_]:
+    """Where a contact begins, shape (T, H): in contact at the row, not at the row before
+    (or absent, or row 0)."""
+    radii = contact_radii(record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m)
+    distance = centre_distances(record)
+    with np.errstate(invalid="ignore"):
+        inside = ~np.isnan(distance) & (distance < radii[None, :])
+    before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])
+    return np.asarray(inside & ~before, dtype=np.bool_)
+
+
 def collision_counts(
     record: EpisodeRecord, *, robot_radius_m: float, human_radius_m: float | ArrayLike
 ) -> dict[int, int]:
@@ -108,12 +122,7 @@ def collision_counts(
     dict of int to int
         Person id to their number of contact events.
     """
-    radii = contact_radii(record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m)
-    distance = centre_distances(record)
-    with np.errstate(invalid="ignore"):
-        inside = ~np.isnan(distance) & (distance < radii[None, :])
-    before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])
-    entries = (inside & ~before).sum(axis=0)
+    entries = _contact_onsets(record, robot_radius_m, human_radius_m).sum(axis=0)
     return {int(h): int(n) for h, n in zip(record.human_ids, entries, strict=True)}
 
 
@@ -208,13 +217,9 @@ def contact_events(
     tuple of ContactEvent
         One per entry into contact, ordered by row, then by person column.
     """
-    radii = contact_radii(record, robot_radius_m=robot_radius_m, human_radius_m=human_radius_m)
-    distance = centre_distances(record)
-    with np.errstate(invalid="ignore"):
-        inside = ~np.isnan(distance) & (distance < radii[None, :])
-    before = np.vstack([np.zeros((1, inside.shape[1]), dtype=bool), inside[:-1]])
+    onsets = _contact_onsets(record, robot_radius_m, human_radius_m)
     events: list[ContactEvent] = []
-    for row, column in zip(*np.nonzero(inside & ~before), strict=True):
+    for row, column in zip(*np.nonzero(onsets), strict=True):
         offset = record.human_position[row, column] - record.robot_position[row]
         norm = float(np.hypot(offset[0], offset[1]))
         # Coincident centres have no line between them: nobody's closing speed is defined.
