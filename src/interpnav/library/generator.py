@@ -49,6 +49,7 @@ from interpnav.scenarios.recorded import load_scene, recorded_humans
 from interpnav.sim import Crowd, HumanSpec, World
 from interpnav.types import (
     Command,
+    EpisodeRecord,
     FloatArray,
     IntArray,
     InterpnavError,
@@ -65,6 +66,7 @@ __all__ = [
     "generate_library",
     "generator_recipe",
     "label_interfering",
+    "labelled_samples",
     "plan_encounters",
     "plan_forks",
     "plan_recorded_encounters",
@@ -360,13 +362,63 @@ def run_encounter(
         frame,
     )
 
-    episode = world.episode()
+    return labelled_samples(
+        world.episode(),
+        attributes,
+        steps,
+        columns,
+        human_ids=[h.human_id for h in plan.humans],
+        run_id=plan.run_id,
+        generator_seed=generator_seed,
+        delta_th_m=world_config.delta_th_m,
+        label_horizon_s=config.label_horizon_s,
+    )
+
+
+def labelled_samples(
+    episode: EpisodeRecord,
+    attributes: FloatArray,
+    steps: Sequence[int],
+    columns: Sequence[int],
+    *,
+    human_ids: Sequence[int],
+    run_id: int,
+    generator_seed: int,
+    delta_th_m: float,
+    label_horizon_s: float | None,
+) -> SampleBatch:
+    """An encounter's samples, each labelled by whether its person comes within ``delta_th``.
+
+    Parameters
+    ----------
+    episode : EpisodeRecord
+        The encounter as the world recorded it (positions of the robot and the people, m).
+    attributes : array of shape (m, 8)
+        The samples' attributes, in the order of ``steps``.
+    steps, columns : sequence of int
+        Each sample's step and its person's column of ``episode``.
+    human_ids : sequence of int
+        The person id of each column.
+    run_id : int
+        The encounter's index in the library.
+    generator_seed : int
+        Recorded as every sample's provenance.
+    delta_th_m : float
+        The interference threshold, m.
+    label_horizon_s : float or None
+        How far ahead a sample's label looks, s (None: to the encounter's end;
+        :func:`label_interfering`).
+
+    Returns
+    -------
+    SampleBatch
+        ``source == "generated"``.
+    """
+    dt = episode.dt_s
     offset = episode.human_position - episode.robot_position[:, None, :]
     with np.errstate(invalid="ignore"):
-        inside = np.hypot(offset[..., 0], offset[..., 1]) < world_config.delta_th_m
-    horizon = (
-        None if config.label_horizon_s is None else math.ceil(config.label_horizon_s / dt - 1e-9)
-    )
+        inside = np.hypot(offset[..., 0], offset[..., 1]) < delta_th_m
+    horizon = None if label_horizon_s is None else math.ceil(label_horizon_s / dt - 1e-9)
     labels = np.stack([label_interfering(inside[:, i], horizon) for i in range(inside.shape[1])], 1)
     step_index = np.array(steps, dtype=np.int64)
     column_index = np.array(columns, dtype=np.int64)
@@ -374,8 +426,8 @@ def run_encounter(
     return SampleBatch(
         attributes=attributes,
         interfering=labels[step_index, column_index],
-        run_id=np.full(n, plan.run_id, dtype=np.int64),
-        human_id=np.array([plan.humans[c].human_id for c in columns], dtype=np.int64),
+        run_id=np.full(n, run_id, dtype=np.int64),
+        human_id=np.array([human_ids[c] for c in columns], dtype=np.int64),
         time=step_index.astype(np.float64) * dt,
         seed=np.full(n, generator_seed, dtype=np.int64),
         source=np.full(n, "generated"),

@@ -30,7 +30,6 @@ draws from that seed alone.
 
 from __future__ import annotations
 
-import math
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -47,7 +46,8 @@ from interpnav.config import (
     replace,
 )
 from interpnav.geometry import Map, Route
-from interpnav.monitor.attributes import attributes_batch, label_interfering
+from interpnav.library.generator import labelled_samples
+from interpnav.monitor.attributes import attributes_batch
 from interpnav.sim import HumanSpec, World
 from interpnav.types import (
     EpisodeRecord,
@@ -421,24 +421,16 @@ def simulate_map_encounter(
     episode = world.episode()
     if not steps:
         return MapEncounter(SampleBatch.empty(), episode)
-    offset = episode.human_position - episode.robot_position[:, None, :]
-    with np.errstate(invalid="ignore"):
-        inside = np.hypot(offset[..., 0], offset[..., 1]) < world_config.delta_th_m
-    horizon = (
-        None if config.label_horizon_s is None else math.ceil(config.label_horizon_s / dt - 1e-9)
-    )
-    labels = np.stack([label_interfering(inside[:, i], horizon) for i in range(inside.shape[1])], 1)
-    step_index = np.array(steps, dtype=np.int64)
-    column_index = np.array(columns, dtype=np.int64)
-    m = step_index.shape[0]
-    samples = SampleBatch(
-        attributes=np.concatenate(rows),
-        interfering=labels[step_index, column_index],
-        run_id=np.full(m, plan.run_id, dtype=np.int64),
-        human_id=np.array([plan.humans[c].human_id for c in columns], dtype=np.int64),
-        time=step_index.astype(np.float64) * dt,
-        seed=np.full(m, generator_seed, dtype=np.int64),
-        source=np.full(m, "generated"),
+    samples = labelled_samples(
+        episode,
+        np.concatenate(rows),
+        steps,
+        columns,
+        human_ids=[h.human_id for h in plan.humans],
+        run_id=plan.run_id,
+        generator_seed=generator_seed,
+        delta_th_m=world_config.delta_th_m,
+        label_horizon_s=config.label_horizon_s,
     )
     return MapEncounter(samples, episode, tuple(kept))
 
