@@ -4,7 +4,8 @@
 (``delta_th`` 1.5 m) and the lab one (1.0 m) -- exactly as ``interpnav run`` would, into a
 temporary cache directory laid out like ``$INTERPNAV_CACHE``, so that the must-show checks run
 on a clean checkout on the real data. ``small_library()`` is a small library for the checks
-that do not need the real data.
+that do not need the real data; ``SHORT_CORRIDOR`` the short map scenario the map records'
+and figures' tests run.
 """
 
 from __future__ import annotations
@@ -23,6 +24,31 @@ from interpnav.library.builtin import builtin_library, library_path
 from interpnav.library.generator import build_dataset
 
 JOBS = max(1, min(2, os.cpu_count() or 1))
+
+#: A 6 m corridor (wall faces at y = 1.9 and y = -1.4, so the two differ) with one person
+#: walking toward the robot, deciding every 5 steps: the map tests' short closed-loop run.
+SHORT_CORRIDOR = """
+[scenario]
+name = "short-corridor"
+robot_start = [0.0, 0.0]
+robot_goal = [6.0, 0.0]
+robot_initial_speed_mps = 0.6
+time_limit_factor = 2.0
+
+[planner]
+decision_every_steps = 5
+
+[[obstacles]]
+polygon = [[-2.0, 1.9], [8.0, 1.9], [8.0, 2.1], [-2.0, 2.1]]
+
+[[obstacles]]
+polygon = [[-2.0, -1.6], [8.0, -1.6], [8.0, -1.4], [-2.0, -1.4]]
+
+[[people]]
+start = [7.0, 0.4]
+goal = [-1.0, 0.4]
+speed_mps = 1.0
+"""
 
 
 @contextlib.contextmanager

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _closed_loop import small_library_path
+from _closed_loop import SHORT_CORRIDOR, small_library_path
 
 from interpnav.geometry import Map
 from interpnav.io.run_dir import DECISIONS_FILE, read_run, write_run
@@ -20,32 +20,6 @@ from interpnav.runner import (
 )
 from interpnav.scenarios import load_scenario
 from interpnav.terminal import render_decision
-
-#: A 6 m corridor (wall faces at y = 1.9 and y = -1.4, so the two differ) with one person
-#: walking toward the robot, deciding every 5 steps.
-SHORT_CORRIDOR = """
-[scenario]
-name = "short-corridor"
-robot_start = [0.0, 0.0]
-robot_goal = [6.0, 0.0]
-robot_initial_speed_mps = 0.6
-time_limit_factor = 2.0
-
-[planner]
-decision_every_steps = 5
-
-[[obstacles]]
-polygon = [[-2.0, 1.9], [8.0, 1.9], [8.0, 2.1], [-2.0, 2.1]]
-
-[[obstacles]]
-polygon = [[-2.0, -1.6], [8.0, -1.6], [8.0, -1.4], [-2.0, -1.4]]
-
-[[people]]
-start = [7.0, 0.4]
-goal = [-1.0, 0.4]
-speed_mps = 1.0
-"""
-
 
 #: The two walls of :data:`SHORT_CORRIDOR` as (x_min, y_min, x_max, y_max), m.
 WALL_BOXES = ((-2.0, 1.9, 8.0, 2.1), (-2.0, -1.6, 8.0, -1.4))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from interpnav.types import ATTRIBUTE_INDEX, SampleBatch, TrainingGrid
+from interpnav.types import ATTRIBUTE_INDEX, RobotState, SampleBatch, TrackedHuman, TrainingGrid
 
 GRID = TrainingGrid()
 
@@ -34,3 +34,20 @@ def synthetic_samples(n: int, seed: int, *, noise: float = 0.05) -> SampleBatch:
     )
     flip = rng.random(n) < noise
     return SampleBatch.from_attributes(attributes, interfering ^ flip)
+
+
+def random_scene(rng: np.random.Generator, n_humans: int) -> tuple[RobotState, list[TrackedHuman]]:
+    """A robot at 0.8 m/s in a grid lane and ``n_humans`` people 0.5-4 m ahead of it, within
+    2 m to either side, walking at up to 1 m/s per axis."""
+    robot = RobotState(
+        position=[0.0, float(rng.choice(GRID.lanes))], heading=0.0, velocity=[0.8, 0.0]
+    )
+    humans = [
+        TrackedHuman(
+            human_id=i,
+            position=robot.position + rng.uniform([0.5, -2.0], [4.0, 2.0]),
+            velocity=rng.uniform(-1.0, 1.0, 2),
+        )
+        for i in range(n_humans)
+    ]
+    return robot, humans

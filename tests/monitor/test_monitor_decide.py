@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
-from monitor_synthetic import GRID, synthetic_samples
+from monitor_synthetic import GRID, random_scene, synthetic_samples
 
 from interpnav.config import MonitorConfig
 from interpnav.monitor import InterferenceMonitor, MonitorError, compute_attributes
@@ -363,18 +363,7 @@ def test_correction_lies_in_a_non_interfering_leaf_with_equal_human_weights() ->
             random_state=seed,
         )
         monitor.fit(samples, GRID)
-        rng = np.random.default_rng(seed)
-        robot = RobotState(
-            position=[0.0, float(rng.choice(GRID.lanes))], heading=0.0, velocity=[0.8, 0.0]
-        )
-        humans = [
-            TrackedHuman(
-                human_id=i,
-                position=robot.position + rng.uniform([0.5, -2.0], [4.0, 2.0]),
-                velocity=rng.uniform(-1.0, 1.0, 2),
-            )
-            for i in range(n_humans)
-        ]
+        robot, humans = random_scene(np.random.default_rng(seed), n_humans)
         decision = monitor.decide(robot, humans)
         actions.append(decision.action)
         observations = np.array([p.attributes for p in decision.predictions])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
-from monitor_synthetic import GRID, synthetic_samples
+from monitor_synthetic import GRID, random_scene, synthetic_samples
 
 from interpnav.monitor import InterferenceMonitor
 from interpnav.types import ATTRIBUTE_INDEX, RobotState, TrackedHuman
@@ -29,18 +29,7 @@ def test_whatif_choice_is_admissible_under_its_reported_predictions() -> None:
     def check(seed: int, n_humans: int, noise: float) -> None:
         samples = synthetic_samples(2500, seed, noise=noise)
         monitor = InterferenceMonitor(correction="whatif", random_state=seed).fit(samples, GRID)
-        rng = np.random.default_rng(seed)
-        robot = RobotState(
-            position=[0.0, float(rng.choice(GRID.lanes))], heading=0.0, velocity=[0.8, 0.0]
-        )
-        humans = [
-            TrackedHuman(
-                human_id=i,
-                position=robot.position + rng.uniform([0.5, -2.0], [4.0, 2.0]),
-                velocity=rng.uniform(-1.0, 1.0, 2),
-            )
-            for i in range(n_humans)
-        ]
+        robot, humans = random_scene(np.random.default_rng(seed), n_humans)
         decision = monitor.decide(robot, humans)
         if not decision.any_interfering:
             assert decision.action == "nominal" and not decision.whatif

@@ -25,32 +25,8 @@ from interpnav.viz.run_figures import plot_candidates, plot_paths
 from interpnav.viz.scene_frame import scene_view
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
-from _closed_loop import small_library_path
+from _closed_loop import SHORT_CORRIDOR, small_library_path
 
-#: A 6 m corridor (wall faces at y = 1.9 and y = -1.4) with one person walking toward the
-#: robot, deciding every 5 steps.
-SHORT_CORRIDOR = """
-[scenario]
-name = "short-corridor"
-robot_start = [0.0, 0.0]
-robot_goal = [6.0, 0.0]
-robot_initial_speed_mps = 0.6
-time_limit_factor = 2.0
-
-[planner]
-decision_every_steps = 5
-
-[[obstacles]]
-polygon = [[-2.0, 1.9], [8.0, 1.9], [8.0, 2.1], [-2.0, 2.1]]
-
-[[obstacles]]
-polygon = [[-2.0, -1.6], [8.0, -1.6], [8.0, -1.4], [-2.0, -1.4]]
-
-[[people]]
-start = [7.0, 0.4]
-goal = [-1.0, 0.4]
-speed_mps = 1.0
-"""
 OBSTACLE_RGB = np.array([int(OBSTACLE_COLOUR[i : i + 2], 16) for i in (1, 3, 5)])
 
 
