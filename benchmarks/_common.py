@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -100,3 +101,23 @@ def read_trials(directory: Path, needed: set[str], script: str) -> list[dict[str
         missing = ", ".join(sorted(needed - set(rows[0])))
         raise SystemExit(f"{script}: {path}: missing column(s) {missing}")
     return rows
+
+
+def source_state() -> dict[str, Any]:
+    """The git commit of the checkout and the files under ``src/`` that differ from it."""
+    root = Path(__file__).resolve().parent.parent
+
+    def git(*arguments: str) -> str:
+        try:
+            done = subprocess.run(
+                ["git", *arguments], cwd=root, capture_output=True, text=True, check=True
+            )
+        except (OSError, subprocess.CalledProcessError):
+            return ""
+        return done.stdout
+
+    changed = git("status", "--porcelain", "--", "src")
+    return {
+        "commit": git("rev-parse", "HEAD").strip() or None,
+        "src_changes": [line[3:] for line in changed.splitlines()],
+    }

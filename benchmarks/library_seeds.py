@@ -37,7 +37,6 @@ import _common  # before numpy: one thread per library
 import argparse
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -63,26 +62,6 @@ DEFAULT_SCENARIOS = ("baseline", "lab-1", "lab-2")
 DEFAULT_PLANNERS = ("dt-rh", "dt")
 #: Issue 17: interference-free with the libraries of at least 9 of 10 seeds.
 REQUIRED_SHARE = 0.9
-
-
-def source_state() -> dict[str, Any]:
-    """The git commit of the checkout and the files under ``src/`` that differ from it."""
-    root = Path(__file__).resolve().parent.parent
-
-    def git(*arguments: str) -> str:
-        try:
-            done = subprocess.run(
-                ["git", *arguments], cwd=root, capture_output=True, text=True, check=True
-            )
-        except (OSError, subprocess.CalledProcessError):
-            return ""
-        return done.stdout
-
-    changed = git("status", "--porcelain", "--", "src")
-    return {
-        "commit": git("rev-parse", "HEAD").strip() or None,
-        "src_changes": [line[3:] for line in changed.splitlines()],
-    }
 
 
 def library(
@@ -222,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
         "command": command,
         "interpnav": __version__,
         "machine": _common.machine_info(),
-        "source": source_state(),
+        "source": _common.source_state(),
         "seeds": list(seeds),
         "scenarios": list(names),
         "planners": list(planners),

@@ -59,7 +59,6 @@ import _common  # before numpy: one thread per library
 import argparse
 import gc
 import os
-import subprocess
 import sys
 import time
 from collections import defaultdict
@@ -178,26 +177,6 @@ class Sample:
     questions: int
     action: str
     command: tuple[float, float] | None
-
-
-def source_state() -> dict[str, Any]:
-    """The git commit of the checkout and the files under ``src/`` that differ from it."""
-    root = Path(__file__).resolve().parent.parent
-
-    def git(*arguments: str) -> str:
-        try:
-            done = subprocess.run(
-                ["git", *arguments], cwd=root, capture_output=True, text=True, check=True
-            )
-        except (OSError, subprocess.CalledProcessError):
-            return ""
-        return done.stdout
-
-    changed = git("status", "--porcelain", "--", "src")
-    return {
-        "commit": git("rev-parse", "HEAD").strip() or None,
-        "src_changes": [line[3:] for line in changed.splitlines()],
-    }
 
 
 def counts(values: list[int]) -> dict[str, float | int | None]:
@@ -594,7 +573,7 @@ def main(argv: list[str] | None = None) -> int:
     results: dict[str, Any] = {
         "command": command,
         "machine": _common.machine_info(),
-        "source": source_state(),
+        "source": _common.source_state(),
         "planners": list(PLANNERS),
         "baseline": BASELINE,
         "budget_p95_ms": BUDGET_P95_MS,

@@ -42,7 +42,6 @@ import _common  # before numpy: one thread per library
 import argparse
 import math
 import os
-import subprocess
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -379,26 +378,6 @@ def readme(results: dict[str, Any], command: str) -> str:
     return "\n".join(lines)
 
 
-def source_state() -> dict[str, Any]:
-    """The git commit of the checkout and the files under ``src/`` that differ from it."""
-    root = Path(__file__).resolve().parent.parent
-
-    def git(*arguments: str) -> str:
-        try:
-            done = subprocess.run(
-                ["git", *arguments], cwd=root, capture_output=True, text=True, check=True
-            )
-        except (OSError, subprocess.CalledProcessError):
-            return ""
-        return done.stdout
-
-    changed = git("status", "--porcelain", "--", "src")
-    return {
-        "commit": git("rev-parse", "HEAD").strip() or None,
-        "src_changes": [line[3:] for line in changed.splitlines()],
-    }
-
-
 def sensor_json(config: SensorConfig) -> dict[str, Any]:
     """A sensor's fields as JSON values (tuples as lists, an infinite range as None)."""
     import dataclasses
@@ -552,7 +531,7 @@ def run(args: argparse.Namespace, command: str) -> dict[str, Any]:
     results: dict[str, Any] = {
         "command": command,
         "machine": _common.machine_info(),
-        "source": source_state(),
+        "source": _common.source_state(),
         "scenario": scenario.name,
         "scenario_source": args.scenario,
         "base_sensor": args.base_sensor,
