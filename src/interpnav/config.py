@@ -423,6 +423,13 @@ class RecedingParams:
         Clearance kept from the map's obstacles beyond the robot's radius, m: a candidate whose
         rollout comes closer within the horizon (or, when the robot is already closer, closer
         than it is now) is blocked (:class:`~interpnav.planners.rollout.ObstacleCritic`).
+    rest_at_contact_m : float or None
+        Centre distance of contact, m: safety first ranks the time of the first contact
+        predicted while the rollout still moves faster than
+        :data:`~interpnav.types.MOVING_SPEED_MPS` (later first; a contact predicted once the
+        robot is at rest counts as none), then the clearance
+        (:class:`~interpnav.planners.rollout.RestAtContactCritic`); None: off. It decides only
+        where every candidate falls short of ``delta_th + margin`` (the safety fallback).
     """
 
     horizon_s: float = 4.0
@@ -433,6 +440,7 @@ class RecedingParams:
     progress_first: bool = True
     spot_turn_retreat: bool = True
     obstacle_margin_m: float = 0.1
+    rest_at_contact_m: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.horizon_s) and self.horizon_s > 0):
@@ -443,7 +451,7 @@ class RecedingParams:
             raise ConfigError(
                 f"rollout planner obstacle_margin_m must be >= 0, got {self.obstacle_margin_m}"
             )
-        for name in ("evade_within_m", "contact_m"):
+        for name in ("evade_within_m", "contact_m", "rest_at_contact_m"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"rollout planner {name} must be > 0 or None, got {value}")

@@ -61,6 +61,11 @@ SAMPLE_SOURCES: Final[tuple[str, ...]] = (
 LibraryKind = Literal["paper", "counterfactual"]
 LIBRARY_KINDS: Final[tuple[str, ...]] = ("paper", "counterfactual")
 
+#: Issue 31's line between a robot that moves and one that stands, m/s: a robot slower than
+#: this cannot keep a walker who reacts only inside ``delta_th`` from touching it (the
+#: metrics count contacts that begin above it; ``dt-rh`` plans to be below it at any contact).
+MOVING_SPEED_MPS: Final[float] = 0.05
+
 
 class InterpnavError(Exception):
     """Base class of every error interpnav raises on purpose (bad input, bad files)."""

@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import ArrayLike
 
-from interpnav.types import EpisodeRecord, FloatArray, InterpnavError
+from interpnav.types import MOVING_SPEED_MPS, EpisodeRecord, FloatArray, InterpnavError
 
 __all__ = [
     "MOVING_SPEED_MPS",
@@ -126,9 +126,6 @@ def collision_counts(
     return {int(h): int(n) for h, n in zip(record.human_ids, entries, strict=True)}
 
 
-#: Issue 31's line between a robot that moves and one that stands, m/s: a robot slower than
-#: this cannot keep a walker who reacts only inside ``delta_th`` from touching it.
-MOVING_SPEED_MPS = 0.05
 
 #: Who closed the gap at the start of a contact (see :class:`ContactEvent`).
 Mover = Literal["robot", "person", "both", "neither"]

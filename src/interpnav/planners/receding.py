@@ -90,12 +90,14 @@ from interpnav.planners.rollout import (
     ObstacleCheck,
     ObstacleCritic,
     ProgressCritic,
+    RestAtContactCritic,
     RolloutModel,
     Rollouts,
     SafetyCritic,
     breach_times,
     clearances,
     constant_velocity,
+    moving_contact_times,
     obstacle_check,
     rank_candidates,
     rollout,
@@ -264,6 +266,8 @@ class RolloutPlanner:
             first.append(ObstacleCritic())
         if params.contact_m is not None:
             first.append(ContactCritic())
+        if params.rest_at_contact_m is not None:
+            first.append(RestAtContactCritic())
         if by_clearance:
             first.append(SafetyCritic(required_clearance_m=self.required_clearance_m))
         later: list[Critic] = [progress, effort] if params.progress_first else [effort, progress]
@@ -328,6 +332,9 @@ class RolloutPlanner:
             # Contact first: a candidate predicted to touch someone later beats one that
             # touches sooner, whatever their clearance; those that touch nobody tie here.
             contact = breach_times(held, people, self.params.contact_m)
+        moving_contact = None
+        if self.params.rest_at_contact_m is not None:
+            moving_contact = moving_contact_times(held, people, self.params.rest_at_contact_m)
         worst = per_person.min(axis=1) if per_person.shape[1] else np.full(n, np.inf)
         if self._route is None:
             goal_frame = np.array([self._goal_x, 0.0])
@@ -356,6 +363,7 @@ class RolloutPlanner:
             progress_m=progress,
             contact_s=contact,
             blocked_s=check.blocked_s if check is not None else None,
+            moving_contact_s=moving_contact,
         )
         order = rank_candidates(scores, self.critics(by_clearance=by_clearance))
         return Evaluation(

@@ -34,7 +34,7 @@ from interpnav.geometry import Map, Route
 from interpnav.planners._obstacle_kernel import first_blocked
 from interpnav.planners._rollout_kernel import model_array, rollout_loop, rollout_route_loop
 from interpnav.planners.pursuit import GOAL_CREEP_MPS, GOAL_DECEL_MPS2
-from interpnav.types import FloatArray, IntArray, InterpnavError, TrainingGrid
+from interpnav.types import MOVING_SPEED_MPS, FloatArray, IntArray, InterpnavError, TrainingGrid
 
 __all__ = [
     "CandidateScores",
@@ -46,12 +46,14 @@ __all__ = [
     "ObstacleCheck",
     "ObstacleCritic",
     "ProgressCritic",
+    "RestAtContactCritic",
     "RolloutModel",
     "Rollouts",
     "SafetyCritic",
     "breach_times",
     "clearances",
     "constant_velocity",
+    "moving_contact_times",
     "obstacle_check",
     "rank_candidates",
     "rollout",
@@ -500,6 +502,40 @@ def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> F
     return np.where(first > 0, first * rollouts.dt_s, np.inf)
 
 
+def moving_contact_times(rollouts: Rollouts, people: FloatArray, contact_m: float) -> FloatArray:
+    """When each rollout first touches anyone while still moving, s (inf: never).
+
+    A step counts when the robot is within ``contact_m`` of a predicted person and its
+    rollout speed is above :data:`~interpnav.types.MOVING_SPEED_MPS`: a contact predicted
+    once the robot is at rest is the walker's, which no command of the robot can prevent
+    (passive safety, Bouraine, Fraichard and Salhi 2012), so it does not count.
+
+    Parameters
+    ----------
+    rollouts : Rollouts
+        ``n`` robot rollouts of ``steps`` steps.
+    people : array of shape (steps, h, 2)
+        Predicted frame positions, m (NaN: not there).
+    contact_m : float
+        Centre distance of contact (robot radius plus a person's), m.
+
+    Returns
+    -------
+    array of shape (n,)
+        Time of the first such step, s.
+    """
+    n = rollouts.positions.shape[0]
+    if people.shape[1] == 0:
+        return np.full(n, np.inf)
+    offset = rollouts.positions[:, :, None, :] - people[None, :, :, :]
+    with np.errstate(invalid="ignore"):
+        inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < contact_m**2
+    speed = np.hypot(rollouts.velocities[..., 0], rollouts.velocities[..., 1])
+    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS)  # (n, steps)
+    first = np.where(np.any(touching, axis=1), np.argmax(touching, axis=1) + 1, 0)
+    return np.where(first > 0, first * rollouts.dt_s, np.inf)
+
+
 def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
     """The closest each predicted person comes to each rollout, m.
 
@@ -560,6 +596,9 @@ class CandidateScores:
     blocked_s : array of shape (n,) or None
         When each candidate's rollout first comes too close to an obstacle, s (inf: never);
         None in open space.
+    moving_contact_s : array of shape (n,) or None
+        When each candidate first touches anyone while still moving
+        (:func:`moving_contact_times`), s (inf: never); None when no critic asks.
     """
 
     commands: FloatArray
@@ -567,6 +606,7 @@ class CandidateScores:
     progress_m: FloatArray
     contact_s: FloatArray | None = None
     blocked_s: FloatArray | None = None
+    moving_contact_s: FloatArray | None = None
 
 
 class Critic(Protocol):
@@ -598,6 +638,23 @@ class ContactCritic:
         if scores.contact_s is None:
             raise InterpnavError("the contact critic needs each candidate's contact time")
         return -np.asarray(scores.contact_s, dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class RestAtContactCritic:
+    """A candidate at rest at every predicted contact beats one that is still moving at one.
+
+    Of two that touch someone while moving, the later touch ranks first; those at rest at
+    every contact (or touching nobody) tie here and the clearance decides among them.
+    """
+
+    name: str = "rest-at-contact"
+
+    def key(self, scores: CandidateScores) -> FloatArray:
+        """Minus the time of the first contact predicted while moving, s (-inf: none)."""
+        if scores.moving_contact_s is None:
+            raise InterpnavError("the rest-at-contact critic needs each candidate's contact time")
+        return -np.asarray(scores.moving_contact_s, dtype=np.float64)
 
 
 @dataclass(frozen=True)

@@ -110,6 +110,16 @@ VARIANTS: dict[str, Variant] = {
         "safety ranks the time of the first predicted contact first",
         options={"contact_m": 0.65},
     ),
+    "dt-rh/rest-at-contact": Variant(
+        "dt-rh",
+        "the fallback ranks the first contact predicted while the robot moves first",
+        options={"rest_at_contact_m": 0.65},
+    ),
+    "cv-mpc/rest-at-contact": Variant(
+        "cv-mpc",
+        "the fallback ranks the first contact predicted while the robot moves first",
+        options={"rest_at_contact_m": 0.65},
+    ),
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
     "dt-rh": Variant(
         "dt-rh",
