@@ -126,7 +126,6 @@ def collision_counts(
     return {int(h): int(n) for h, n in zip(record.human_ids, entries, strict=True)}
 
 
-
 #: Who closed the gap at the start of a contact (see :class:`ContactEvent`).
 Mover = Literal["robot", "person", "both", "neither"]
 
