@@ -17,10 +17,12 @@ from interpnav.planners.rollout import (
     ContactCritic,
     EffortCritic,
     ProgressCritic,
+    RestAtContactCritic,
     SafetyCritic,
     breach_times,
     clearances,
     constant_velocity,
+    moving_contact_times,
     rank_candidates,
     rollout,
 )
@@ -218,6 +220,34 @@ def test_clearances_and_breach_against_hand_values() -> None:
     assert np.isinf(breach_times(paths, people, 1.0)[0])
 
 
+def test_a_contact_at_rest_is_not_a_moving_contact() -> None:
+    """A walker meets the robot head on: driving on touches them moving, a stop at rest."""
+    paths = rollout(
+        np.zeros(2),
+        1.0,
+        np.array([[1.0, 0.0], [0.0, 0.0]]),
+        steps=40,
+        dt_s=0.1,
+        planner=PLANNER,
+        robot=OMNI,
+        goal_x_m=100.0,
+    )
+    times = 0.1 * np.arange(1, 41)
+    walker = constant_velocity(np.array([[4.0, 0.0]]), np.array([[-1.0, 0.0]]), times)
+    touch = breach_times(paths, walker, 0.65)
+    moving = moving_contact_times(paths, walker, 0.65)
+    # Driving on at 1 m/s: the gap 4 - 2 t falls below 0.65 m after t = 1.675 s.
+    assert moving[0] == pytest.approx(1.7)
+    assert touch[0] == pytest.approx(1.7)
+    # Braking at 1 m/s^2 the robot is at rest at x = 0.5 m from t = 1 s on (to a step); the
+    # walker touches it after t = 2.85 s, which is theirs, not a moving contact.
+    assert paths.positions[1, 10:, 0] == pytest.approx(0.5, abs=0.06)
+    assert touch[1] == pytest.approx(2.9, abs=0.11)
+    assert np.isinf(moving[1])
+    # Nobody there: no contact at all.
+    assert np.isinf(moving_contact_times(paths, np.zeros((40, 0, 2)), 0.65)).all()
+
+
 def test_ranking_is_safety_then_progress_then_effort() -> None:
     candidates = CandidateSet(speeds_mps=(0.0, 0.6, 1.0), lanes_m=(0.0, 1.0))
     commands = candidates.commands  # (0,0) (0,1) (0.6,0) (0.6,1) (1,0) (1,1)
@@ -246,6 +276,16 @@ def test_ranking_is_safety_then_progress_then_effort() -> None:
     assert order == [0, 1, 4, 2, 5, 3]
     with pytest.raises(InterpnavError, match="contact time"):
         rank_candidates(scores, (ContactCritic(),))
+    # At rest at every contact: those tie with the untouched, and the clearance decides among
+    # them; a moving contact ranks after them, the later first.
+    moving = np.array([np.inf, np.inf, 0.5, 1.0, np.inf, 2.0])
+    with_moving = CandidateScores(
+        commands=commands, worst_clearance_m=worst, progress_m=progress, moving_contact_s=moving
+    )
+    order = rank_candidates(with_moving, (RestAtContactCritic(), safety, ahead, effort)).tolist()
+    assert order == [0, 1, 4, 5, 3, 2]
+    with pytest.raises(InterpnavError, match="contact time"):
+        rank_candidates(scores, (RestAtContactCritic(),))
 
 
 @pytest.mark.parametrize("model", ["unicycle", "omni"])

@@ -249,9 +249,10 @@ class RolloutPlanner:
     def critics(self, *, by_clearance: bool = True) -> tuple[Critic, ...]:
         """The scoring terms of the choice, the most important first.
 
-        Contact (with ``contact_m``), safety (the clearance; off when ``by_clearance`` is off:
-        the trees-only ablation ranks by progress and effort alone), then progress and the
-        least effort (the other way round with ``progress_first`` off).
+        At rest at every contact (with ``rest_at_contact_m``), contact (with ``contact_m``),
+        safety (the clearance; off when ``by_clearance`` is off: the trees-only ablation ranks
+        by progress and effort alone), then progress and the least effort (the other way round
+        with ``progress_first`` off).
         """
         params = self.params
         effort = EffortCritic(
@@ -264,10 +265,10 @@ class RolloutPlanner:
         first: list[Critic] = []
         if self.world_map is not None:
             first.append(ObstacleCritic())
-        if params.contact_m is not None:
-            first.append(ContactCritic())
         if params.rest_at_contact_m is not None:
             first.append(RestAtContactCritic())
+        if params.contact_m is not None:
+            first.append(ContactCritic())
         if by_clearance:
             first.append(SafetyCritic(required_clearance_m=self.required_clearance_m))
         later: list[Critic] = [progress, effort] if params.progress_first else [effort, progress]

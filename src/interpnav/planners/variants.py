@@ -115,6 +115,12 @@ VARIANTS: dict[str, Variant] = {
         "the fallback ranks the first contact predicted while the robot moves first",
         options={"rest_at_contact_m": 0.65},
     ),
+    "dt-rh/rest-then-contact": Variant(
+        "dt-rh",
+        "the fallback ranks the first contact predicted while the robot moves first, then the"
+        " first contact at all",
+        options={"rest_at_contact_m": 0.65, "contact_m": 0.65},
+    ),
     "cv-mpc/rest-at-contact": Variant(
         "cv-mpc",
         "the fallback ranks the first contact predicted while the robot moves first",
