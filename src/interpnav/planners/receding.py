@@ -335,7 +335,14 @@ class RolloutPlanner:
             contact = breach_times(held, people, self.params.contact_m)
         moving_contact = None
         if self.params.rest_at_contact_m is not None:
-            moving_contact = moving_contact_times(held, people, self.params.rest_at_contact_m)
+            # A moving contact later than the robot needs to stop from its speed now (after
+            # holding a command for one decision period) can still be braked for at a later
+            # decision; only the ones sooner are committed to now.
+            period_s = self.config.decision_every_steps * self.dt_s
+            within_s = period_s + robot.speed / self.robot.max_accel_mps2
+            moving_contact = moving_contact_times(
+                held, people, self.params.rest_at_contact_m, within_s=within_s
+            )
         worst = per_person.min(axis=1) if per_person.shape[1] else np.full(n, np.inf)
         if self._route is None:
             goal_frame = np.array([self._goal_x, 0.0])

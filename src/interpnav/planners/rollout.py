@@ -502,13 +502,16 @@ def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> F
     return np.where(first > 0, first * rollouts.dt_s, np.inf)
 
 
-def moving_contact_times(rollouts: Rollouts, people: FloatArray, contact_m: float) -> FloatArray:
+def moving_contact_times(
+    rollouts: Rollouts, people: FloatArray, contact_m: float, within_s: float = math.inf
+) -> FloatArray:
     """When each rollout first touches anyone while still moving, s (inf: never).
 
     A step counts when the robot is within ``contact_m`` of a predicted person and its
     rollout speed is above :data:`~interpnav.types.MOVING_SPEED_MPS`: a contact predicted
     once the robot is at rest is the walker's, which no command of the robot can prevent
-    (passive safety, Bouraine, Fraichard and Salhi 2012), so it does not count.
+    (passive safety, Bouraine, Fraichard and Salhi 2012), so it does not count; nor does one
+    later than ``within_s``, which a later decision can still brake for.
 
     Parameters
     ----------
@@ -518,6 +521,8 @@ def moving_contact_times(rollouts: Rollouts, people: FloatArray, contact_m: floa
         Predicted frame positions, m (NaN: not there).
     contact_m : float
         Centre distance of contact (robot radius plus a person's), m.
+    within_s : float
+        Only contacts up to this time ahead count, s.
 
     Returns
     -------
@@ -531,7 +536,8 @@ def moving_contact_times(rollouts: Rollouts, people: FloatArray, contact_m: floa
     with np.errstate(invalid="ignore"):
         inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < contact_m**2
     speed = np.hypot(rollouts.velocities[..., 0], rollouts.velocities[..., 1])
-    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS)  # (n, steps)
+    times = rollouts.dt_s * np.arange(1, speed.shape[1] + 1)
+    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS) & (times <= within_s)
     first = np.where(np.any(touching, axis=1), np.argmax(touching, axis=1) + 1, 0)
     return np.where(first > 0, first * rollouts.dt_s, np.inf)
 
