@@ -536,8 +536,10 @@ def moving_contact_times(
     with np.errstate(invalid="ignore"):
         inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < contact_m**2
     speed = np.hypot(rollouts.velocities[..., 0], rollouts.velocities[..., 1])
-    times = rollouts.dt_s * np.arange(1, speed.shape[1] + 1)
-    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS) & (times <= within_s)
+    # Steps, not times, so that a window of k steps holds k steps whatever the rounding.
+    last_step = within_s / rollouts.dt_s + 1e-9
+    steps = np.arange(1, speed.shape[1] + 1)
+    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS) & (steps <= last_step)
     first = np.where(np.any(touching, axis=1), np.argmax(touching, axis=1) + 1, 0)
     return np.where(first > 0, first * rollouts.dt_s, np.inf)
 
