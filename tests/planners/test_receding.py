@@ -218,3 +218,33 @@ def test_cv_mpc_drives_the_chosen_lane_with_pure_pursuit() -> None:
     # The unicycle turns towards the chosen lane: the turn rate has the lane's sign.
     assert output.mode == "correct"
     assert math.copysign(1.0, output.command.turn_rate) == math.copysign(1.0, command[1])
+
+
+def test_rest_at_contact_brakes_for_a_contact_it_cannot_escape_and_says_so() -> None:
+    # A walker 2.6 m ahead comes straight at the robot (1 m/s) at 1.2 m/s: every candidate
+    # falls short of delta_th + margin.
+    observation = _observation((2.6, 0.0, -1.2, 0.0), speed=1.0)
+    plain, resting = _dt_rh(), _dt_rh(rest_at_contact_m=0.65)
+    for planner in (plain, resting):
+        planner.reset(observation, np.random.default_rng(0))
+    plain_command, before = plain.choose(observation)
+    command, decision = resting.choose(observation)
+    assert before is not None and decision is not None
+    assert before.action == decision.action == "failsafe"
+    evaluation = resting.evaluate(observation)
+    # The window: one decision period (0.1 s) and the stop from 1 m/s at 1 m/s^2.
+    assert evaluation.rest_window_s == pytest.approx(1.1)
+    touch_s = evaluation.moving_contact_s
+    assert touch_s is not None
+    index = {(float(v), float(lane)): i for i, (v, lane) in enumerate(resting.commands)}
+    # The plain fallback swerves at full speed, the largest clearance, and is predicted to
+    # touch the walker while moving 0.9 s ahead; a stop is not (it is at rest by 1 s, the
+    # walker arrives later).
+    assert plain_command == (1.2, -2.5)
+    assert touch_s[index[plain_command]] == pytest.approx(0.9)
+    assert math.isinf(touch_s[index[(0.0, 0.0)]])
+    # With the option the choice touches no one while moving within the window, and the
+    # clearance decides among those: a slower swerve.
+    assert math.isinf(touch_s[index[command]]) and command[0] < plain_command[0]
+    assert "no contact predicted while moving within 1.1 s" in decision.reason
+    assert "while moving" not in before.reason

@@ -139,6 +139,11 @@ class Evaluation:
         Each candidate held for the whole horizon (where the trees judge it).
     obstacles : ObstacleCheck or None
         Which candidates come too close to the map's obstacles; None in open space.
+    moving_contact_s : array of shape (n,) or None
+        When each candidate first touches anyone while moving, within ``rest_window_s``, s
+        (inf: never); None without ``rest_at_contact_m``.
+    rest_window_s : float
+        How far ahead those contacts count, s.
     """
 
     order: IntArray
@@ -147,6 +152,23 @@ class Evaluation:
     progress_m: FloatArray
     held: Rollouts
     obstacles: ObstacleCheck | None = None
+    moving_contact_s: FloatArray | None = None
+    rest_window_s: float = math.inf
+
+    def rest_summary(self, candidate: int) -> str:
+        """What the rest-at-contact ranking says of ``candidate``, for a reason ("" when off)."""
+        if self.moving_contact_s is None:
+            return ""
+        touch_s = float(self.moving_contact_s[candidate])
+        if math.isinf(touch_s):
+            return (
+                f"; no contact predicted while moving within {self.rest_window_s:.1f} s (the"
+                " stop from the speed now; a later one can still be braked for)"
+            )
+        return (
+            f"; every candidate touches someone while moving within {self.rest_window_s:.1f} s,"
+            f" this one latest (at {touch_s:.1f} s)"
+        )
 
     def blocked(self, candidate: int) -> str:
         """Why ``candidate`` is blocked by an obstacle ("" when it is not)."""
@@ -334,6 +356,7 @@ class RolloutPlanner:
             # touches sooner, whatever their clearance; those that touch nobody tie here.
             contact = breach_times(held, people, self.params.contact_m)
         moving_contact = None
+        within_s = math.inf
         if self.params.rest_at_contact_m is not None:
             # A moving contact later than the robot needs to stop from its speed now (after
             # holding a command for one decision period) can still be braked for at a later
@@ -381,6 +404,8 @@ class RolloutPlanner:
             progress_m=progress,
             held=held,
             obstacles=check,
+            moving_contact_s=moving_contact,
+            rest_window_s=within_s,
         )
 
     def lane_frame_now(self, observation: Observation) -> LaneFrame:
@@ -1031,6 +1056,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             reason = (
                 f"no candidate is cleared by every local tree and the clearance check "
                 f"({questions} questions asked); the safest by constant-velocity clearance"
+                + evaluation.rest_summary(best)
             )
         else:
             reason = (
