@@ -494,8 +494,15 @@ class TreeRecedingParams(RecedingParams):
         latency's walk, would never start).
     hidden_speed_mps : float
         Speed of a person stepping out of unseen space, m/s.
+    rest_at_contact : bool or None
+        The fallback prefers being at rest at every contact it predicts within the stop from
+        its speed now (``rest_at_contact_m`` set to the robot's radius plus a person's).
+        ``None``: on in a map (on issue 31's development seeds 320..369 of the four map
+        scenarios it turned 8 contacts while moving into 2 at the same interference-free
+        trials; ``benchmarks/results/maps/dev-rest-at-contact/``), off in open space, where
+        the committed crowd tables were made without it; ``true``/``false`` force it.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
-spot_turn_retreat
+spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
         As for :class:`RecedingParams`.
     """
 
@@ -507,6 +514,7 @@ spot_turn_retreat
     passive_memory_s: float = 2.5
     passive_cone_deg: float | None = None
     hidden_speed_mps: float = 1.5
+    rest_at_contact: bool | None = None
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -248,3 +248,32 @@ def test_rest_at_contact_brakes_for_a_contact_it_cannot_escape_and_says_so() -> 
     assert math.isinf(touch_s[index[command]]) and command[0] < plain_command[0]
     assert "no contact predicted while moving within 1.1 s" in decision.reason
     assert "while moving" not in before.reason
+
+
+def test_rest_at_contact_is_on_in_a_map_and_off_in_open_space_unless_forced() -> None:
+    from interpnav.config import HumanConfig
+    from interpnav.geometry import Map, box_polygon
+
+    samples, grid = _samples()
+    wall = Map([box_polygon(-5.0, 3.0, 20.0, 3.2)])
+    contact_m = RobotConfig().radius_m + HumanConfig().radius_m
+
+    def build(world: Map | None, **options: object) -> TreeRecedingPlanner:
+        return TreeRecedingPlanner(
+            samples,
+            grid,  # type: ignore[arg-type]
+            candidates=CandidateSet.fine(),
+            delta_th_m=DELTA_TH_M,
+            params=TreeRecedingParams(**options),  # type: ignore[arg-type]
+            world_map=world,
+        )
+
+    assert build(None).params.rest_at_contact_m is None
+    assert build(wall).params.rest_at_contact_m == pytest.approx(contact_m)
+    assert build(None, rest_at_contact=True).params.rest_at_contact_m == pytest.approx(contact_m)
+    assert build(wall, rest_at_contact=False).params.rest_at_contact_m is None
+    # An explicit distance is kept (and switches it on), unless it is forced off.
+    assert build(None, rest_at_contact_m=0.8).params.rest_at_contact_m == 0.8
+    assert (
+        build(None, rest_at_contact_m=0.8, rest_at_contact=False).params.rest_at_contact_m is None
+    )

@@ -649,6 +649,13 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         )
         if len(samples) == 0:
             raise InterpnavError("the dt-rh planner needs training samples, got none")
+        rest = params.rest_at_contact
+        if rest is None:
+            rest = self.world_map is not None or params.rest_at_contact_m is not None
+        if not rest:
+            self.params = replace(params, rest_at_contact_m=None)
+        elif params.rest_at_contact_m is None:
+            self.params = replace(params, rest_at_contact_m=robot.radius_m + human_radius_m)
         self.library_kind: LibraryKind = library_kind
         #: "teleport" (the paper's library) or "command" (a counterfactual one).
         self.query_mode = query_mode_of(library_kind)

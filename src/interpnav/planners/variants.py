@@ -112,18 +112,17 @@ VARIANTS: dict[str, Variant] = {
     ),
     "dt-rh/rest-at-contact": Variant(
         "dt-rh",
-        "the fallback ranks the first contact predicted while the robot moves first",
-        options={"rest_at_contact_m": 0.65},
+        "the fallback at rest at every contact it predicts within its stop (on in a map)",
+        options={"rest_at_contact": True},
     ),
-    "dt-rh/rest-then-contact": Variant(
+    "dt-rh/no-rest-at-contact": Variant(
         "dt-rh",
-        "the fallback ranks the first contact predicted while the robot moves first, then the"
-        " first contact at all",
-        options={"rest_at_contact_m": 0.65, "contact_m": 0.65},
+        "the fallback by clearance alone, also in a map",
+        options={"rest_at_contact": False},
     ),
     "cv-mpc/rest-at-contact": Variant(
         "cv-mpc",
-        "the fallback ranks the first contact predicted while the robot moves first",
+        "the fallback at rest at every contact it predicts within its stop",
         options={"rest_at_contact_m": 0.65},
     ),
     "oracle-visible": Variant("oracle-visible", "true futures of the people in range"),
