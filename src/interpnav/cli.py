@@ -368,9 +368,9 @@ def _default_planner() -> str:
 
 
 def _cmd_planners(args: argparse.Namespace) -> int:
-    from interpnav.planners.registry import DEFAULT_PLANNER, describe_planners
+    from interpnav.planners.registry import ABLATIONS, DEFAULT_PLANNER, PLANNERS, describe_planners
 
-    print(describe_planners())
+    print(describe_planners(PLANNERS + ABLATIONS if args.rows else PLANNERS))
     print(
         f"\nrun uses {DEFAULT_PLANNER} unless given --planner NAME; "
         "bench takes --planners NAME,NAME,..."
@@ -558,6 +558,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     planners = commands.add_parser(
         "planners", help="list the planners of run and bench, one line each"
+    )
+    planners.add_argument(
+        "--rows",
+        action="store_true",
+        help="also the ablation rows (BASE/ROW: a planner with one option changed)",
     )
     planners.set_defaults(handler=_cmd_planners)
     return parser

@@ -71,6 +71,20 @@ def test_an_unknown_name_lists_every_known_one() -> None:
     message = str(raised.value)
     assert message.startswith("unknown planner 'teleport' (known planners: ")
     assert all(name in message for name in planner_names())
+    assert message.endswith("`interpnav planners --rows` lists the ablation rows too)")
+
+
+def test_planners_rows_lists_the_ablation_rows_beside_the_planners(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from interpnav.cli import main
+
+    assert main(["planners"]) == 0
+    plain = capsys.readouterr().out
+    assert main(["planners", "--rows"]) == 0
+    rows = capsys.readouterr().out
+    assert "dt-rh/no-rest-at-contact" not in plain and "dt-rh/no-rest-at-contact" in rows
+    assert all(f"\n{name} " in "\n" + rows for name in planner_names(ablations=True))
 
 
 def test_a_new_planner_is_one_entry() -> None:

@@ -843,7 +843,10 @@ def planner_entry(name: str) -> PlannerEntry:
     for entry in PLANNERS + ABLATIONS:
         if entry.name == name:
             return entry
-    raise PlannerError(f"unknown planner {name!r} (known planners: {', '.join(planner_names())})")
+    raise PlannerError(
+        f"unknown planner {name!r} (known planners: {', '.join(planner_names())}; "
+        "`interpnav planners --rows` lists the ablation rows too)"
+    )
 
 
 def build_planner(name: str, context: PlannerContext, *, configured: bool = False) -> Planner:
