@@ -257,6 +257,9 @@ class RolloutPlanner:
         self.route = route
         #: The bent route followed this episode (None: the start-goal line, today's frame).
         self._route: Route | None = None
+        #: How old the people the planner is given are, s (the sensor's latency: tracks are
+        #: estimates at their frame's stamp); a contact comes that much sooner than predicted.
+        self.perception_delay_s = 0.0
 
     @property
     def horizon_s(self) -> float:
@@ -359,10 +362,12 @@ class RolloutPlanner:
         within_s = math.inf
         if self.params.rest_at_contact_m is not None:
             # A moving contact later than the robot needs to stop from its speed now (after
-            # holding a command for one decision period) can still be braked for at a later
-            # decision; only the ones sooner are committed to now.
+            # holding a command for one decision period, on people seen that long ago) can
+            # still be braked for at a later decision; only the ones sooner are committed to.
             period_s = self.config.decision_every_steps * self.dt_s
-            within_s = period_s + robot.speed / self.robot.max_accel_mps2
+            within_s = (
+                period_s + self.perception_delay_s + robot.speed / self.robot.max_accel_mps2
+            )
             moving_contact = moving_contact_times(
                 held, people, self.params.rest_at_contact_m, within_s=within_s
             )
@@ -649,6 +654,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         )
         if len(samples) == 0:
             raise InterpnavError("the dt-rh planner needs training samples, got none")
+        self.perception_delay_s = sensor.latency_s
         rest = params.rest_at_contact
         if rest is None:
             rest = self.world_map is not None or params.rest_at_contact_m is not None
