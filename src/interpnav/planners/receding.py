@@ -365,7 +365,9 @@ class RolloutPlanner:
             # holding a command for one decision period, on people seen that long ago) can
             # still be braked for at a later decision; only the ones sooner are committed to.
             period_s = self.config.decision_every_steps * self.dt_s
-            within_s = period_s + self.perception_delay_s + robot.speed / self.robot.max_accel_mps2
+            within_s = (
+                period_s + self.perception_delay_s + robot.speed / self.robot.max_accel_mps2
+            )
             moving_contact = moving_contact_times(
                 held, people, self.params.rest_at_contact_m, within_s=within_s
             )
@@ -864,21 +866,6 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             for k, candidate in enumerate(candidates)
         }
 
-    def caught_up(self, observation: Observation) -> Observation:
-        """``observation`` with every person extrapolated by :attr:`perception_delay_s`.
-
-        The tracks are estimates at their frame's stamp, the sensor's latency ago; each is
-        moved on at its own velocity to now (the observation itself when the delay is 0: the
-        ideal sensor, or nobody in view).
-        """
-        delay_s = self.perception_delay_s
-        if delay_s == 0.0 or not observation.humans:
-            return observation
-        humans = tuple(
-            replace(h, position=h.position + delay_s * h.velocity) for h in observation.humans
-        )
-        return replace(observation, humans=humans)
-
     def _unasked_retreat(self, command: tuple[float, float], observation: Observation) -> bool:
         """A retreat the trees are not asked about (a counterfactual library, people in range)."""
         return self.query_mode == "command" and command[0] < 0.0 and bool(observation.humans)
@@ -887,12 +874,9 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         """Ask the trees about the candidates in the ``cv-mpc`` order; take the first clear one."""
         assert self.monitor is not None
         started = time.perf_counter()
-        # The passive-safety limit matches the tracks with the scan of their own frame; every
-        # prediction starts from the people caught up to now.
-        delivered, observation = observation, self.caught_up(observation)
         # Judged by the trees alone, the candidates are asked in progress order only.
         evaluation = self.evaluate(observation, by_clearance=self.params.judge == "trees+cv")
-        passive = self.passive_check(delivered, evaluation)
+        passive = self.passive_check(observation, evaluation)
         passive_text = ""
         passive_record: dict[str, object] | None = None
         if passive is not None:
@@ -905,7 +889,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
                 wanted = int(order[~ok[order]][0])
                 assert self.passive is not None
                 passive_text, passive_record = self.passive.explain(
-                    limits, wanted, delivered, dropped=dropped, total=len(ok)
+                    limits, wanted, observation, dropped=dropped, total=len(ok)
                 )
                 # Too fast ranks after every candidate slow enough, in the ranking's order.
                 evaluation = replace(
