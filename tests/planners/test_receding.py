@@ -277,3 +277,32 @@ def test_rest_at_contact_is_on_in_a_map_and_off_in_open_space_unless_forced() ->
     assert (
         build(None, rest_at_contact_m=0.8, rest_at_contact=False).params.rest_at_contact_m is None
     )
+
+
+def test_under_a_late_sensor_the_rest_window_waits_for_the_people_it_sees() -> None:
+    from interpnav.config import SensorConfig, sensor_profile
+    from interpnav.geometry import Map, box_polygon
+
+    samples, grid = _samples()
+    lidar = sensor_profile("lidar")
+    wall = Map([box_polygon(-5.0, 3.0, 20.0, 3.2)])
+
+    def build(sensor: SensorConfig) -> TreeRecedingPlanner:
+        return TreeRecedingPlanner(
+            samples,
+            grid,  # type: ignore[arg-type]
+            candidates=CandidateSet.fine(),
+            delta_th_m=DELTA_TH_M,
+            world_map=wall,
+            sensor=sensor,
+        )
+
+    late, ideal = build(lidar), build(SensorConfig())
+    assert late.perception_delay_s == lidar.latency_s == pytest.approx(0.1)
+    assert ideal.perception_delay_s == 0.0
+    observation = _observation((3.0, 1.0, -1.2, 0.5), speed=1.0)
+    # The rest-at-contact window: decision period + latency + the stop from 1 m/s at 1 m/s^2.
+    for planner in (late, ideal):
+        planner.reset(observation, np.random.default_rng(0))
+    assert late.evaluate(observation).rest_window_s == pytest.approx(1.2)
+    assert ideal.evaluate(observation).rest_window_s == pytest.approx(1.1)
