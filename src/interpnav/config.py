@@ -429,9 +429,9 @@ class RecedingParams:
         :data:`~interpnav.types.MOVING_SPEED_MPS` (later first; a contact predicted once the
         robot is at rest counts as none, and so does one later than the robot needs to stop
         from its speed now after one decision period and the sensor's latency, which a later
-        decision can still brake for), then the clearance (:class:`~interpnav.planners.rollout.RestAtContactCritic`);
-        None: off. It decides only where every candidate falls short of
-        ``delta_th + margin`` (the safety fallback).
+        decision can still brake for), then the clearance
+        (:class:`~interpnav.planners.rollout.RestAtContactCritic`); None: off. It decides only
+        where every candidate falls short of ``delta_th + margin`` (the safety fallback).
     """
 
     horizon_s: float = 4.0
