@@ -365,9 +365,7 @@ class RolloutPlanner:
             # holding a command for one decision period, on people seen that long ago) can
             # still be braked for at a later decision; only the ones sooner are committed to.
             period_s = self.config.decision_every_steps * self.dt_s
-            within_s = (
-                period_s + self.perception_delay_s + robot.speed / self.robot.max_accel_mps2
-            )
+            within_s = period_s + self.perception_delay_s + robot.speed / self.robot.max_accel_mps2
             moving_contact = moving_contact_times(
                 held, people, self.params.rest_at_contact_m, within_s=within_s
             )
