@@ -494,6 +494,10 @@ class TreeRecedingParams(RecedingParams):
         latency's walk, would never start).
     hidden_speed_mps : float
         Speed of a person stepping out of unseen space, m/s.
+    passive_people_hide : bool
+        Tracked people hide the space behind them from the passive-safety limit (issue 32's
+        "a person stepping out from behind another"); ``false`` is a probe of what that costs
+        (``benchmarks/results/sensing/dev-people-shadows/``): walls and untracked bodies hide.
     rest_at_contact : bool or None
         The fallback prefers being at rest at every contact it predicts within the stop from
         its speed now, the decision period and the sensor's latency (``rest_at_contact_m`` set
@@ -515,6 +519,7 @@ spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
     passive_memory_s: float = 2.5
     passive_cone_deg: float | None = None
     hidden_speed_mps: float = 1.5
+    passive_people_hide: bool = True
     rest_at_contact: bool | None = None
 
     def __post_init__(self) -> None:

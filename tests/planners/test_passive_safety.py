@@ -359,3 +359,39 @@ def test_closed_loop_ideal_unchanged_and_lidar_repeatable(tiny_scenario: str) ->
     np.testing.assert_array_equal(first, again)
     assert first_decisions == again_decisions
     assert any("passive_safety" in d for d in first_decisions)
+
+
+def test_without_people_hiding_a_ray_on_a_tracked_body_runs_on_to_the_wall() -> None:
+    """The probe of ``passive_people_hide = false``: a tracked person 2 m ahead in a corridor."""
+    lidar = sensor_profile("lidar")
+    corridor = Map([box_polygon(-3.0, -2.1, 20.0, -1.9), box_polygon(-3.0, 1.9, 20.0, 2.1)])
+    scan = _scan(lidar, (0.0, 0.0), people=((2.0, 0.0),), world_map=corridor)
+    safety = PassiveSafety(
+        robot_radius_m=ROBOT_RADIUS_M,
+        human_radius_m=HUMAN_RADIUS_M,
+        decel_mps2=DECEL_MPS2,
+        period_s=PERIOD_S,
+        memory_s=2.5,
+        world_map=corridor,
+        people_hide=False,
+    )
+    carried = safety.through_people(scan, np.array([[2.0, 0.0]]))
+    ahead = int(np.argmin(np.abs(scan.angles_rad)))
+    # The sensor's ray straight ahead ends on the body's front (2 - 0.35 m); carried on, it
+    # runs down the corridor to the range (10 m); a ray to the side ends at the wall as before.
+    assert scan.ranges_m[ahead] == pytest.approx(2.0 - HUMAN_RADIUS_M, abs=1e-3)  # half a ray off
+    assert carried.ranges_m[ahead] == pytest.approx(lidar.max_range_m)
+    side = int(np.argmin(np.abs(scan.angles_rad - math.pi / 2)))
+    assert carried.ranges_m[side] == scan.ranges_m[side]
+    # Every ray that did not end on the body is untouched, and a scan with nobody on its
+    # rays comes back as it was.
+    changed = carried.ranges_m != scan.ranges_m
+    assert changed.any() and np.all(carried.ranges_m[changed] > scan.ranges_m[changed])
+    assert safety.through_people(scan, np.array([[2.0, 5.0]])) is scan
+    # The limit straight ahead is higher without the person's shadow.
+    hiding = _safety(corridor)
+    position, direction = np.zeros(2), np.array([0.0])
+    hiding.observe(_observation((0.0, 0.0), scan, people=((2.0, 0.0),)))
+    safety.observe(_observation((0.0, 0.0), scan, people=((2.0, 0.0),)))
+    shadowed = hiding.limits(0.0, position, direction).limit_mps[0]
+    assert safety.limits(0.0, position, direction).limit_mps[0] > shadowed

@@ -52,7 +52,7 @@ reads the truth. The ideal sensor delivers no scan (it sees everything): no limi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Final
 
 import numpy as np
@@ -504,6 +504,7 @@ class PassiveSafety:
         hidden_speed_mps: float = HIDDEN_SPEED_MPS,
         cone_deg: float = 90.0,
         world_map: Map | None = None,
+        people_hide: bool = True,
     ) -> None:
         if not 0.0 < cone_deg <= 180.0:
             raise InterpnavError(f"passive safety cone_deg must be in (0, 180], got {cone_deg}")
@@ -514,6 +515,9 @@ class PassiveSafety:
         self.hidden_speed_mps = float(hidden_speed_mps)
         self.cone_deg = float(cone_deg)
         self.world_map = world_map if world_map is not None and not world_map.is_empty else None
+        #: Tracked people hide what is behind them (the issue's limit); off, a probe: every
+        #: ray that ends on a tracked person's body is carried on to the nearest wall.
+        self.people_hide = bool(people_hide)
         self.memory = VisibilityMemory(
             human_radius_m=human_radius_m,
             memory_s=memory_s,
@@ -540,7 +544,40 @@ class PassiveSafety:
         """Take in the observation's scan (if it brings one) and its tracks."""
         if observation.scan is not None:
             people = np.array([h.position for h in observation.humans]).reshape(-1, 2)
-            self.memory.update(observation.scan, people)
+            scan = observation.scan
+            if not self.people_hide and len(people):
+                scan = self.through_people(scan, people)
+            self.memory.update(scan, people)
+
+    def through_people(self, scan: Scan, people: FloatArray) -> Scan:
+        """``scan`` with every ray that ends on a tracked person's body carried on to the
+        nearest wall (or the range), as if tracked people hid nothing.
+
+        Parameters
+        ----------
+        scan : Scan
+            The scan as the sensor delivered it.
+        people : array of shape (k, 2)
+            Tracked people as of its stamp, m.
+        """
+        angles = scan.angles_rad
+        ranges = scan.ranges_m
+        ends = scan.origin + ranges[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        gap = np.hypot(*(ends[:, None, :] - people[None, :, :]).transpose(2, 0, 1))
+        on_body = (gap <= self.human_radius_m + _SEEN_BODY_M).any(axis=1) & (
+            ranges < scan.max_range_m
+        )
+        if not on_body.any():
+            return scan
+        if self.world_map is None:
+            beyond = np.full(int(on_body.sum()), scan.max_range_m)
+        else:
+            beyond = self.world_map.ray_cast(
+                scan.origin, angles[on_body], max_range_m=scan.max_range_m
+            ).distance_m[0]
+        carried = ranges.copy()
+        carried[on_body] = np.maximum(beyond, ranges[on_body])
+        return replace(scan, ranges_m=carried)
 
     def limits(
         self, time_s: float, position: FloatArray, directions_rad: FloatArray

@@ -688,6 +688,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
                 if params.passive_cone_deg is not None
                 else passive_cone_deg(sensor),
                 world_map=self.world_map,
+                people_hide=params.passive_people_hide,
             )
             if wanted and not sensor.is_ideal
             else None

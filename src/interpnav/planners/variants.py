@@ -115,6 +115,11 @@ VARIANTS: dict[str, Variant] = {
         "the fallback at rest at every contact it predicts within its stop (on in a map)",
         options={"rest_at_contact": True},
     ),
+    "dt-rh/walls-hide-only": Variant(
+        "dt-rh",
+        "the passive-safety limit from walls and untracked bodies only (a probe)",
+        options={"passive_people_hide": False},
+    ),
     "dt-rh/no-rest-at-contact": Variant(
         "dt-rh",
         "the fallback by clearance alone, also in a map",
