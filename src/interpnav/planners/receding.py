@@ -142,8 +142,8 @@ class Evaluation:
     moving_contact_s : array of shape (n,) or None
         When each candidate first touches anyone while moving, within ``rest_window_s``, s
         (inf: never); None without ``rest_at_contact_m``.
-    rest_window_s : float
-        How far ahead those contacts count, s.
+    rest_window_s : array of shape (n,) or None
+        How far ahead each candidate's contacts count, s; None without ``rest_at_contact_m``.
     """
 
     order: IntArray
@@ -153,21 +153,22 @@ class Evaluation:
     held: Rollouts
     obstacles: ObstacleCheck | None = None
     moving_contact_s: FloatArray | None = None
-    rest_window_s: float = math.inf
+    rest_window_s: FloatArray | None = None
 
     def rest_summary(self, candidate: int) -> str:
         """What the rest-at-contact ranking says of ``candidate``, for a reason ("" when off)."""
-        if self.moving_contact_s is None:
+        if self.moving_contact_s is None or self.rest_window_s is None:
             return ""
         touch_s = float(self.moving_contact_s[candidate])
+        window_s = float(self.rest_window_s[candidate])
         if math.isinf(touch_s):
             return (
-                f"; no contact predicted while moving within {self.rest_window_s:.1f} s (the"
-                " stop from the speed now; a later one can still be braked for)"
+                f"; no contact predicted while moving within {window_s:.1f} s (its stop after"
+                " one decision period; a later one can still be braked for)"
             )
         return (
-            f"; every candidate touches someone while moving within {self.rest_window_s:.1f} s,"
-            f" this one latest (at {touch_s:.1f} s)"
+            f"; every candidate touches someone while moving before it could stop, this one"
+            f" latest (at {touch_s:.1f} s, its stop taking {window_s:.1f} s)"
         )
 
     def blocked(self, candidate: int) -> str:
@@ -359,13 +360,19 @@ class RolloutPlanner:
             # touches sooner, whatever their clearance; those that touch nobody tie here.
             contact = breach_times(held, people, self.params.contact_m)
         moving_contact = None
-        within_s = math.inf
+        within_s: FloatArray | None = None
         if self.params.rest_at_contact_m is not None:
-            # A moving contact later than the robot needs to stop from its speed now (after
-            # holding a command for one decision period, on people seen that long ago) can
-            # still be braked for at a later decision; only the ones sooner are committed to.
-            period_s = self.config.decision_every_steps * self.dt_s
-            within_s = period_s + self.perception_delay_s + robot.speed / self.robot.max_accel_mps2
+            # A moving contact later than the robot needs to stop once it has held a
+            # candidate for one decision period (from that candidate's speed then, on people
+            # seen the latency ago) can still be braked for at the next decision; only the
+            # ones sooner are committed to.
+            steps_held = min(self.config.decision_every_steps, held.velocities.shape[1])
+            speed_then = np.hypot(*held.velocities[:, steps_held - 1].T)
+            within_s = (
+                steps_held * self.dt_s
+                + self.perception_delay_s
+                + speed_then / self.robot.max_accel_mps2
+            )
             moving_contact = moving_contact_times(
                 held, people, self.params.rest_at_contact_m, within_s=within_s
             )

@@ -503,7 +503,10 @@ def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> F
 
 
 def moving_contact_times(
-    rollouts: Rollouts, people: FloatArray, contact_m: float, within_s: float = math.inf
+    rollouts: Rollouts,
+    people: FloatArray,
+    contact_m: float,
+    within_s: float | FloatArray = math.inf,
 ) -> FloatArray:
     """When each rollout first touches anyone while still moving, s (inf: never).
 
@@ -521,8 +524,8 @@ def moving_contact_times(
         Predicted frame positions, m (NaN: not there).
     contact_m : float
         Centre distance of contact (robot radius plus a person's), m.
-    within_s : float
-        Only contacts up to this time ahead count, s.
+    within_s : float or array of shape (n,)
+        Only contacts up to this time ahead count, s (one for all rollouts, or one each).
 
     Returns
     -------
@@ -537,9 +540,10 @@ def moving_contact_times(
         inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < contact_m**2
     speed = np.hypot(rollouts.velocities[..., 0], rollouts.velocities[..., 1])
     # Steps, not times, so that a window of k steps holds k steps whatever the rounding.
-    last_step = within_s / rollouts.dt_s + 1e-9
+    last_step = np.broadcast_to(np.asarray(within_s, dtype=np.float64), (n,)) / rollouts.dt_s
     steps = np.arange(1, speed.shape[1] + 1)
-    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS) & (steps <= last_step)
+    in_window = steps[None, :] <= last_step[:, None] + 1e-9
+    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS) & in_window
     first = np.where(np.any(touching, axis=1), np.argmax(touching, axis=1) + 1, 0)
     return np.where(first > 0, first * rollouts.dt_s, np.inf)
 
