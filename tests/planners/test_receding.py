@@ -232,11 +232,14 @@ def test_rest_at_contact_brakes_for_a_contact_it_cannot_escape_and_says_so() -> 
     assert before is not None and decision is not None
     assert before.action == decision.action == "failsafe"
     evaluation = resting.evaluate(observation)
-    # The window: one decision period (0.1 s) and the stop from 1 m/s at 1 m/s^2.
-    assert evaluation.rest_window_s == pytest.approx(1.1)
-    touch_s = evaluation.moving_contact_s
-    assert touch_s is not None
+    touch_s, window_s = evaluation.moving_contact_s, evaluation.rest_window_s
+    assert touch_s is not None and window_s is not None
     index = {(float(v), float(lane)): i for i, (v, lane) in enumerate(resting.commands)}
+    # Each candidate's window: one decision period (0.1 s) and the stop, at 1 m/s^2, from its
+    # own speed then: 1.1 m/s speeding up to 1.2, 1.0 holding it, 0.9 braking to a stop.
+    assert window_s[index[(1.2, -2.5)]] == pytest.approx(1.2)
+    assert window_s[index[(1.0, 0.0)]] == pytest.approx(1.1)
+    assert window_s[index[(0.0, 0.0)]] == pytest.approx(1.0)
     # The plain fallback swerves at full speed, the largest clearance, and is predicted to
     # touch the walker while moving 0.9 s ahead; a stop is not (it is at rest by 1 s, the
     # walker arrives later).
@@ -246,7 +249,7 @@ def test_rest_at_contact_brakes_for_a_contact_it_cannot_escape_and_says_so() -> 
     # With the option the choice touches no one while moving within the window, and the
     # clearance decides among those: a slower swerve.
     assert math.isinf(touch_s[index[command]]) and command[0] < plain_command[0]
-    assert "no contact predicted while moving within 1.1 s" in decision.reason
+    assert "no contact predicted while moving within 1.0 s" in decision.reason
     assert "while moving" not in before.reason
 
 
@@ -301,8 +304,13 @@ def test_under_a_late_sensor_the_rest_window_waits_for_the_people_it_sees() -> N
     assert late.perception_delay_s == lidar.latency_s == pytest.approx(0.1)
     assert ideal.perception_delay_s == 0.0
     observation = _observation((3.0, 1.0, -1.2, 0.5), speed=1.0)
-    # The rest-at-contact window: decision period + latency + the stop from 1 m/s at 1 m/s^2.
+    # The rest-at-contact window of the stop: decision period + latency + the stop from the
+    # 0.9 m/s it has after the period, at 1 m/s^2.
     for planner in (late, ideal):
         planner.reset(observation, np.random.default_rng(0))
-    assert late.evaluate(observation).rest_window_s == pytest.approx(1.2)
-    assert ideal.evaluate(observation).rest_window_s == pytest.approx(1.1)
+    stop = int(np.flatnonzero((late.commands[:, 0] == 0.0) & (late.commands[:, 1] == 0.0))[0])
+    late_window, ideal_window = (p.evaluate(observation).rest_window_s for p in (late, ideal))
+    assert late_window is not None and ideal_window is not None
+    assert late_window[stop] == pytest.approx(1.1)
+    assert ideal_window[stop] == pytest.approx(1.0)
+    np.testing.assert_allclose(late_window - ideal_window, 0.1)

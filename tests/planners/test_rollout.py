@@ -242,6 +242,11 @@ def test_a_contact_at_rest_is_not_a_moving_contact() -> None:
     # A contact later than the window can still be braked for at a later decision.
     assert np.isinf(moving_contact_times(paths, walker, 0.65, within_s=1.6)[0])
     assert moving_contact_times(paths, walker, 0.65, within_s=1.7)[0] == pytest.approx(1.7)
+    # One window per rollout.
+    each = moving_contact_times(paths, walker, 0.65, within_s=np.array([1.6, 4.0]))
+    assert np.isinf(each).all()
+    each = moving_contact_times(paths, walker, 0.65, within_s=np.array([1.7, 4.0]))
+    assert each[0] == pytest.approx(1.7) and np.isinf(each[1])
     # Braking at 1 m/s^2 the robot is at rest at x = 0.5 m from t = 1 s on (to a step); the
     # walker touches it after t = 2.85 s, which is theirs, not a moving contact.
     assert paths.positions[1, 10:, 0] == pytest.approx(0.5, abs=0.06)
