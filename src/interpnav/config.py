@@ -428,8 +428,9 @@ class RecedingParams:
         predicted while the rollout still moves faster than
         :data:`~interpnav.types.MOVING_SPEED_MPS` (later first; a contact predicted once the
         robot is at rest counts as none, and so does one later than the robot needs to stop
-        from its speed now after one decision period and the sensor's latency, which a later
-        decision can still brake for), then the clearance
+        after holding the candidate for one decision period, from its speed then, on people
+        seen the sensor's latency ago: a later decision can still brake for it), then the
+        clearance
         (:class:`~interpnav.planners.rollout.RestAtContactCritic`); None: off. It decides only
         where every candidate falls short of ``delta_th + margin`` (the safety fallback).
     """
@@ -499,9 +500,8 @@ class TreeRecedingParams(RecedingParams):
         "a person stepping out from behind another"); ``false`` is a probe of what that costs
         (``benchmarks/results/sensing/dev-people-shadows/``): walls and untracked bodies hide.
     rest_at_contact : bool or None
-        The fallback prefers being at rest at every contact it predicts within the stop from
-        its speed now, the decision period and the sensor's latency (``rest_at_contact_m`` set
-        to the robot's radius plus a person's).
+        The fallback prefers being at rest at every contact it predicts sooner than it could
+        stop (``rest_at_contact_m`` set to the robot's radius plus a person's).
         ``None``: on in a map (on issue 31's development seeds 320..369 of the four map
         scenarios it turned 8 contacts while moving into 2 at the same interference-free
         trials; ``benchmarks/results/maps/dev-rest-at-contact/``), off in open space, where
