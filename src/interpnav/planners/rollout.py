@@ -34,7 +34,14 @@ from interpnav.geometry import Map, Route
 from interpnav.planners._obstacle_kernel import first_blocked
 from interpnav.planners._rollout_kernel import model_array, rollout_loop, rollout_route_loop
 from interpnav.planners.pursuit import GOAL_CREEP_MPS, GOAL_DECEL_MPS2
-from interpnav.types import MOVING_SPEED_MPS, FloatArray, IntArray, InterpnavError, TrainingGrid
+from interpnav.types import (
+    MOVING_SPEED_MPS,
+    BoolArray,
+    FloatArray,
+    IntArray,
+    InterpnavError,
+    TrainingGrid,
+)
 
 __all__ = [
     "CandidateScores",
@@ -491,15 +498,23 @@ def breach_times(rollouts: Rollouts, people: FloatArray, required_m: float) -> F
     array of shape (n,)
         Time of the first step inside ``required_m``, s.
     """
-    n = rollouts.positions.shape[0]
+    return _first_time_s(_inside_anyone(rollouts, people, required_m), rollouts.dt_s)
+
+
+def _inside_anyone(rollouts: Rollouts, people: FloatArray, distance_m: float) -> BoolArray:
+    """At which steps each rollout is closer than ``distance_m`` to anyone, shape (n, steps)."""
     if people.shape[1] == 0:
-        return np.full(n, np.inf)
+        return np.zeros(rollouts.positions.shape[:2], dtype=np.bool_)
     offset = rollouts.positions[:, :, None, :] - people[None, :, :, :]
     with np.errstate(invalid="ignore"):
-        inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < required_m**2
-    inside_any = np.any(inside, axis=2)  # (n, steps)
-    first = np.where(np.any(inside_any, axis=1), np.argmax(inside_any, axis=1) + 1, 0)
-    return np.where(first > 0, first * rollouts.dt_s, np.inf)
+        inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < distance_m**2
+    return np.asarray(np.any(inside, axis=2), dtype=np.bool_)
+
+
+def _first_time_s(mask: BoolArray, dt_s: float) -> FloatArray:
+    """Time of each row's first true step of ``mask`` (n, steps), s (inf: none)."""
+    first = np.where(np.any(mask, axis=1), np.argmax(mask, axis=1) + 1, 0)
+    return np.where(first > 0, first * dt_s, np.inf)
 
 
 def moving_contact_times(
@@ -533,19 +548,13 @@ def moving_contact_times(
         Time of the first such step, s.
     """
     n = rollouts.positions.shape[0]
-    if people.shape[1] == 0:
-        return np.full(n, np.inf)
-    offset = rollouts.positions[:, :, None, :] - people[None, :, :, :]
-    with np.errstate(invalid="ignore"):
-        inside = (offset[..., 0] ** 2 + offset[..., 1] ** 2) < contact_m**2
     speed = np.hypot(rollouts.velocities[..., 0], rollouts.velocities[..., 1])
     # Steps, not times, so that a window of k steps holds k steps whatever the rounding.
     last_step = np.broadcast_to(np.asarray(within_s, dtype=np.float64), (n,)) / rollouts.dt_s
     steps = np.arange(1, speed.shape[1] + 1)
     in_window = steps[None, :] <= last_step[:, None] + 1e-9
-    touching = np.any(inside, axis=2) & (speed > MOVING_SPEED_MPS) & in_window
-    first = np.where(np.any(touching, axis=1), np.argmax(touching, axis=1) + 1, 0)
-    return np.where(first > 0, first * rollouts.dt_s, np.inf)
+    touching = _inside_anyone(rollouts, people, contact_m) & (speed > MOVING_SPEED_MPS) & in_window
+    return _first_time_s(touching, rollouts.dt_s)
 
 
 def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
