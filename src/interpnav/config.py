@@ -499,12 +499,6 @@ class TreeRecedingParams(RecedingParams):
         Tracked people hide the space behind them from the passive-safety limit (issue 32's
         "a person stepping out from behind another"); ``false`` is a probe of what that costs
         (``benchmarks/results/sensing/dev-people-shadows/``): walls and untracked bodies hide.
-    standing_bodies : bool or None
-        Bodies the scan shows that are neither walls nor tracked people (a person the tracker
-        has not confirmed yet, one the detector missed) are kept clear as people standing
-        there, by the clearance and contact checks (not asked of the trees;
-        :mod:`interpnav.planners.scan_bodies`). ``None``: on under a sensor that is not ideal
-        (the only ones that deliver scans); ``true``/``false`` force it.
     rest_at_contact : bool or None
         The fallback prefers being at rest at every contact it predicts sooner than it could
         stop (``rest_at_contact_m`` set to the robot's radius plus a person's).
@@ -526,7 +520,6 @@ spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
     passive_cone_deg: float | None = None
     hidden_speed_mps: float = 1.5
     passive_people_hide: bool = True
-    standing_bodies: bool | None = None
     rest_at_contact: bool | None = None
 
     def __post_init__(self) -> None:

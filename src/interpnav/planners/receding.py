@@ -59,7 +59,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -103,7 +103,6 @@ from interpnav.planners.rollout import (
     rollout,
     rollout_route,
 )
-from interpnav.planners.scan_bodies import unknown_bodies
 from interpnav.planners.steering import VelocitySteering
 from interpnav.planners.validation import LearningPlanner, OnlineValidator
 from interpnav.types import (
@@ -116,7 +115,6 @@ from interpnav.types import (
     LibraryKind,
     Observation,
     SampleBatch,
-    Scan,
     TrainingGrid,
 )
 
@@ -146,12 +144,6 @@ class Evaluation:
         (inf: never); None without ``rest_at_contact_m``.
     rest_window_s : array of shape (n,) or None
         How far ahead each candidate's contacts count, s; None without ``rest_at_contact_m``.
-    standing_m : array of shape (b, 2)
-        Bodies kept clear as people standing there (:meth:`RolloutPlanner.standing_people`),
-        world frame, m; their clearances count in ``worst_clearance_m`` and the contact
-        checks but not in ``clearance_by_person_m``.
-    standing_clearance_m : array of shape (n,)
-        Each candidate's closest predicted approach to any of them, m (inf: none).
     """
 
     order: IntArray
@@ -162,19 +154,6 @@ class Evaluation:
     obstacles: ObstacleCheck | None = None
     moving_contact_s: FloatArray | None = None
     rest_window_s: FloatArray | None = None
-    standing_m: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
-    standing_clearance_m: FloatArray | None = None
-
-    def standing_summary(self, robot_position: FloatArray) -> str:
-        """What the bodies kept clear as standing people were, for a reason ("" when none)."""
-        if not len(self.standing_m):
-            return ""
-        near = float(np.hypot(*(self.standing_m - robot_position).T).min())
-        count = len(self.standing_m)
-        return (
-            f"; {count} {'body' if count == 1 else 'bodies'} in the scan that the tracker does "
-            f"not know yet kept clear as people standing there (the nearest {near:.1f} m away)"
-        )
 
     def rest_summary(self, candidate: int) -> str:
         """What the rest-at-contact ranking says of ``candidate``, for a reason ("" when off)."""
@@ -374,17 +353,7 @@ class RolloutPlanner:
             )
         times = self.dt_s * np.arange(1, self.steps + 1, dtype=np.float64)
         people = self.predict(observation, times)
-        standing = self.standing_people(observation)
-        if len(standing):
-            still = self._frame.to_frame(standing)
-            people = np.concatenate(
-                [people, np.broadcast_to(still[None], (times.size, len(standing), 2))], axis=1
-            )
-        per_everyone = clearances(held, people)
-        per_person = per_everyone[:, : per_everyone.shape[1] - len(standing)]
-        standing_clearance = (
-            per_everyone[:, per_person.shape[1] :].min(axis=1) if len(standing) else None
-        )
+        per_person = clearances(held, people)
         contact = None
         if self.params.contact_m is not None:
             # Contact first: a candidate predicted to touch someone later beats one that
@@ -407,7 +376,7 @@ class RolloutPlanner:
             moving_contact = moving_contact_times(
                 held, people, self.params.rest_at_contact_m, within_s=within_s
             )
-        worst = per_everyone.min(axis=1) if per_everyone.shape[1] else np.full(n, np.inf)
+        worst = per_person.min(axis=1) if per_person.shape[1] else np.full(n, np.inf)
         if self._route is None:
             goal_frame = np.array([self._goal_x, 0.0])
             before = float(np.hypot(*(goal_frame - start)))
@@ -447,14 +416,7 @@ class RolloutPlanner:
             obstacles=check,
             moving_contact_s=moving_contact,
             rest_window_s=within_s,
-            standing_m=standing,
-            standing_clearance_m=standing_clearance,
         )
-
-    def standing_people(self, observation: Observation) -> FloatArray:
-        """Places kept clear as people standing there besides ``observation.humans``, world
-        frame, m, shape (b, 2): none here (``dt-rh`` adds the scan's unknown bodies)."""
-        return np.zeros((0, 2))
 
     def lane_frame_now(self, observation: Observation) -> LaneFrame:
         """The frame of the ``lane`` attribute now: the start-goal frame, or along a bent route
@@ -738,18 +700,12 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             if wanted and not sensor.is_ideal
             else None
         )
-        standing = params.standing_bodies
-        #: Keep the scan's bodies the tracker does not know yet clear as standing people.
-        self.standing_bodies = (not sensor.is_ideal) if standing is None else standing
-        self.human_radius_m = human_radius_m
-        self._scan: Scan | None = None
 
     def reset(self, observation: Observation, rng: np.random.Generator) -> None:
         """Fit a fresh monitor (seeded from ``rng``) and start with the nominal command."""
         super().reset(observation, rng)
         if self.passive is not None:
             self.passive.reset()
-        self._scan = None
         data = SampleBatch.concatenate([self.samples, self.learned])
         self.monitor = InterferenceMonitor.from_config(
             self.monitor_config,
@@ -768,27 +724,9 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
         )
 
     def _sense(self, observation: Observation) -> None:
-        """The visibility memory takes in the step's scan (with passive safety on); the
-        newest scan is kept for the bodies it shows."""
+        """The visibility memory takes in the step's scan (with passive safety on)."""
         if self.passive is not None:
             self.passive.observe(observation)
-        if observation.scan is not None:
-            self._scan = observation.scan
-
-    def standing_people(self, observation: Observation) -> FloatArray:
-        """The newest scan's bodies that are neither walls nor tracked people
-        (:func:`~interpnav.planners.scan_bodies.unknown_bodies`) within the sensing range,
-        world frame, m, shape (b, 2); none with ``standing_bodies`` off or before a scan."""
-        if not self.standing_bodies or self._scan is None:
-            return np.zeros((0, 2))
-        people = np.array([h.position for h in observation.humans]).reshape(-1, 2)
-        return unknown_bodies(
-            self._scan,
-            people,
-            human_radius_m=self.human_radius_m,
-            world_map=self.world_map,
-            within_m=self.sensing_range_m,
-        )
 
     def motion_directions(self, observation: Observation, paths: Rollouts) -> FloatArray:
         """Each candidate's direction of motion while it could still brake, world frame, rad,
@@ -1088,9 +1026,7 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             f"; {n_clear} of {len(worst)} candidates keep {required:g} m under constant velocity"
             if self.params.judge == "trees+cv"
             else ""
-        )
-        checked += evaluation.blocked_summary()
-        checked += evaluation.standing_summary(observation.robot.position)
+        ) + evaluation.blocked_summary()
         if passive_text:
             checked += f"; {passive_text}"
         if chosen is not None:

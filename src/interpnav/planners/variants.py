@@ -120,11 +120,6 @@ VARIANTS: dict[str, Variant] = {
         "the passive-safety limit from walls and untracked bodies only (a probe)",
         options={"passive_people_hide": False},
     ),
-    "dt-rh/no-standing-bodies": Variant(
-        "dt-rh",
-        "bodies in the scan the tracker does not know yet are not kept clear",
-        options={"standing_bodies": False},
-    ),
     "dt-rh/no-rest-at-contact": Variant(
         "dt-rh",
         "the fallback by clearance alone, also in a map",
