@@ -104,6 +104,7 @@ class Track:
             velocity=self.velocity.copy(),
             history=self.history.copy(),
             history_times=self.history_times.copy(),
+            covariance=self.covariance.copy(),
         )
 
 
