@@ -433,11 +433,6 @@ class RecedingParams:
         clearance
         (:class:`~interpnav.planners.rollout.RestAtContactCritic`); None: off. It decides only
         where every candidate falls short of ``delta_th + margin`` (the safety fallback).
-    track_sigmas : float or None
-        The constant-velocity clearance to a person whose tracker gives a covariance is the
-        distance less this many standard deviations of the prediction at each step
-        (:func:`~interpnav.planners.rollout.prediction_sigma_m`); people without one (the
-        ideal sensor's) count by their distance. None: by the distance alone.
     """
 
     horizon_s: float = 4.0
@@ -449,7 +444,6 @@ class RecedingParams:
     spot_turn_retreat: bool = True
     obstacle_margin_m: float = 0.1
     rest_at_contact_m: float | None = None
-    track_sigmas: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.horizon_s) and self.horizon_s > 0):
@@ -460,7 +454,7 @@ class RecedingParams:
             raise ConfigError(
                 f"rollout planner obstacle_margin_m must be >= 0, got {self.obstacle_margin_m}"
             )
-        for name in ("evade_within_m", "contact_m", "rest_at_contact_m", "track_sigmas"):
+        for name in ("evade_within_m", "contact_m", "rest_at_contact_m"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"rollout planner {name} must be > 0 or None, got {value}")
@@ -512,10 +506,6 @@ class TreeRecedingParams(RecedingParams):
         scenarios it turned 8 contacts while moving into 2 at the same interference-free
         trials; ``benchmarks/results/maps/dev-rest-at-contact/``), off in open space, where
         the committed crowd tables were made without it; ``true``/``false`` force it.
-    track_sigmas : float or None
-        As for :class:`RecedingParams`; 1 for ``dt-rh`` (H9, under trial:
-        ``benchmarks/results/sensing/dev-crowd-lidar/``). Under the ideal sensor nobody has a
-        covariance and nothing changes.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
 spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
         As for :class:`RecedingParams`.
@@ -531,7 +521,6 @@ spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
     hidden_speed_mps: float = 1.5
     passive_people_hide: bool = True
     rest_at_contact: bool | None = None
-    track_sigmas: float | None = 1.0
 
     def __post_init__(self) -> None:
         super().__post_init__()

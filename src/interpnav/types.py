@@ -142,9 +142,6 @@ class TrackedHuman:
         Past positions, oldest first, the last row equal to ``position``, m.
     history_times : array of shape (k,)
         Times of the history rows, s.
-    covariance : array of shape (4, 4) or None
-        The tracker's covariance of ``(x, y, vx, vy)``, m^2, m^2/s and m^2/s^2; ``None`` when
-        the tracker gives none (the ideal sensor's people are exact).
     """
 
     human_id: int
@@ -152,7 +149,6 @@ class TrackedHuman:
     velocity: FloatArray
     history: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
     history_times: FloatArray = field(default_factory=lambda: np.zeros(0))
-    covariance: FloatArray | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position", _as_point(self.position, "human position"))
@@ -168,14 +164,6 @@ class TrackedHuman:
             raise InterpnavError(f"human {self.human_id}: history must be finite")
         object.__setattr__(self, "history", history)
         object.__setattr__(self, "history_times", times)
-        if self.covariance is not None:
-            covariance = np.asarray(self.covariance, dtype=np.float64)
-            if covariance.shape != (4, 4) or not np.all(np.isfinite(covariance)):
-                raise InterpnavError(
-                    f"human {self.human_id}: covariance must be a finite (4, 4) array, "
-                    f"got shape {covariance.shape}"
-                )
-            object.__setattr__(self, "covariance", covariance)
 
     @property
     def speed(self) -> float:

@@ -99,7 +99,6 @@ from interpnav.planners.rollout import (
     constant_velocity,
     moving_contact_times,
     obstacle_check,
-    prediction_sigma_m,
     rank_candidates,
     rollout,
     rollout_route,
@@ -354,12 +353,7 @@ class RolloutPlanner:
             )
         times = self.dt_s * np.arange(1, self.steps + 1, dtype=np.float64)
         people = self.predict(observation, times)
-        slack = None
-        if self.params.track_sigmas is not None:
-            covariances = [h.covariance for h in observation.humans]
-            if covariances and all(c is not None for c in covariances):
-                slack = self.params.track_sigmas * prediction_sigma_m(np.array(covariances), times)
-        per_person = clearances(held, people, slack)
+        per_person = clearances(held, people)
         contact = None
         if self.params.contact_m is not None:
             # Contact first: a candidate predicted to touch someone later beats one that

@@ -62,7 +62,6 @@ __all__ = [
     "constant_velocity",
     "moving_contact_times",
     "obstacle_check",
-    "prediction_sigma_m",
     "rank_candidates",
     "rollout",
     "rollout_route",
@@ -558,9 +557,7 @@ def moving_contact_times(
     return _first_time_s(touching, rollouts.dt_s)
 
 
-def clearances(
-    rollouts: Rollouts, people: FloatArray, slack_m: FloatArray | None = None
-) -> FloatArray:
+def clearances(rollouts: Rollouts, people: FloatArray) -> FloatArray:
     """The closest each predicted person comes to each rollout, m.
 
     Parameters
@@ -570,9 +567,6 @@ def clearances(
     people : array of shape (steps, h, 2)
         Predicted frame positions of ``h`` people at the same steps, m; NaN where a person is
         not there (gone, or not predicted that far).
-    slack_m : array of shape (steps, h) or None
-        Taken off each person's distance at each step before the minimum, m (how far the
-        prediction may be wrong; :func:`prediction_sigma_m`).
 
     Returns
     -------
@@ -585,47 +579,7 @@ def clearances(
     with np.errstate(invalid="ignore"):
         distance = np.hypot(offset[..., 0], offset[..., 1])
     distance = np.where(np.isnan(distance), np.inf, distance)
-    if slack_m is not None:
-        distance = distance - np.asarray(slack_m, dtype=np.float64)[None, :, :]
     return np.asarray(distance.min(axis=1), dtype=np.float64)
-
-
-def prediction_sigma_m(covariances: FloatArray, times_s: FloatArray) -> FloatArray:
-    """Standard deviation of constant-velocity predictions along their worst direction, m.
-
-    A track's covariance ``P`` of ``(x, y, vx, vy)`` carried ``t`` ahead at constant velocity
-    gives the position covariance ``P_xx + t (P_xv + P_vx) + t^2 P_vv``; its largest
-    eigenvalue's square root is returned.
-
-    Parameters
-    ----------
-    covariances : array of shape (h, 4, 4)
-        The tracks' covariances, m^2, m^2/s and m^2/s^2.
-    times_s : array of shape (steps,)
-        How far ahead, s.
-
-    Returns
-    -------
-    array of shape (steps, h)
-        m.
-
-    Examples
-    --------
-    >>> p = np.diag([0.01, 0.04, 0.09, 0.0])[None]  # sigma 0.1 m, 0.2 m; 0.3 m/s along x
-    >>> prediction_sigma_m(p, np.array([0.0, 1.0])).round(3)
-    array([[0.2  ],
-           [0.316]])
-    """
-    p = np.asarray(covariances, dtype=np.float64).reshape(-1, 4, 4)
-    t = np.asarray(times_s, dtype=np.float64).reshape(-1, 1, 1, 1)
-    cov = (
-        p[None, :, :2, :2]
-        + t * (p[None, :, :2, 2:] + p[None, :, 2:, :2])
-        + t * t * p[None, :, 2:, 2:]
-    )
-    a, b, c = cov[..., 0, 0], 0.5 * (cov[..., 0, 1] + cov[..., 1, 0]), cov[..., 1, 1]
-    largest = 0.5 * (a + c) + np.sqrt(0.25 * (a - c) ** 2 + b * b)
-    return np.asarray(np.sqrt(np.maximum(largest, 0.0)), dtype=np.float64)
 
 
 def constant_velocity(

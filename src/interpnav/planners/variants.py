@@ -120,11 +120,6 @@ VARIANTS: dict[str, Variant] = {
         "the passive-safety limit from walls and untracked bodies only (a probe)",
         options={"passive_people_hide": False},
     ),
-    "dt-rh/no-track-uncertainty": Variant(
-        "dt-rh",
-        "the clearance by the distance to each track alone, not less its uncertainty",
-        options={"track_sigmas": None},
-    ),
     "dt-rh/no-rest-at-contact": Variant(
         "dt-rh",
         "the fallback by clearance alone, also in a map",

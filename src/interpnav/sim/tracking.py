@@ -104,7 +104,6 @@ class Track:
             velocity=self.velocity.copy(),
             history=self.history.copy(),
             history_times=self.history_times.copy(),
-            covariance=self.covariance.copy(),
         )
 
 
