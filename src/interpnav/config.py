@@ -433,11 +433,6 @@ class RecedingParams:
         clearance
         (:class:`~interpnav.planners.rollout.RestAtContactCritic`); None: off. It decides only
         where every candidate falls short of ``delta_th + margin`` (the safety fallback).
-    rest_by_braking : bool
-        With ``rest_at_contact_m``: the contact that counts is the first one while moving on
-        each candidate's contingency -- held one decision period, then braked to rest
-        (:func:`~interpnav.planners.rollout.braked_after`) -- instead of one on the path held
-        sooner than its stop (the window).
     """
 
     horizon_s: float = 4.0
@@ -449,7 +444,6 @@ class RecedingParams:
     spot_turn_retreat: bool = True
     obstacle_margin_m: float = 0.1
     rest_at_contact_m: float | None = None
-    rest_by_braking: bool = False
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.horizon_s) and self.horizon_s > 0):
@@ -512,9 +506,6 @@ class TreeRecedingParams(RecedingParams):
         scenarios it turned 8 contacts while moving into 2 at the same interference-free
         trials; ``benchmarks/results/maps/dev-rest-at-contact/``), off in open space, where
         the committed crowd tables were made without it; ``true``/``false`` force it.
-    rest_by_braking : bool
-        As for :class:`RecedingParams`; on for ``dt-rh`` (H10, under trial:
-        ``benchmarks/results/maps/dev-rest-at-contact/``).
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
 spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
         As for :class:`RecedingParams`.
@@ -530,7 +521,6 @@ spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
     hidden_speed_mps: float = 1.5
     passive_people_hide: bool = True
     rest_at_contact: bool | None = None
-    rest_by_braking: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()

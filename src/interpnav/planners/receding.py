@@ -94,7 +94,6 @@ from interpnav.planners.rollout import (
     RolloutModel,
     Rollouts,
     SafetyCritic,
-    braked_after,
     breach_times,
     clearances,
     constant_velocity,
@@ -158,16 +157,9 @@ class Evaluation:
 
     def rest_summary(self, candidate: int) -> str:
         """What the rest-at-contact ranking says of ``candidate``, for a reason ("" when off)."""
-        if self.moving_contact_s is None:
+        if self.moving_contact_s is None or self.rest_window_s is None:
             return ""
         touch_s = float(self.moving_contact_s[candidate])
-        if self.rest_window_s is None:  # judged by the braking contingency
-            if math.isinf(touch_s):
-                return "; at rest at every contact predicted if it brakes after one decision period"
-            return (
-                "; every candidate touches someone while moving even if it brakes after one "
-                f"decision period, this one latest (at {touch_s:.1f} s)"
-            )
         window_s = float(self.rest_window_s[candidate])
         if math.isinf(touch_s):
             return (
@@ -369,23 +361,7 @@ class RolloutPlanner:
             contact = breach_times(held, people, self.params.contact_m)
         moving_contact = None
         within_s: FloatArray | None = None
-        if self.params.rest_at_contact_m is not None and self.params.rest_by_braking:
-            # The contingency each candidate leaves the next decision: held one decision
-            # period, then braked to rest; from someone the robot flees, braking brings the
-            # contact sooner, so the contact that counts is on that path. People are carried
-            # on by the sensor's latency (they were seen that long ago).
-            steps_held = min(self.config.decision_every_steps, held.velocities.shape[1])
-            seen = (
-                people
-                if self.perception_delay_s == 0.0
-                else self.predict(observation, times + self.perception_delay_s)
-            )
-            moving_contact = moving_contact_times(
-                braked_after(held, steps_held, self.robot.max_accel_mps2),
-                seen,
-                self.params.rest_at_contact_m,
-            )
-        elif self.params.rest_at_contact_m is not None:
+        if self.params.rest_at_contact_m is not None:
             # A moving contact later than the robot needs to stop once it has held a
             # candidate for one decision period (from that candidate's speed then, on people
             # seen the latency ago) can still be braked for at the next decision; only the

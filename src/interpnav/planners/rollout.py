@@ -57,7 +57,6 @@ __all__ = [
     "RolloutModel",
     "Rollouts",
     "SafetyCritic",
-    "braked_after",
     "breach_times",
     "clearances",
     "constant_velocity",
@@ -516,66 +515,6 @@ def _first_time_s(mask: BoolArray, dt_s: float) -> FloatArray:
     """Time of each row's first true step of ``mask`` (n, steps), s (inf: none)."""
     first = np.where(np.any(mask, axis=1), np.argmax(mask, axis=1) + 1, 0)
     return np.where(first > 0, first * dt_s, np.inf)
-
-
-def braked_after(rollouts: Rollouts, hold_steps: int, decel_mps2: float) -> Rollouts:
-    """Each rollout held for ``hold_steps`` steps, then braked to rest: the contingency a
-    decision leaves the next one, over the same steps.
-
-    From its position and velocity after ``hold_steps`` steps the robot brakes at
-    ``decel_mps2`` along that velocity: after a further ``t`` it has gone
-    ``v t - a t^2 / 2`` (``v^2 / 2a`` once at rest, at ``t = v / a``).
-
-    Parameters
-    ----------
-    rollouts : Rollouts
-        ``n`` robot rollouts of ``steps`` steps.
-    hold_steps : int
-        Steps the candidate is held before the brake (>= 1; at ``steps`` or more nothing
-        changes).
-    decel_mps2 : float
-        The deceleration, m/s^2 (> 0).
-
-    Returns
-    -------
-    Rollouts
-        The same first ``hold_steps`` steps, then the brake; ``final_speed`` 0 where the
-        robot has come to rest within the horizon.
-
-    Examples
-    --------
-    >>> held = Rollouts(np.array([[[0.1, 0.0], [0.2, 0.0], [0.3, 0.0], [0.4, 0.0]]]),
-    ...                 np.ones((1, 4, 2)) * [1.0, 0.0], 0.1, np.array([1.0]))
-    >>> braked_after(held, 1, 5.0).positions[0, :, 0].round(3)  # 1 m/s braked at 5 m/s^2
-    array([0.1  , 0.175, 0.2  , 0.2  ])
-    """
-    if hold_steps < 1 or not decel_mps2 > 0.0:
-        raise InterpnavError(
-            f"braked_after needs hold_steps >= 1 and decel_mps2 > 0, got {hold_steps}, {decel_mps2}"
-        )
-    steps = rollouts.positions.shape[1]
-    if hold_steps >= steps:
-        return rollouts
-    start = rollouts.positions[:, hold_steps - 1]
-    velocity = rollouts.velocities[:, hold_steps - 1]
-    speed = np.hypot(velocity[:, 0], velocity[:, 1])
-    unit = np.divide(
-        velocity, speed[:, None], out=np.zeros_like(velocity), where=speed[:, None] > 0
-    )
-    t = rollouts.dt_s * np.arange(1, steps - hold_steps + 1, dtype=np.float64)[None, :]
-    stop_s = speed[:, None] / decel_mps2
-    moved = np.where(
-        t < stop_s, speed[:, None] * t - 0.5 * decel_mps2 * t * t, speed[:, None] * stop_s / 2.0
-    )
-    left = np.maximum(speed[:, None] - decel_mps2 * t, 0.0)
-    positions = np.concatenate(
-        [rollouts.positions[:, :hold_steps], start[:, None] + moved[..., None] * unit[:, None]],
-        axis=1,
-    )
-    velocities = np.concatenate(
-        [rollouts.velocities[:, :hold_steps], left[..., None] * unit[:, None]], axis=1
-    )
-    return Rollouts(positions, velocities, rollouts.dt_s, left[:, -1].copy())
 
 
 def moving_contact_times(

@@ -120,11 +120,6 @@ VARIANTS: dict[str, Variant] = {
         "the passive-safety limit from walls and untracked bodies only (a probe)",
         options={"passive_people_hide": False},
     ),
-    "dt-rh/rest-window": Variant(
-        "dt-rh",
-        "the fallback's contacts judged on the path held within its stop (H7), not braked",
-        options={"rest_by_braking": False},
-    ),
     "dt-rh/no-rest-at-contact": Variant(
         "dt-rh",
         "the fallback by clearance alone, also in a map",
