@@ -11,6 +11,7 @@ from interpnav.cli import main
 from interpnav.config import DatasetConfig, LibraryConfig, WorldConfig, replace
 from interpnav.io import create
 from interpnav.library.generator import build_dataset
+from interpnav.scenarios import load_scenario
 
 
 def _library(path: Path, **changes: object) -> Path:
@@ -45,6 +46,27 @@ def test_unknown_scenario_lists_the_known_ones(capsys: pytest.CaptureFixture[str
     line = _one_line_error(capsys, ["run", "nowhere"])
     for name in ("baseline", "online-learning", "crowd", "lab-1", "lab-2"):
         assert name in line
+
+
+def test_a_folder_given_as_a_scenario_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    folder = tmp_path / "scene.toml"
+    folder.mkdir()
+    line = _one_line_error(capsys, ["run", str(folder), "--no-figures"])
+    assert str(folder) in line and "is a folder" in line
+
+
+def test_a_folder_named_like_a_built_in_does_not_hide_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # A bench writes its output to a folder named after the scenario; run again beside it,
+    # the name must still mean the built-in scenario.
+    (tmp_path / "corner").mkdir()
+    monkeypatch.chdir(tmp_path)
+    scenario = load_scenario("corner")
+    assert scenario.source == "<builtin>/corner.toml"
+    assert scenario.config.obstacles
 
 
 def test_a_scenario_file_with_a_bad_key(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:

@@ -126,6 +126,11 @@ def test_missing_file_is_a_config_error(tmp_path: Path) -> None:
         load_toml(WorldConfig, tmp_path / "absent.toml")
 
 
+def test_a_folder_is_a_config_error(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="is a folder, not a TOML file"):
+        load_toml(WorldConfig, tmp_path)
+
+
 def test_configs_are_frozen() -> None:
     config = WorldConfig()
     with pytest.raises(dataclasses.FrozenInstanceError):

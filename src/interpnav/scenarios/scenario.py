@@ -1068,7 +1068,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     """
     text = str(name_or_path)
     path = Path(text)
-    if isinstance(name_or_path, Path) or text.endswith(".toml") or path.exists():
+    # A bare name is a file only if a file of that name exists: a folder called `corner` (a
+    # bench's output, say) must not hide the built-in scenario.
+    if isinstance(name_or_path, Path) or text.endswith(".toml") or path.is_file():
         data = read_toml(path)
         return _from_mapping(data, str(path), path.stem)
     known = known_scenarios()
