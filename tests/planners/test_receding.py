@@ -10,7 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from interpnav.config import PlannerConfig, RecedingParams, RobotConfig, TreeRecedingParams
+from interpnav.config import (
+    PlannerConfig,
+    RecedingParams,
+    RobotConfig,
+    SensorConfig,
+    TreeRecedingParams,
+)
+from interpnav.geometry import Map, box_polygon
 from interpnav.io import load
 from interpnav.monitor import Decision
 from interpnav.planners.receding import CvMpcPlanner, TreeRecedingPlanner
@@ -49,7 +56,9 @@ def _cv_mpc() -> CvMpcPlanner:
     return CvMpcPlanner(candidates=CandidateSet.fine(), robot=RobotConfig(), delta_th_m=DELTA_TH_M)
 
 
-def _dt_rh(**options: object) -> TreeRecedingPlanner:
+def _dt_rh(
+    world_map: Map | None = None, sensor: SensorConfig = SensorConfig(), **options: object
+) -> TreeRecedingPlanner:
     samples, grid = _samples()
     return TreeRecedingPlanner(
         samples,
@@ -57,6 +66,8 @@ def _dt_rh(**options: object) -> TreeRecedingPlanner:
         candidates=CandidateSet.fine(),
         delta_th_m=DELTA_TH_M,
         params=TreeRecedingParams(**options),  # type: ignore[arg-type]
+        world_map=world_map,
+        sensor=sensor,
     )
 
 
@@ -255,52 +266,26 @@ def test_rest_at_contact_brakes_for_a_contact_it_cannot_escape_and_says_so() -> 
 
 def test_rest_at_contact_is_on_in_a_map_and_off_in_open_space_unless_forced() -> None:
     from interpnav.config import HumanConfig
-    from interpnav.geometry import Map, box_polygon
 
-    samples, grid = _samples()
     wall = Map([box_polygon(-5.0, 3.0, 20.0, 3.2)])
     contact_m = RobotConfig().radius_m + HumanConfig().radius_m
-
-    def build(world: Map | None, **options: object) -> TreeRecedingPlanner:
-        return TreeRecedingPlanner(
-            samples,
-            grid,  # type: ignore[arg-type]
-            candidates=CandidateSet.fine(),
-            delta_th_m=DELTA_TH_M,
-            params=TreeRecedingParams(**options),  # type: ignore[arg-type]
-            world_map=world,
-        )
-
-    assert build(None).params.rest_at_contact_m is None
-    assert build(wall).params.rest_at_contact_m == pytest.approx(contact_m)
-    assert build(None, rest_at_contact=True).params.rest_at_contact_m == pytest.approx(contact_m)
-    assert build(wall, rest_at_contact=False).params.rest_at_contact_m is None
+    assert _dt_rh(None).params.rest_at_contact_m is None
+    assert _dt_rh(wall).params.rest_at_contact_m == pytest.approx(contact_m)
+    assert _dt_rh(None, rest_at_contact=True).params.rest_at_contact_m == pytest.approx(contact_m)
+    assert _dt_rh(wall, rest_at_contact=False).params.rest_at_contact_m is None
     # An explicit distance is kept (and switches it on), unless it is forced off.
-    assert build(None, rest_at_contact_m=0.8).params.rest_at_contact_m == 0.8
+    assert _dt_rh(None, rest_at_contact_m=0.8).params.rest_at_contact_m == 0.8
     assert (
-        build(None, rest_at_contact_m=0.8, rest_at_contact=False).params.rest_at_contact_m is None
+        _dt_rh(None, rest_at_contact_m=0.8, rest_at_contact=False).params.rest_at_contact_m is None
     )
 
 
 def test_under_a_late_sensor_the_rest_window_waits_for_the_people_it_sees() -> None:
-    from interpnav.config import SensorConfig, sensor_profile
-    from interpnav.geometry import Map, box_polygon
+    from interpnav.config import sensor_profile
 
-    samples, grid = _samples()
     lidar = sensor_profile("lidar")
     wall = Map([box_polygon(-5.0, 3.0, 20.0, 3.2)])
-
-    def build(sensor: SensorConfig) -> TreeRecedingPlanner:
-        return TreeRecedingPlanner(
-            samples,
-            grid,  # type: ignore[arg-type]
-            candidates=CandidateSet.fine(),
-            delta_th_m=DELTA_TH_M,
-            world_map=wall,
-            sensor=sensor,
-        )
-
-    late, ideal = build(lidar), build(SensorConfig())
+    late, ideal = _dt_rh(wall, lidar), _dt_rh(wall, SensorConfig())
     assert late.perception_delay_s == lidar.latency_s == pytest.approx(0.1)
     assert ideal.perception_delay_s == 0.0
     observation = _observation((3.0, 1.0, -1.2, 0.5), speed=1.0)
