@@ -299,3 +299,28 @@ def test_under_a_late_sensor_the_rest_window_waits_for_the_people_it_sees() -> N
     assert late_window[stop] == pytest.approx(1.1)
     assert ideal_window[stop] == pytest.approx(1.0)
     np.testing.assert_allclose(late_window - ideal_window, 0.1)
+
+
+def test_cv_mpc_from_the_registry_waits_for_the_latency_too() -> None:
+    from interpnav.config import sensor_profile
+    from interpnav.planners.registry import PlannerContext, build_planner
+
+    lidar = sensor_profile("lidar")
+    wall = Map([box_polygon(-5.0, 3.0, 20.0, 3.2)])
+    late = build_planner("cv-mpc/rest-at-contact", PlannerContext(map=wall, sensor=lidar))
+    ideal = build_planner("cv-mpc/rest-at-contact", PlannerContext(map=wall))
+    assert isinstance(late, CvMpcPlanner) and isinstance(ideal, CvMpcPlanner)
+    assert late.perception_delay_s == lidar.latency_s == pytest.approx(0.1)
+    assert ideal.perception_delay_s == 0.0
+    observation = _observation((3.0, 1.0, -1.2, 0.5), speed=1.0)
+    for planner in (late, ideal):
+        planner.reset(observation, np.random.default_rng(0))
+    late_window, ideal_window = (p.evaluate(observation).rest_window_s for p in (late, ideal))
+    assert late_window is not None and ideal_window is not None
+    # Every candidate's window, the stop's too, is the latency longer.
+    np.testing.assert_allclose(late_window - ideal_window, lidar.latency_s)
+
+
+def test_a_negative_perception_delay_is_refused() -> None:
+    with pytest.raises(InterpnavError, match=r"perception_delay_s >= 0, got -0\.1"):
+        CvMpcPlanner(candidates=CandidateSet.fine(max_speed_mps=1.2), perception_delay_s=-0.1)

@@ -214,6 +214,10 @@ class RolloutPlanner:
     route : Route or None
         The robot's route; lanes are its offsets when it bends (else, and when None, the
         start-goal line of the first observation).
+    perception_delay_s : float
+        How old the people the planner is given are, s (the sensor's latency: tracks are
+        estimates at their frame's stamp); a predicted contact comes that much sooner. 0 for a
+        planner that reads the true futures now.
     """
 
     name = "rollout"
@@ -230,6 +234,7 @@ class RolloutPlanner:
         goal_tolerance_m: float = WorldConfig.goal_tolerance_m,
         world_map: Map | None = None,
         route: Route | None = None,
+        perception_delay_s: float = 0.0,
     ) -> None:
         if not (params.horizon_s >= dt_s > 0):
             raise InterpnavError(
@@ -258,9 +263,11 @@ class RolloutPlanner:
         self.route = route
         #: The bent route followed this episode (None: the start-goal line, today's frame).
         self._route: Route | None = None
-        #: How old the people the planner is given are, s (the sensor's latency: tracks are
-        #: estimates at their frame's stamp); a contact comes that much sooner than predicted.
-        self.perception_delay_s = 0.0
+        if not (math.isfinite(perception_delay_s) and perception_delay_s >= 0):
+            raise InterpnavError(
+                f"rollout planner needs perception_delay_s >= 0, got {perception_delay_s}"
+            )
+        self.perception_delay_s = perception_delay_s
 
     @property
     def horizon_s(self) -> float:
@@ -656,10 +663,10 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             goal_tolerance_m=goal_tolerance_m,
             world_map=world_map,
             route=route,
+            perception_delay_s=sensor.latency_s,
         )
         if len(samples) == 0:
             raise InterpnavError("the dt-rh planner needs training samples, got none")
-        self.perception_delay_s = sensor.latency_s
         rest = params.rest_at_contact
         if rest is None:
             rest = self.world_map is not None or params.rest_at_contact_m is not None

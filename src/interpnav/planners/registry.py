@@ -656,7 +656,13 @@ class RolloutFactory:
             common["route"] = context.route
         params = self.parameters
         if self.base == "cv-mpc":
-            return CvMpcPlanner(params=params, **common)  # type: ignore[arg-type]
+            # It predicts from the tracks, which are the sensor's latency old; the visible
+            # oracle reads the true futures from now and has no delay.
+            return CvMpcPlanner(
+                params=params,
+                perception_delay_s=context.sensor.latency_s,
+                **common,  # type: ignore[arg-type]
+            )
         if self.base == "oracle-visible":
             from interpnav.planners.oracle import VisibleOraclePlanner
 
