@@ -87,6 +87,7 @@ from interpnav.planners.rollout import (
     ContactCritic,
     Critic,
     EffortCritic,
+    KeptLaneCritic,
     ObstacleCheck,
     ObstacleCritic,
     ProgressCritic,
@@ -120,6 +121,15 @@ from interpnav.types import (
 
 __all__ = ["CvMpcPlanner", "RolloutPlanner", "TreeRecedingPlanner"]
 
+#: Step of the search for the walls across the route (``keep_right_passage_m``), m.
+KEEP_RIGHT_STEP_M = 0.05
+
+
+def _first_wall_m(across_m: FloatArray, signed_distance_m: FloatArray) -> float:
+    """The first offset whose point is inside an obstacle, m (inf: none within reach)."""
+    inside = np.flatnonzero(signed_distance_m <= 0.0)
+    return float(across_m[inside[0]]) if inside.size else math.inf
+
 
 @dataclass(frozen=True, eq=False)
 class Evaluation:
@@ -144,6 +154,11 @@ class Evaluation:
         (inf: never); None without ``rest_at_contact_m``.
     rest_window_s : array of shape (n,) or None
         How far ahead each candidate's contacts count, s; None without ``rest_at_contact_m``.
+    kept_lane_m : float or None
+        The lane kept, m, in a narrow passage (``keep_right_passage_m``); None elsewhere.
+    passage_m : float or None
+        The width of the passage at the robot, wall to wall, m, when it is narrow enough to
+        keep to its right-hand side (``keep_right_passage_m``); None otherwise.
     """
 
     order: IntArray
@@ -154,6 +169,17 @@ class Evaluation:
     obstacles: ObstacleCheck | None = None
     moving_contact_s: FloatArray | None = None
     rest_window_s: FloatArray | None = None
+    kept_lane_m: float | None = None
+    passage_m: float | None = None
+
+    def kept_summary(self) -> str:
+        """Which lane is kept, for a reason ("" outside a narrow passage)."""
+        if self.passage_m is None or self.kept_lane_m is None:
+            return ""
+        return (
+            f"; keeping right in a {self.passage_m:.1f} m passage "
+            f"(lane {self.kept_lane_m:g} m first among equally safe candidates)"
+        )
 
     def rest_summary(self, candidate: int) -> str:
         """What the rest-at-contact ranking says of ``candidate``, for a reason ("" when off)."""
@@ -279,13 +305,16 @@ class RolloutPlanner:
         """``delta_th + margin``, m."""
         return self.delta_th_m + self.params.margin_m
 
-    def critics(self, *, by_clearance: bool = True) -> tuple[Critic, ...]:
+    def critics(
+        self, *, by_clearance: bool = True, kept_lane_m: float | None = None
+    ) -> tuple[Critic, ...]:
         """The scoring terms of the choice, the most important first.
 
         At rest at every contact (with ``rest_at_contact_m``), contact (with ``contact_m``),
         safety (the clearance; off when ``by_clearance`` is off: the trees-only ablation ranks
-        by progress and effort alone), then progress and the least effort (the other way round
-        with ``progress_first`` off).
+        by progress and effort alone), the lane kept (with ``kept_lane_m``, m, the right-hand
+        side of a narrow passage: :meth:`kept_lane`), then progress and the least effort (the
+        other way round with ``progress_first`` off).
         """
         params = self.params
         effort = EffortCritic(
@@ -304,6 +333,8 @@ class RolloutPlanner:
             first.append(ContactCritic())
         if by_clearance:
             first.append(SafetyCritic(required_clearance_m=self.required_clearance_m))
+        if kept_lane_m is not None:
+            first.append(KeptLaneCritic(kept_lane_m=kept_lane_m))
         later: list[Critic] = [progress, effort] if params.progress_first else [effort, progress]
         return (*first, *later)
 
@@ -413,7 +444,12 @@ class RolloutPlanner:
             blocked_s=check.blocked_s if check is not None else None,
             moving_contact_s=moving_contact,
         )
-        order = rank_candidates(scores, self.critics(by_clearance=by_clearance))
+        kept_lane, passage = self.kept_lane(
+            observation, check.blocked if check is not None else None
+        )
+        order = rank_candidates(
+            scores, self.critics(by_clearance=by_clearance, kept_lane_m=kept_lane)
+        )
         return Evaluation(
             order=order,
             worst_clearance_m=worst,
@@ -423,7 +459,54 @@ class RolloutPlanner:
             obstacles=check,
             moving_contact_s=moving_contact,
             rest_window_s=within_s,
+            kept_lane_m=kept_lane,
+            passage_m=passage,
         )
+
+    def kept_lane(
+        self, observation: Observation, blocked: BoolArray | None
+    ) -> tuple[float | None, float | None]:
+        """The lane kept, m, and the passage's width, m (both None outside a narrow one).
+
+        Across the route at the robot, the nearest wall on each side is found (to
+        ``keep_right_passage_m``); where the two are closer together than that, the lane kept
+        is the right-most candidate lane whose line stays the robot's radius plus
+        ``obstacle_margin_m`` clear of the right wall and whose candidate at the nominal speed
+        the obstacles do not block (``blocked``, one flag a candidate). Elsewhere, when no lane
+        fits, on the last stretch (the goal within the nominal pace over the horizon, the
+        progress cap, along the route) and without the option or a map, no lane is kept.
+        """
+        passage_limit = self.params.keep_right_passage_m
+        if passage_limit is None or self.world_map is None:
+            return None, None
+        across = np.arange(0.0, passage_limit + 0.5 * KEEP_RIGHT_STEP_M, KEEP_RIGHT_STEP_M)
+        position = observation.robot.position
+        last_stretch_m = self.config.nominal_speed_mps * self.params.horizon_s
+        if self._route is None:
+            along = float(self._frame.to_frame(position)[0])
+            if self._goal_x - along < last_stretch_m:
+                return None, None
+            right = self._frame.to_world(np.column_stack([np.full_like(across, along), -across]))
+            left = self._frame.to_world(np.column_stack([np.full_like(across, along), across]))
+        else:
+            arc = float(self._route.project(position)[0][0])
+            if self._route.length_m - arc < last_stretch_m:
+                return None, None
+            right = self._route.point_at(arc, -across)
+            left = self._route.point_at(arc, across)
+        right_wall = _first_wall_m(across, self.world_map.signed_distance_m(right))
+        left_wall = _first_wall_m(across, self.world_map.signed_distance_m(left))
+        passage = right_wall + left_wall
+        if not passage < passage_limit:
+            return None, None
+        furthest = right_wall - self.robot.radius_m - self.params.obstacle_margin_m
+        speed, lane = self.commands[:, 0], self.commands[:, 1]
+        fitting = (speed == self._nominal[0]) & (lane >= -furthest - 1e-9)
+        if blocked is not None:
+            fitting &= ~blocked
+        if not fitting.any():
+            return None, None
+        return float(lane[fitting].min()), float(passage)
 
     def lane_frame_now(self, observation: Observation) -> LaneFrame:
         """The frame of the ``lane`` attribute now: the start-goal frame, or along a bent route
@@ -470,6 +553,7 @@ class RolloutPlanner:
             "the best candidate by the ranking (obstacles, safety, progress, least change)"
             + (f", although every candidate is blocked ({blocked})" if blocked else "")
             + evaluation.blocked_summary()
+            + evaluation.kept_summary()
         )
         return command, Decision(
             action="failsafe"
@@ -1029,11 +1113,12 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             rejecters.insert(0, blocker)
         timings = {"total": (time.perf_counter() - started) * 1e3}
         n_clear = int(np.count_nonzero(worst >= required - 1e-9))
+        kept_clear = f"; {n_clear} of {len(worst)} candidates keep {required:g} m"
         checked = (
-            f"; {n_clear} of {len(worst)} candidates keep {required:g} m under constant velocity"
-            if self.params.judge == "trees+cv"
-            else ""
-        ) + evaluation.blocked_summary()
+            (f"{kept_clear} under constant velocity" if self.params.judge == "trees+cv" else "")
+            + evaluation.blocked_summary()
+            + evaluation.kept_summary()
+        )
         if passive_text:
             checked += f"; {passive_text}"
         if chosen is not None:

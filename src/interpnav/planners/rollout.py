@@ -50,6 +50,7 @@ __all__ = [
     "Critic",
     "EffortCritic",
     "FasterCritic",
+    "KeptLaneCritic",
     "ObstacleCheck",
     "ObstacleCritic",
     "ProgressCritic",
@@ -706,6 +707,28 @@ class SafetyCritic:
         """Minus the capped worst clearance, to a nanometre, m."""
         safety = np.minimum(scores.worst_clearance_m, self.required_clearance_m)
         return np.asarray(-np.round(safety, 9), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class KeptLaneCritic:
+    """Of equally safe candidates, the forward one whose lane is nearest the lane kept, m.
+
+    In a narrow passage the lane kept is its right-hand side (``keep_right_passage_m``): a
+    robot there leaves the rest of the width to the people, where one on the route leaves
+    them a strip on each side. It ranks after safety, so it never trades clearance for the
+    side, and before progress, which a lane change always costs at the same speed. It keeps
+    the side while driving on: a stop or a retreat ranks after every forward candidate here
+    (else a stop in the lane kept would beat driving on in another).
+    """
+
+    kept_lane_m: float
+    name: str = "kept lane"
+
+    def key(self, scores: CandidateScores) -> FloatArray:
+        """The lane's distance from the lane kept, to a nanometre, m (inf: not forward)."""
+        speed, lane = scores.commands[:, 0], scores.commands[:, 1]
+        distance = np.round(np.abs(lane - self.kept_lane_m), 9)
+        return np.asarray(np.where(speed > 0.0, distance, np.inf), dtype=np.float64)
 
 
 @dataclass(frozen=True)

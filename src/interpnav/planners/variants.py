@@ -125,6 +125,11 @@ VARIANTS: dict[str, Variant] = {
         "the fallback by clearance alone, also in a map",
         options={"rest_at_contact": False},
     ),
+    "dt-rh/keep-right": Variant(
+        "dt-rh",
+        "in a passage under 5 m wide the least change pulls to its right-hand side (H11, a probe)",
+        options={"keep_right_passage_m": 5.0},
+    ),
     "cv-mpc/rest-at-contact": Variant(
         "cv-mpc",
         "the fallback at rest at every contact it predicts within its stop",
