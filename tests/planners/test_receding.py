@@ -324,3 +324,77 @@ def test_cv_mpc_from_the_registry_waits_for_the_latency_too() -> None:
 def test_a_negative_perception_delay_is_refused() -> None:
     with pytest.raises(InterpnavError, match=r"perception_delay_s >= 0, got -0\.1"):
         CvMpcPlanner(candidates=CandidateSet.fine(max_speed_mps=1.2), perception_delay_s=-0.1)
+
+
+def _corridor(half_width_m: float) -> Map:
+    """A corridor along x from -5 to 30 m, walls 0.2 m thick, this far from its centre line."""
+    return Map(
+        [
+            box_polygon(-5.0, half_width_m, 30.0, half_width_m + 0.2),
+            box_polygon(-5.0, -half_width_m - 0.2, 30.0, -half_width_m),
+        ]
+    )
+
+
+def _keeping_right(world_map: Map) -> CvMpcPlanner:
+    return CvMpcPlanner(
+        candidates=CandidateSet.fine(),
+        params=RecedingParams(keep_right_passage_m=5.0),
+        delta_th_m=DELTA_TH_M,
+        world_map=world_map,
+    )
+
+
+def test_kept_lane_critic_ranks_forward_candidates_by_their_distance_from_the_lane() -> None:
+    from interpnav.planners.rollout import CandidateScores, KeptLaneCritic
+
+    commands = np.array([[0.6, 0.0], [0.6, -1.5], [1.2, -1.0], [0.0, -1.5], [-0.6, -1.5]])
+    n = len(commands)
+    scores = CandidateScores(
+        commands=commands, worst_clearance_m=np.full(n, 9.0), progress_m=np.zeros(n)
+    )
+    key = KeptLaneCritic(kept_lane_m=-1.5).key(scores)
+    np.testing.assert_allclose(key[:3], [1.5, 0.0, 0.5])
+    # A stop or a retreat in the lane kept ranks after every forward candidate.
+    assert np.isinf(key[3:]).all()
+
+
+def test_in_a_corridor_the_lane_kept_is_the_rightmost_that_fits_and_elsewhere_none() -> None:
+    observation = _observation()
+    narrow = _keeping_right(_corridor(1.9))
+    narrow.reset(observation, np.random.default_rng(0))
+    lane, passage = narrow.kept_lane(observation, None)
+    # The right wall 1.9 m away, less the robot's 0.3 m and the 0.1 m margin: lane -1.5.
+    assert lane == -1.5
+    assert passage == pytest.approx(3.8, abs=0.051)
+    # Wider than 5 m wall to wall (and open space): nothing kept.
+    wide = _keeping_right(_corridor(2.6))
+    wide.reset(observation, np.random.default_rng(0))
+    assert wide.kept_lane(observation, None) == (None, None)
+    # The last stretch, the goal within 0.6 m/s x 4 s: nothing kept.
+    near_goal = Observation(
+        time=0.0,
+        robot=RobotState(position=np.array([12.0, 0.0]), heading=0.0, velocity=np.zeros(2)),
+        humans=(),
+        start=np.zeros(2),
+        goal=GOAL,
+    )
+    assert narrow.kept_lane(near_goal, None) == (None, None)
+    # Without the option nothing is kept either.
+    plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=_corridor(1.9))
+    plain.reset(observation, np.random.default_rng(0))
+    assert plain.kept_lane(observation, None) == (None, None)
+
+
+def test_with_nobody_near_the_robot_keeps_right_and_says_so() -> None:
+    observation = _observation()
+    planner = _keeping_right(_corridor(1.9))
+    planner.reset(observation, np.random.default_rng(0))
+    command, decision = planner.choose(observation)
+    assert command[0] > 0 and command[1] == -1.5
+    assert decision is not None
+    assert "keeping right in a 3.8 m passage (lane -1.5 m first" in decision.reason
+    # The same planner without the option keeps to the route.
+    plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=_corridor(1.9))
+    plain.reset(observation, np.random.default_rng(0))
+    assert plain.choose(observation)[0] == (0.6, 0.0)
