@@ -433,12 +433,13 @@ class RecedingParams:
         clearance
         (:class:`~interpnav.planners.rollout.RestAtContactCritic`); None: off. It decides only
         where every candidate falls short of ``delta_th + margin`` (the safety fallback).
-    keep_right_passage_m : float or None
-        In a passage narrower than this from wall to wall (m, measured across the route at the
-        robot), the least-effort term pulls to the right-most lane the robot fits in (its
-        radius plus ``obstacle_margin_m`` from the right wall) instead of to the route, leaving
-        the rest of the width to the people; None: off (the pull is to the route, as in open
-        space).
+    bend_outside_passage_m : float or None
+        Near a bend of the route (:data:`~interpnav.planners.receding.BEND_RAD` of turning
+        within the horizon at top speed, either side of the robot) in a passage narrower than
+        this from wall to wall (m, across the route at the robot), the forward candidates in
+        the lane nearest the bend's outer wall that the robot fits in rank first among equally
+        safe ones (:class:`~interpnav.planners.rollout.KeptLaneCritic`): the people coming
+        round a blind corner cut its inside. None: off.
     """
 
     horizon_s: float = 4.0
@@ -450,7 +451,7 @@ class RecedingParams:
     spot_turn_retreat: bool = True
     obstacle_margin_m: float = 0.1
     rest_at_contact_m: float | None = None
-    keep_right_passage_m: float | None = None
+    bend_outside_passage_m: float | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.horizon_s) and self.horizon_s > 0):
@@ -461,7 +462,7 @@ class RecedingParams:
             raise ConfigError(
                 f"rollout planner obstacle_margin_m must be >= 0, got {self.obstacle_margin_m}"
             )
-        for name in ("evade_within_m", "contact_m", "rest_at_contact_m", "keep_right_passage_m"):
+        for name in ("evade_within_m", "contact_m", "rest_at_contact_m", "bend_outside_passage_m"):
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"rollout planner {name} must be > 0 or None, got {value}")
@@ -514,7 +515,7 @@ class TreeRecedingParams(RecedingParams):
         trials; ``benchmarks/results/maps/dev-rest-at-contact/``), off in open space, where
         the committed crowd tables were made without it; ``true``/``false`` force it.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
-spot_turn_retreat, obstacle_margin_m, rest_at_contact_m, keep_right_passage_m
+spot_turn_retreat, obstacle_margin_m, rest_at_contact_m, bend_outside_passage_m
         As for :class:`RecedingParams`.
     """
 

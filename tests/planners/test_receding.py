@@ -17,7 +17,7 @@ from interpnav.config import (
     SensorConfig,
     TreeRecedingParams,
 )
-from interpnav.geometry import Map, box_polygon
+from interpnav.geometry import Map, Route, box_polygon
 from interpnav.io import load
 from interpnav.monitor import Decision
 from interpnav.planners.receding import CvMpcPlanner, TreeRecedingPlanner
@@ -326,23 +326,52 @@ def test_a_negative_perception_delay_is_refused() -> None:
         CvMpcPlanner(candidates=CandidateSet.fine(max_speed_mps=1.2), perception_delay_s=-0.1)
 
 
-def _corridor(half_width_m: float) -> Map:
-    """A corridor along x from -5 to 30 m, walls 0.2 m thick, this far from its centre line."""
-    return Map(
+def _l_corridor(turn: float) -> tuple[Map, Route]:
+    """An L-shaped corridor 3.8 m wide: east along y = 0 to x = 10, then north (``turn`` = 1)
+    or south (-1) to the goal 12 m on; its route is the centre line."""
+
+    def box(x0: float, y0: float, x1: float, y1: float) -> list[tuple[float, float]]:
+        low, high = sorted((turn * y0, turn * y1))
+        return box_polygon(x0, low, x1, high)
+
+    walls = Map(
         [
-            box_polygon(-5.0, half_width_m, 30.0, half_width_m + 0.2),
-            box_polygon(-5.0, -half_width_m - 0.2, 30.0, -half_width_m),
+            box(-3.0, -2.1, 12.1, -1.9),  # the outer wall of the first leg
+            box(11.9, -1.9, 12.1, 15.0),  # the outer wall of the second leg
+            box(-3.0, 1.9, 8.1, 2.1),  # the inner walls
+            box(7.9, 2.1, 8.1, 15.0),
         ]
     )
+    return walls, Route(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 12.0 * turn]]))
 
 
-def _keeping_right(world_map: Map) -> CvMpcPlanner:
+def _bend_outside(turn: float) -> CvMpcPlanner:
+    walls, route = _l_corridor(turn)
     return CvMpcPlanner(
         candidates=CandidateSet.fine(),
-        params=RecedingParams(keep_right_passage_m=5.0),
+        params=RecedingParams(bend_outside_passage_m=5.0),
         delta_th_m=DELTA_TH_M,
-        world_map=world_map,
+        world_map=walls,
+        route=route,
     )
+
+
+def _at(x: float, y: float, turn: float = 1.0) -> Observation:
+    return Observation(
+        time=0.0,
+        robot=RobotState(position=np.array([x, y]), heading=0.0, velocity=np.array([0.6, 0.0])),
+        humans=(),
+        start=np.zeros(2),
+        goal=np.array([10.0, 12.0 * turn]),
+    )
+
+
+def test_the_route_turns_by_the_sum_of_its_heading_changes_in_the_arc_range() -> None:
+    route = Route(np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 5.0], [15.0, 5.0]]))
+    assert route.turn_rad(9.0, 11.0) == pytest.approx(math.pi / 2)  # the left turn at 10 m
+    assert route.turn_rad(0.0, 30.0) == pytest.approx(0.0)  # then the right turn at 15 m
+    assert route.turn_rad(12.0, 14.0) == 0.0
+    assert Route(np.array([[0.0, 0.0], [5.0, 0.0]])).turn_rad(-10.0, 10.0) == 0.0
 
 
 def test_kept_lane_critic_ranks_forward_candidates_by_their_distance_from_the_lane() -> None:
@@ -359,42 +388,47 @@ def test_kept_lane_critic_ranks_forward_candidates_by_their_distance_from_the_la
     assert np.isinf(key[3:]).all()
 
 
-def test_in_a_corridor_the_lane_kept_is_the_rightmost_that_fits_and_elsewhere_none() -> None:
-    observation = _observation()
-    narrow = _keeping_right(_corridor(1.9))
-    narrow.reset(observation, np.random.default_rng(0))
-    lane, passage = narrow.kept_lane(observation, None)
-    # The right wall 1.9 m away, less the robot's 0.3 m and the 0.1 m margin: lane -1.5.
-    assert lane == -1.5
+@pytest.mark.parametrize("turn", [1.0, -1.0])
+def test_near_a_bend_the_lane_kept_is_by_its_outer_wall(turn: float) -> None:
+    planner = _bend_outside(turn)
+    near = _at(6.0, 0.0, turn)
+    planner.reset(near, np.random.default_rng(0))
+    lane, passage = planner.kept_lane(near, None)
+    # The outer wall 1.9 m away, less the robot's 0.3 m and the 0.1 m margin: 1.5 m out, on
+    # the right of a left turn and the left of a right one.
+    assert lane == -1.5 * turn
     assert passage == pytest.approx(3.8, abs=0.051)
-    # Wider than 5 m wall to wall (and open space): nothing kept.
-    wide = _keeping_right(_corridor(2.6))
-    wide.reset(observation, np.random.default_rng(0))
-    assert wide.kept_lane(observation, None) == (None, None)
+    # The bend farther than the horizon at top speed (4 s x 1.2 m/s): nothing kept.
+    assert planner.kept_lane(_at(2.0, 0.0, turn), None) == (None, None)
     # The last stretch, the goal within 0.6 m/s x 4 s: nothing kept.
-    near_goal = Observation(
-        time=0.0,
-        robot=RobotState(position=np.array([12.0, 0.0]), heading=0.0, velocity=np.zeros(2)),
-        humans=(),
-        start=np.zeros(2),
-        goal=GOAL,
+    assert planner.kept_lane(_at(10.0, 10.5 * turn, turn), None) == (None, None)
+
+
+def test_no_lane_is_kept_on_a_straight_route_or_without_the_option() -> None:
+    straight = CvMpcPlanner(
+        candidates=CandidateSet.fine(),
+        params=RecedingParams(bend_outside_passage_m=5.0),
+        world_map=_l_corridor(1.0)[0],
     )
-    assert narrow.kept_lane(near_goal, None) == (None, None)
-    # Without the option nothing is kept either.
-    plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=_corridor(1.9))
+    observation = _at(6.0, 0.0)
+    straight.reset(observation, np.random.default_rng(0))
+    assert straight.kept_lane(observation, None) == (None, None)
+    walls, route = _l_corridor(1.0)
+    plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=walls, route=route)
     plain.reset(observation, np.random.default_rng(0))
     assert plain.kept_lane(observation, None) == (None, None)
 
 
-def test_with_nobody_near_the_robot_keeps_right_and_says_so() -> None:
-    observation = _observation()
-    planner = _keeping_right(_corridor(1.9))
+def test_near_a_bend_with_nobody_near_the_robot_keeps_to_its_outside_and_says_so() -> None:
+    observation = _at(6.0, 0.0)
+    planner = _bend_outside(1.0)
     planner.reset(observation, np.random.default_rng(0))
     command, decision = planner.choose(observation)
-    assert command[0] > 0 and command[1] == -1.5
+    assert command[0] > 0 and command[1] < 0
     assert decision is not None
-    assert "keeping right in a 3.8 m passage (lane -1.5 m first" in decision.reason
+    assert "keeping to the outside of the bend in a 3.8 m passage (lane" in decision.reason
     # The same planner without the option keeps to the route.
-    plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=_corridor(1.9))
+    walls, route = _l_corridor(1.0)
+    plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=walls, route=route)
     plain.reset(observation, np.random.default_rng(0))
-    assert plain.choose(observation)[0] == (0.6, 0.0)
+    assert plain.choose(observation)[0][1] == 0.0

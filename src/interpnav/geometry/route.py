@@ -214,6 +214,18 @@ class Route:
             dtype=np.float64,
         )
 
+    def turn_rad(self, from_m: float, to_m: float) -> float:
+        """How much the route turns between two arc lengths, rad (left positive).
+
+        The sum of the heading changes at the waypoints whose arc length lies in
+        ``[from_m, to_m]``, each wrapped to ``[-pi, pi)``; 0 for a straight route.
+        """
+        inner = self.cumulative_m[1:-1]
+        change = np.diff(self.headings_rad)
+        change = (change + math.pi) % (2.0 * math.pi) - math.pi
+        within = (inner >= from_m) & (inner <= to_m)
+        return float(change[within].sum())
+
     def heading_at(self, s_m: ArrayLike) -> FloatArray:
         """Direction of the route at arc length ``s``, shape (n,), rad from the world x axis."""
         arc = np.atleast_1d(np.asarray(s_m, dtype=np.float64))

@@ -121,8 +121,11 @@ from interpnav.types import (
 
 __all__ = ["CvMpcPlanner", "RolloutPlanner", "TreeRecedingPlanner"]
 
-#: Step of the search for the walls across the route (``keep_right_passage_m``), m.
-KEEP_RIGHT_STEP_M = 0.05
+#: Step of the search for the walls across the route (``bend_outside_passage_m``), m.
+WALL_SEARCH_STEP_M = 0.05
+#: How much the route must turn near the robot to be a bend (``bend_outside_passage_m``), rad:
+#: a corner, not the kink of a route round a pillar's inflated edge.
+BEND_RAD = math.radians(45.0)
 
 
 def _first_wall_m(across_m: FloatArray, signed_distance_m: FloatArray) -> float:
@@ -155,10 +158,11 @@ class Evaluation:
     rest_window_s : array of shape (n,) or None
         How far ahead each candidate's contacts count, s; None without ``rest_at_contact_m``.
     kept_lane_m : float or None
-        The lane kept, m, in a narrow passage (``keep_right_passage_m``); None elsewhere.
+        The lane kept, m, near a bend of a narrow passage (``bend_outside_passage_m``); None
+        elsewhere.
     passage_m : float or None
         The width of the passage at the robot, wall to wall, m, when it is narrow enough to
-        keep to its right-hand side (``keep_right_passage_m``); None otherwise.
+        keep to the outside of a bend (``bend_outside_passage_m``); None otherwise.
     """
 
     order: IntArray
@@ -177,7 +181,7 @@ class Evaluation:
         if self.passage_m is None or self.kept_lane_m is None:
             return ""
         return (
-            f"; keeping right in a {self.passage_m:.1f} m passage "
+            f"; keeping to the outside of the bend in a {self.passage_m:.1f} m passage "
             f"(lane {self.kept_lane_m:g} m first among equally safe candidates)"
         )
 
@@ -466,47 +470,49 @@ class RolloutPlanner:
     def kept_lane(
         self, observation: Observation, blocked: BoolArray | None
     ) -> tuple[float | None, float | None]:
-        """The lane kept, m, and the passage's width, m (both None outside a narrow one).
+        """The lane kept, m, and the passage's width, m (both None away from a narrow bend).
 
-        Across the route at the robot, the nearest wall on each side is found (to
-        ``keep_right_passage_m``); where the two are closer together than that, the lane kept
-        is the right-most candidate lane whose line stays the robot's radius plus
-        ``obstacle_margin_m`` clear of the right wall and whose candidate at the nominal speed
-        the obstacles do not block (``blocked``, one flag a candidate). Elsewhere, when no lane
-        fits, on the last stretch (the goal within the nominal pace over the horizon, the
-        progress cap, along the route) and without the option or a map, no lane is kept.
+        Where the route turns by at least :data:`BEND_RAD` within the horizon at top speed on
+        either side of the robot, and the passage across the route at the robot is narrower
+        than ``bend_outside_passage_m`` from wall to wall, the lane kept is the one nearest
+        the bend's outer wall that stays the robot's radius plus ``obstacle_margin_m`` clear
+        of it and whose candidate at the nominal speed the obstacles do not block
+        (``blocked``, one flag a candidate). Elsewhere (a straight route, a wide room, no lane
+        that fits, the last stretch: the goal within the nominal pace over the horizon along
+        the route) and without the option or a map, no lane is kept.
         """
-        passage_limit = self.params.keep_right_passage_m
-        if passage_limit is None or self.world_map is None:
+        passage_limit = self.params.bend_outside_passage_m
+        if passage_limit is None or self.world_map is None or self._route is None:
             return None, None
-        across = np.arange(0.0, passage_limit + 0.5 * KEEP_RIGHT_STEP_M, KEEP_RIGHT_STEP_M)
-        position = observation.robot.position
-        last_stretch_m = self.config.nominal_speed_mps * self.params.horizon_s
-        if self._route is None:
-            along = float(self._frame.to_frame(position)[0])
-            if self._goal_x - along < last_stretch_m:
-                return None, None
-            right = self._frame.to_world(np.column_stack([np.full_like(across, along), -across]))
-            left = self._frame.to_world(np.column_stack([np.full_like(across, along), across]))
-        else:
-            arc = float(self._route.project(position)[0][0])
-            if self._route.length_m - arc < last_stretch_m:
-                return None, None
-            right = self._route.point_at(arc, -across)
-            left = self._route.point_at(arc, across)
-        right_wall = _first_wall_m(across, self.world_map.signed_distance_m(right))
-        left_wall = _first_wall_m(across, self.world_map.signed_distance_m(left))
-        passage = right_wall + left_wall
+        route = self._route
+        arc = float(route.project(observation.robot.position)[0][0])
+        if route.length_m - arc < self.config.nominal_speed_mps * self.params.horizon_s:
+            return None, None
+        reach_m = self.params.horizon_s * self.robot.max_speed_mps
+        turn = route.turn_rad(arc - reach_m, arc + reach_m)
+        if abs(turn) < BEND_RAD:
+            return None, None
+        # A left turn's outside is on the right: negative lanes.
+        outside = -1.0 if turn > 0 else 1.0
+        across = np.arange(0.0, passage_limit + 0.5 * WALL_SEARCH_STEP_M, WALL_SEARCH_STEP_M)
+        outer_wall = _first_wall_m(
+            across, self.world_map.signed_distance_m(route.point_at(arc, outside * across))
+        )
+        inner_wall = _first_wall_m(
+            across, self.world_map.signed_distance_m(route.point_at(arc, -outside * across))
+        )
+        passage = outer_wall + inner_wall
         if not passage < passage_limit:
             return None, None
-        furthest = right_wall - self.robot.radius_m - self.params.obstacle_margin_m
+        furthest = outer_wall - self.robot.radius_m - self.params.obstacle_margin_m
         speed, lane = self.commands[:, 0], self.commands[:, 1]
-        fitting = (speed == self._nominal[0]) & (lane >= -furthest - 1e-9)
+        fitting = (speed == self._nominal[0]) & (outside * lane <= furthest + 1e-9)
         if blocked is not None:
             fitting &= ~blocked
         if not fitting.any():
             return None, None
-        return float(lane[fitting].min()), float(passage)
+        kept = lane[fitting][int(np.argmax(outside * lane[fitting]))]
+        return float(kept), float(passage)
 
     def lane_frame_now(self, observation: Observation) -> LaneFrame:
         """The frame of the ``lane`` attribute now: the start-goal frame, or along a bent route

@@ -713,10 +713,10 @@ class SafetyCritic:
 class KeptLaneCritic:
     """Of equally safe candidates, the forward one whose lane is nearest the lane kept, m.
 
-    In a narrow passage the lane kept is its right-hand side (``keep_right_passage_m``): a
-    robot there leaves the rest of the width to the people, where one on the route leaves
-    them a strip on each side. It ranks after safety, so it never trades clearance for the
-    side, and before progress, which a lane change always costs at the same speed. It keeps
+    Near a bend of a narrow passage the lane kept is the one by the bend's outer wall
+    (``bend_outside_passage_m``): the people coming round a blind corner the other way cut its
+    inside. It ranks after safety, so it never trades clearance for the side, and before
+    progress, which a lane change always costs at the same speed. It keeps
     the side while driving on: a stop or a retreat ranks after every forward candidate here
     (else a stop in the lane kept would beat driving on in another).
     """

@@ -125,10 +125,10 @@ VARIANTS: dict[str, Variant] = {
         "the fallback by clearance alone, also in a map",
         options={"rest_at_contact": False},
     ),
-    "dt-rh/keep-right": Variant(
+    "dt-rh/bend-outside": Variant(
         "dt-rh",
-        "in a passage under 5 m wide the least change pulls to its right-hand side (H11, a probe)",
-        options={"keep_right_passage_m": 5.0},
+        "near a bend of a passage under 5 m wide, the bend's outside first (H11b, a probe)",
+        options={"bend_outside_passage_m": 5.0},
     ),
     "cv-mpc/rest-at-contact": Variant(
         "cv-mpc",
