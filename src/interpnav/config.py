@@ -514,8 +514,14 @@ class TreeRecedingParams(RecedingParams):
         scenarios it turned 8 contacts while moving into 2 at the same interference-free
         trials; ``benchmarks/results/maps/dev-rest-at-contact/``), off in open space, where
         the committed crowd tables were made without it; ``true``/``false`` force it.
+    bend_outside_passage_m : float or None
+        As for :class:`RecedingParams`, but on by default, at 5 m: on issue 31's development
+        seeds 530..579 of ``corner`` and of the same corner mirrored (a right turn) it kept
+        people clear in 0.98 and 0.88 of the trials against 0.72 and 0.50, without a contact
+        (``benchmarks/results/maps/dev-keep-right/``). It needs a bent route in a narrow
+        passage, so open space and straight corridors are as they were.
     horizon_s, margin_m, pull_nominal, evade_within_m, contact_m, progress_first, \
-spot_turn_retreat, obstacle_margin_m, rest_at_contact_m, bend_outside_passage_m
+spot_turn_retreat, obstacle_margin_m, rest_at_contact_m
         As for :class:`RecedingParams`.
     """
 
@@ -529,6 +535,7 @@ spot_turn_retreat, obstacle_margin_m, rest_at_contact_m, bend_outside_passage_m
     hidden_speed_mps: float = 1.5
     passive_people_hide: bool = True
     rest_at_contact: bool | None = None
+    bend_outside_passage_m: float | None = 5.0
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -432,3 +432,21 @@ def test_near_a_bend_with_nobody_near_the_robot_keeps_to_its_outside_and_says_so
     plain = CvMpcPlanner(candidates=CandidateSet.fine(), world_map=walls, route=route)
     plain.reset(observation, np.random.default_rng(0))
     assert plain.choose(observation)[0][1] == 0.0
+
+
+def test_dt_rh_keeps_to_the_outside_of_bends_by_default_and_cv_mpc_does_not() -> None:
+    assert TreeRecedingParams().bend_outside_passage_m == 5.0
+    assert RecedingParams().bend_outside_passage_m is None
+    walls, route = _l_corridor(-1.0)
+    samples, grid = _samples()
+    planner = TreeRecedingPlanner(
+        samples,
+        grid,  # type: ignore[arg-type]
+        candidates=CandidateSet.fine(),
+        delta_th_m=DELTA_TH_M,
+        world_map=walls,
+        route=route,
+    )
+    observation = _at(6.0, 0.0, -1.0)
+    planner.reset(observation, np.random.default_rng(0))
+    assert planner.kept_lane(observation, None)[0] == 1.5  # the left: a right turn's outside

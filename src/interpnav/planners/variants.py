@@ -125,9 +125,14 @@ VARIANTS: dict[str, Variant] = {
         "the fallback by clearance alone, also in a map",
         options={"rest_at_contact": False},
     ),
-    "dt-rh/bend-outside": Variant(
+    "dt-rh/no-bend-outside": Variant(
         "dt-rh",
-        "near a bend of a passage under 5 m wide, the bend's outside first (H11b, a probe)",
+        "no lane kept near a bend (before H11b: the route's own lane round a blind corner)",
+        options={"bend_outside_passage_m": None},
+    ),
+    "cv-mpc/bend-outside": Variant(
+        "cv-mpc",
+        "near a bend of a passage under 5 m wide, the bend's outside first (dt-rh's H11b)",
         options={"bend_outside_passage_m": 5.0},
     ),
     "cv-mpc/rest-at-contact": Variant(
