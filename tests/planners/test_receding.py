@@ -404,6 +404,22 @@ def test_near_a_bend_the_lane_kept_is_by_its_outer_wall(turn: float) -> None:
     assert planner.kept_lane(_at(10.0, 10.5 * turn, turn), None) == (None, None)
 
 
+def test_a_nominal_speed_that_is_no_candidate_speed_keeps_a_lane_too() -> None:
+    walls, route = _l_corridor(1.0)
+    planner = CvMpcPlanner(
+        candidates=CandidateSet.fine(),
+        params=RecedingParams(bend_outside_passage_m=5.0),
+        planner_config=PlannerConfig(nominal_speed_mps=0.65),
+        delta_th_m=DELTA_TH_M,
+        world_map=walls,
+        route=route,
+    )
+    assert 0.65 not in planner.commands[:, 0]
+    observation = _at(6.0, 0.0)
+    planner.reset(observation, np.random.default_rng(0))
+    assert planner.kept_lane(observation, None)[0] == -1.5
+
+
 def test_no_lane_is_kept_on_a_straight_route_or_without_the_option() -> None:
     straight = CvMpcPlanner(
         candidates=CandidateSet.fine(),

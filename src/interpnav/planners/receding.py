@@ -476,7 +476,8 @@ class RolloutPlanner:
         either side of the robot, and the passage across the route at the robot is narrower
         than ``bend_outside_passage_m`` from wall to wall, the lane kept is the one nearest
         the bend's outer wall that stays the robot's radius plus ``obstacle_margin_m`` clear
-        of it and whose candidate at the nominal speed the obstacles do not block
+        of it and whose candidate at the nominal speed (the nearest candidate speed, when the
+        nominal one is not) the obstacles do not block
         (``blocked``, one flag a candidate). Elsewhere (a straight route, a wide room, no lane
         that fits, the last stretch: the goal within the nominal pace over the horizon along
         the route) and without the option or a map, no lane is kept.
@@ -506,7 +507,12 @@ class RolloutPlanner:
             return None, None
         furthest = outer_wall - self.robot.radius_m - self.params.obstacle_margin_m
         speed, lane = self.commands[:, 0], self.commands[:, 1]
-        fitting = (speed == self._nominal[0]) & (outside * lane <= furthest + 1e-9)
+        forward = np.unique(speed[speed > 0.0])
+        if forward.size == 0:
+            return None, None
+        # The nominal speed, or the candidate speed nearest it when it is not one.
+        pace = forward[int(np.argmin(np.abs(forward - self._nominal[0])))]
+        fitting = (speed == pace) & (outside * lane <= furthest + 1e-9)
         if blocked is not None:
             fitting &= ~blocked
         if not fitting.any():
