@@ -308,8 +308,8 @@ class RolloutPlanner:
 
         At rest at every contact (with ``rest_at_contact_m``), contact (with ``contact_m``),
         safety (the clearance; off when ``by_clearance`` is off: the trees-only ablation ranks
-        by progress and effort alone), the lane kept (with ``kept_lane_m``, m, the right-hand
-        side of a narrow passage: :meth:`kept_lane`), then progress and the least effort (the
+        by progress and effort alone), the lane kept (with ``kept_lane_m``, m, the outside of
+        a bend of a narrow passage: :meth:`kept_lane`), then progress and the least effort (the
         other way round with ``progress_first`` off).
         """
         params = self.params
@@ -469,8 +469,8 @@ class RolloutPlanner:
         than ``bend_outside_passage_m`` from wall to wall, the lane kept is the one nearest
         the bend's outer wall that stays the robot's radius plus ``obstacle_margin_m`` clear
         of it and whose candidate at the nominal speed (the nearest candidate speed, when the
-        nominal one is not) the obstacles do not block
-        (``blocked``, one flag a candidate). Elsewhere (a straight route, a wide room, no lane
+        nominal one is not) the obstacles do not block (``blocked``, one flag a candidate).
+        Elsewhere (a straight route, a wide room, no lane
         that fits, the last stretch: the goal within the nominal pace over the horizon along
         the route) and without the option or a map, no lane is kept.
         """
@@ -1116,9 +1116,9 @@ class TreeRecedingPlanner(RolloutPlanner, LearningPlanner):
             rejecters.insert(0, blocker)
         timings = {"total": (time.perf_counter() - started) * 1e3}
         n_clear = int(np.count_nonzero(worst >= required - 1e-9))
-        kept_clear = f"; {n_clear} of {len(worst)} candidates keep {required:g} m"
+        clear_count = f"; {n_clear} of {len(worst)} candidates keep {required:g} m"
         checked = (
-            (f"{kept_clear} under constant velocity" if self.params.judge == "trees+cv" else "")
+            (f"{clear_count} under constant velocity" if self.params.judge == "trees+cv" else "")
             + evaluation.blocked_summary()
             + evaluation.kept_summary()
         )

@@ -716,9 +716,9 @@ class KeptLaneCritic:
     Near a bend of a narrow passage the lane kept is the one by the bend's outer wall
     (``bend_outside_passage_m``): the people coming round a blind corner the other way cut its
     inside. It ranks after safety, so it never trades clearance for the side, and before
-    progress, which a lane change always costs at the same speed. It keeps
-    the side while driving on: a stop or a retreat ranks after every forward candidate here
-    (else a stop in the lane kept would beat driving on in another).
+    progress, which a lane change always costs at the same speed. It keeps the side while
+    driving on: a stop or a retreat ranks after every forward candidate here (else a stop in
+    the lane kept would beat driving on in another).
     """
 
     kept_lane_m: float
