@@ -121,9 +121,17 @@ from interpnav.types import (
 
 __all__ = ["CvMpcPlanner", "RolloutPlanner", "TreeRecedingPlanner"]
 
+#: Step of the search for the walls across the route (``bend_outside_passage_m``), m.
+WALL_SEARCH_STEP_M = 0.05
 #: How much the route must turn near the robot to be a bend (``bend_outside_passage_m``), rad:
 #: a corner, not the kink of a route round a pillar's inflated edge.
 BEND_RAD = math.radians(45.0)
+
+
+def _first_wall_m(across_m: FloatArray, signed_distance_m: FloatArray) -> float:
+    """The first offset whose point is inside an obstacle, m (inf: none within reach)."""
+    inside = np.flatnonzero(signed_distance_m <= 0.0)
+    return float(across_m[inside[0]]) if inside.size else math.inf
 
 
 @dataclass(frozen=True, eq=False)
@@ -487,12 +495,13 @@ class RolloutPlanner:
             return None, None
         # A left turn's outside is on the right: negative lanes.
         outside = -1.0 if turn > 0 else 1.0
-        # Across the route from its point beside the robot: outwards, then inwards.
-        normal = float(route.heading_at(arc)[0]) + outside * 0.5 * math.pi
-        walls = self.world_map.ray_cast(
-            route.point_at(arc), np.array([normal, normal + math.pi]), passage_limit
-        ).distance_m[0]
-        outer_wall, inner_wall = float(walls[0]), float(walls[1])
+        across = np.arange(0.0, passage_limit + 0.5 * WALL_SEARCH_STEP_M, WALL_SEARCH_STEP_M)
+        outer_wall = _first_wall_m(
+            across, self.world_map.signed_distance_m(route.point_at(arc, outside * across))
+        )
+        inner_wall = _first_wall_m(
+            across, self.world_map.signed_distance_m(route.point_at(arc, -outside * across))
+        )
         passage = outer_wall + inner_wall
         if not passage < passage_limit:
             return None, None
